@@ -1,0 +1,52 @@
+# Terrell: headless special-relativistic rendering (Weiskopf 1999), as a CLI and an HTTP service.
+cmake_minimum_required(VERSION 3.25)
+project(terrell VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(TERRELL_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(TERRELL_WITH_OSMESA "Build the OSMesa context backend (Mesa removed OSMesa in 25.1)" ON)
+option(TERRELL_BUILD_TESTS "Build the GoogleTest suites" ON)
+
+# Warnings for our own targets only; call terrell_warnings(<target>) in each folder.
+function(terrell_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                           -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
+                                           -Wnull-dereference -Wdouble-promotion -Wformat=2)
+  if(TERRELL_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+find_package(glm REQUIRED)
+find_package(TinyGLTF REQUIRED)
+# Debian's OpenImageIOConfig.cmake names /usr/include/opencv4, which only exists with OpenCV's
+# dev package: use the pkg-config file instead.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(nlohmann_json REQUIRED)
+find_package(OpenGL REQUIRED COMPONENTS EGL)
+find_package(Threads REQUIRED)
+
+if(TERRELL_WITH_OSMESA)
+  find_path(OSMESA_INCLUDE_DIR GL/osmesa.h)
+  if(NOT OSMESA_INCLUDE_DIR)
+    message(STATUS "GL/osmesa.h not found: building without the OSMesa backend")
+    set(TERRELL_WITH_OSMESA OFF)
+  endif()
+endif()
+
+add_subdirectory(renderer)
+add_subdirectory(api)
+add_subdirectory(service)
+
+if(TERRELL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,18 @@
+# Tests: GL-free unit tests (tests/unit) and tests with a real headless context (tests/gl).
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Where the third-party conformance scenes live: the TERRELL_SCENES_DIR environment variable
+# wins at run time; this is the default (a user's clone may lack it; those tests then skip).
+set(TERRELL_SCENES_DIR "${PROJECT_SOURCE_DIR}/../shared/scenes" CACHE PATH "Conformance glTF corpus")
+
+add_library(terrell_testsupport STATIC support/test_support.cpp)
+target_link_libraries(terrell_testsupport PUBLIC terrell_core GTest::gtest)
+target_compile_definitions(terrell_testsupport PUBLIC
+  TERRELL_DEFAULT_SCENES_DIR="${TERRELL_SCENES_DIR}"
+  TERRELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  TERRELL_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
+terrell_warnings(terrell_testsupport)
+
+add_subdirectory(unit)
+add_subdirectory(gl)
