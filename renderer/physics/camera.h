@@ -1,0 +1,40 @@
+// Terrell physics: the observer's camera. A camera looks along its local -Z with local +Y up
+// (glTF convention); its orientation is a unit quaternion taking camera-local axes to world
+// axes, as seen in the observer frame. Pixel coordinates: x right, y down, (0, 0) the top-left
+// corner of the image, pixel centres at half-integers. Angles in radians.
+#pragma once
+
+#include <optional>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+#include "renderer/core/result.h"
+
+namespace terrell::physics {
+
+// glTF order [x, y, z, w] <-> glm (w, x, y, z).
+glm::dquat quat_from_xyzw(const glm::dvec4& xyzw);
+glm::dvec4 quat_to_xyzw(const glm::dquat& q);
+
+// Orientation of a camera at `eye` looking at `target` with `up` as the image's up hint.
+// Fails when target == eye or up is parallel to the view direction.
+Result<glm::dquat> look_at_orientation(const glm::dvec3& eye, const glm::dvec3& target,
+                                       const glm::dvec3& up);
+
+// A perspective view of the observer's sky.
+struct PerspectiveView {
+  glm::dquat orientation{1.0, 0.0, 0.0, 0.0};  // camera-local -> world
+  double fov_y = 1.5707963267948966;           // vertical field of view, radians
+  int width = 512;
+  int height = 512;
+};
+
+// World-axes viewing direction -> pixel coordinates; nullopt when it is behind the camera.
+std::optional<glm::dvec2> project_to_pixel(const PerspectiveView& view, const glm::dvec3& dir);
+// Pixel coordinates -> unit world-axes viewing direction through that point of the image.
+glm::dvec3 pixel_to_direction(const PerspectiveView& view, const glm::dvec2& pixel);
+// Pixels per radian at the image centre: (height / 2) / tan(fov_y / 2).
+double pixels_per_radian(const PerspectiveView& view);
+
+}  // namespace terrell::physics
