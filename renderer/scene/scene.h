@@ -172,6 +172,7 @@ struct Scene {
   std::vector<Light> lights;     // empty: the renderer uses its documented default rig
   std::vector<Camera> cameras;   // in node order of the chosen scene
   glm::vec3 background{0.0f};    // linear RGB of the sky where nothing is drawn
+  glm::vec3 ambient{0.0f};       // linear RGB irradiance added everywhere (default rig sets it)
   Bounds bounds;                 // world-space bounds of all instances
   SceneStats stats;
   std::vector<std::string> warnings;  // non-fatal problems found while loading
