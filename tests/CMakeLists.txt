@@ -16,3 +16,8 @@ terrell_warnings(terrell_testsupport)
 
 add_subdirectory(unit)
 add_subdirectory(gl)
+
+# Measurement tools (not tests): the sphere interpolation-error table.
+add_executable(terrell_sphere_error tools/sphere_error.cpp)
+target_link_libraries(terrell_sphere_error PRIVATE terrell_physics)
+terrell_warnings(terrell_sphere_error)

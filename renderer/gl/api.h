@@ -37,7 +37,7 @@ namespace terrell::gl {
   X(CompileShader) X(GetShaderiv) X(GetShaderInfoLog) X(DeleteShader) X(CreateProgram)           \
   X(AttachShader) X(LinkProgram) X(GetProgramiv) X(GetProgramInfoLog) X(DeleteProgram)           \
   X(UseProgram) X(GetUniformLocation) X(BindAttribLocation) X(Uniform1i) X(Uniform1f)            \
-  X(Uniform2f) X(Uniform3f) X(Uniform4f) X(Uniform3fv) X(Uniform4fv) X(Uniform1fv) X(Uniform1iv) \
+  X(Uniform2f) X(Uniform2fv) X(Uniform3f) X(Uniform4f) X(Uniform3fv) X(Uniform4fv) X(Uniform1fv) X(Uniform1iv) \
   X(UniformMatrix3fv) X(UniformMatrix4fv) X(BlendFuncSeparate) X(FenceSync) X(ClientWaitSync)   \
   X(DeleteSync) X(GenQueries) X(DeleteQueries) X(BeginQuery) X(EndQuery)                         \
   X(GetQueryObjectui64v) X(GetStringi)

@@ -1,6 +1,7 @@
 // Terrell physics: the aberrated sphere (see sphere_mesh.h).
 #include "renderer/physics/sphere_mesh.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "renderer/physics/relativity.h"
@@ -16,40 +17,95 @@ double grid_coordinate(int i, int n) {
 }
 
 SphereMesh build_sphere_mesh(const glm::dvec3& beta, int tessellation) {
-  SphereMesh mesh;
   const int n = tessellation < 1 ? 1 : tessellation;
+  return build_sphere_mesh(beta, std::array<int, kFaceCount>{n, n, n, n, n, n});
+}
+
+namespace {
+
+// The face across each edge of face f: 0 = s = -1, 1 = s = +1, 2 = t = -1, 3 = t = +1.
+int neighbour(int f, int edge) {
+  const FaceBasis& b = face_basis(f);
+  const glm::dvec3 towards = edge == 0 ? -b.right : edge == 1 ? b.right : edge == 2 ? -b.up : b.up;
+  for (int g = 0; g < kFaceCount; ++g) {
+    if (face_basis(g).forward == towards) return g;
+  }
+  return f;
+}
+
+}  // namespace
+
+SphereMesh build_sphere_mesh(const glm::dvec3& beta, const std::array<int, kFaceCount>& cells) {
+  SphereMesh mesh;
   mesh.beta = beta;
-  mesh.tessellation = n;
-  const std::size_t verts_per_face = static_cast<std::size_t>(n + 1) * (n + 1);
-  mesh.positions.reserve(kFaceCount * verts_per_face);
-  mesh.texcoords.reserve(kFaceCount * verts_per_face);
-  mesh.indices.reserve(static_cast<std::size_t>(kFaceCount) * n * n * 6);
-
-  std::vector<double> grid(static_cast<std::size_t>(n) + 1);
-  for (int i = 0; i <= n; ++i) grid[static_cast<std::size_t>(i)] = grid_coordinate(i, n);
-
   for (int f = 0; f < kFaceCount; ++f) {
+    mesh.face_cells[static_cast<std::size_t>(f)] = std::max(1, cells[static_cast<std::size_t>(f)]);
+    mesh.tessellation = std::max(mesh.tessellation, mesh.face_cells[static_cast<std::size_t>(f)]);
+  }
+  for (int f = 0; f < kFaceCount; ++f) {
+    const int n = mesh.face_cells[static_cast<std::size_t>(f)];
+    const auto row = static_cast<std::uint32_t>(n + 1);
     const auto base = static_cast<std::uint32_t>(mesh.positions.size());
+    auto add_vertex = [&](double s, double t) {
+      const glm::dvec3 rest = face_direction_st(f, s, t);
+      mesh.positions.emplace_back(aberrate_to_observer(rest, beta));
+      mesh.texcoords.emplace_back(static_cast<float>(0.5 * (s + 1.0)), static_cast<float>(0.5 * (t + 1.0)));
+      return static_cast<std::uint32_t>(mesh.positions.size() - 1);
+    };
+    std::vector<double> grid(static_cast<std::size_t>(n) + 1);
+    for (int i = 0; i <= n; ++i) grid[static_cast<std::size_t>(i)] = grid_coordinate(i, n);
     for (int j = 0; j <= n; ++j) {
-      const double t = grid[static_cast<std::size_t>(j)];
-      for (int i = 0; i <= n; ++i) {
-        const double s = grid[static_cast<std::size_t>(i)];
-        const glm::dvec3 rest = face_direction_st(f, s, t);
-        mesh.positions.emplace_back(aberrate_to_observer(rest, beta));
-        mesh.texcoords.emplace_back(static_cast<float>(0.5 * (s + 1.0)),
-                                    static_cast<float>(0.5 * (t + 1.0)));
+      for (int i = 0; i <= n; ++i) add_vertex(grid[static_cast<std::size_t>(i)], grid[static_cast<std::size_t>(j)]);
+    }
+    // Extra vertices on each boundary edge where the neighbour is finer: for edge e and cell k
+    // along it, the neighbour's grid points strictly between the cell's two corners.
+    int finer[4];
+    std::vector<std::vector<std::uint32_t>> extra[4];
+    for (int e = 0; e < 4; ++e) {
+      const int m = mesh.face_cells[static_cast<std::size_t>(neighbour(f, e))];
+      finer[e] = (m > n && m % n == 0) ? m / n : 1;
+      extra[e].resize(static_cast<std::size_t>(n));
+      if (finer[e] == 1) continue;
+      const double fixed = (e == 0 || e == 2) ? -1.0 : 1.0;
+      for (int k = 0; k < n; ++k) {
+        for (int q = 1; q < finer[e]; ++q) {
+          const double along = grid_coordinate(k * finer[e] + q, m);
+          extra[e][static_cast<std::size_t>(k)].push_back(e < 2 ? add_vertex(fixed, along) : add_vertex(along, fixed));
+        }
       }
     }
     IndexRange& range = mesh.faces[static_cast<std::size_t>(f)];
     range.first = static_cast<std::uint32_t>(mesh.indices.size());
-    const auto row = static_cast<std::uint32_t>(n + 1);
+    std::vector<std::uint32_t> poly;
     for (int j = 0; j < n; ++j) {
       for (int i = 0; i < n; ++i) {
         const std::uint32_t a = base + static_cast<std::uint32_t>(j) * row + static_cast<std::uint32_t>(i);
         const std::uint32_t b = a + 1, c = a + row, d = a + row + 1;
-        // Face bases are right-handed cameras looking outward, so (a, b, d) is clockwise seen
-        // from outside and counter-clockwise seen from the centre.
-        mesh.indices.insert(mesh.indices.end(), {a, d, b, a, c, d});
+        const bool bottom = j == 0 && finer[2] > 1, right = i == n - 1 && finer[1] > 1;
+        const bool top = j == n - 1 && finer[3] > 1, left = i == 0 && finer[0] > 1;
+        if (!bottom && !right && !top && !left) {
+          mesh.indices.insert(mesh.indices.end(), {a, d, b, a, c, d});
+          continue;
+        }
+        // Boundary polygon a -> b -> d -> c with the finer neighbours' points, fanned from a
+        // (cells are convex, so a corner sees the whole polygon; collinear points only add
+        // empty triangles).
+        poly.clear();
+        const auto& eb = extra[2][static_cast<std::size_t>(i)];
+        const auto& er = extra[1][static_cast<std::size_t>(j)];
+        const auto& et = extra[3][static_cast<std::size_t>(i)];
+        const auto& el = extra[0][static_cast<std::size_t>(j)];
+        poly.push_back(a);
+        if (bottom) poly.insert(poly.end(), eb.begin(), eb.end());
+        poly.push_back(b);
+        if (right) poly.insert(poly.end(), er.begin(), er.end());
+        poly.push_back(d);
+        if (top) poly.insert(poly.end(), et.rbegin(), et.rend());
+        poly.push_back(c);
+        if (left) poly.insert(poly.end(), el.rbegin(), el.rend());
+        for (std::size_t q = 1; q + 1 < poly.size(); ++q) {
+          mesh.indices.insert(mesh.indices.end(), {poly[0], poly[q + 1], poly[q]});
+        }
       }
     }
     range.count = static_cast<std::uint32_t>(mesh.indices.size()) - range.first;
@@ -57,12 +113,71 @@ SphereMesh build_sphere_mesh(const glm::dvec3& beta, int tessellation) {
   return mesh;
 }
 
+std::array<int, kFaceCount> plan_face_cells(const glm::dvec3& beta, const PerspectiveView& view,
+                                           double target_px, int min_cells, int max_cells) {
+  constexpr int kProbe = 16;
+  const SphereMesh probe = build_sphere_mesh(beta, kProbe);
+  std::array<int, kFaceCount> cells{};
+  for (int f = 0; f < kFaceCount; ++f) {
+    const InterpolationError e = measure_face_interpolation_error(probe, f, view, 3);
+    int n = min_cells;
+    if (e.samples > 0 && e.max_px > target_px) {
+      const double want = kProbe * std::sqrt(e.max_px / target_px);
+      while (n < want && n < max_cells) n *= 2;
+    }
+    cells[static_cast<std::size_t>(f)] = n;
+  }
+  return cells;
+}
+
+std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const PerspectiveView& view,
+                                           double texels_per_pixel, int min_size, int max_size) {
+  constexpr int kProbe = 24;
+  constexpr double kStep = 1e-4;  // face-coordinate step of the finite differences
+  std::array<int, kFaceCount> sizes{};
+  for (int f = 0; f < kFaceCount; ++f) {
+    double worst = 0.0;  // largest output pixels per unit of face coordinate s or t
+    for (int j = 0; j <= kProbe; ++j) {
+      for (int i = 0; i <= kProbe; ++i) {
+        const double s = -1.0 + 2.0 * i / kProbe, t = -1.0 + 2.0 * j / kProbe;
+        const auto p = project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s, t), beta));
+        if (!p || p->x < -1 || p->y < -1 || p->x > view.width + 1 || p->y > view.height + 1) continue;
+        const double ds = s < 0 ? kStep : -kStep, dt = t < 0 ? kStep : -kStep;
+        const auto ps = project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s + ds, t), beta));
+        const auto pt = project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s, t + dt), beta));
+        if (ps) worst = std::max(worst, glm::length(*ps - *p) / kStep);
+        if (pt) worst = std::max(worst, glm::length(*pt - *p) / kStep);
+      }
+    }
+    // A face of S texels spans 2 units of s: S / 2 texels per unit.
+    const double want = 2.0 * worst * texels_per_pixel;
+    int size = min_size;
+    while (size < want && size < max_size) size *= 2;
+    sizes[static_cast<std::size_t>(f)] = size;
+  }
+  return sizes;
+}
+
 InterpolationError measure_interpolation_error(const SphereMesh& mesh, const PerspectiveView& view,
                                                int per_edge) {
+  InterpolationError all;
+  double sum = 0.0;
+  for (int f = 0; f < kFaceCount; ++f) {
+    const InterpolationError e = measure_face_interpolation_error(mesh, f, view, per_edge);
+    all.max_px = std::max(all.max_px, e.max_px);
+    sum += e.mean_px * static_cast<double>(e.samples);
+    all.samples += e.samples;
+  }
+  if (all.samples > 0) all.mean_px = sum / static_cast<double>(all.samples);
+  return all;
+}
+
+InterpolationError measure_face_interpolation_error(const SphereMesh& mesh, int f,
+                                                    const PerspectiveView& view, int per_edge) {
   InterpolationError err;
   double sum = 0.0;
   const int m = per_edge < 1 ? 1 : per_edge;
-  for (int f = 0; f < kFaceCount; ++f) {
+  {
     const IndexRange& range = mesh.faces[static_cast<std::size_t>(f)];
     for (std::uint32_t k = range.first; k + 2 < range.first + range.count + 0u; k += 3) {
       const std::uint32_t id[3] = {mesh.indices[k], mesh.indices[k + 1], mesh.indices[k + 2]};

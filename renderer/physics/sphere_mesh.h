@@ -25,7 +25,8 @@ struct IndexRange {
 
 struct SphereMesh {
   glm::dvec3 beta{0.0};
-  int tessellation = 0;              // grid cells per face edge
+  int tessellation = 0;              // grid cells per face edge (the largest, when adaptive)
+  std::array<int, kFaceCount> face_cells{};  // grid cells per edge of each face
   std::vector<glm::vec3> positions;  // unit observer-frame directions, world axes
   std::vector<glm::vec2> texcoords;  // (u, v) in the face texture
   std::vector<std::uint32_t> indices;  // triangles, counter-clockwise seen from the centre
@@ -35,9 +36,30 @@ struct SphereMesh {
 // Builds the sphere for velocity beta with `tessellation` cells per face edge (>= 1).
 SphereMesh build_sphere_mesh(const glm::dvec3& beta, int tessellation);
 
+// Builds the sphere with its own cell count per face. Counts should be powers of two (or all
+// equal): where a face meets a finer neighbour, its boundary cells take the neighbour's edge
+// vertices too (fans), so the faces still share every edge vertex and no crack opens.
+SphereMesh build_sphere_mesh(const glm::dvec3& beta, const std::array<int, kFaceCount>& face_cells);
+
+// Adaptive tessellation (the paper's sphere with its resolution chosen per face): measures
+// each face's interpolation error for `view` at a coarse grid and picks per face the power of
+// two that brings it under `target_px` (error falls as 1/N^2), within [min_cells, max_cells];
+// min_cells below the probe resolution (16) would extrapolate downward, which is not safe.
+std::array<int, kFaceCount> plan_face_cells(const glm::dvec3& beta, const PerspectiveView& view,
+                                           double target_px = 0.25, int min_cells = 16,
+                                           int max_cells = 512);
+
 // Grid coordinate s_i in [-1, 1] of line i of n (equi-angular: tan of evenly spaced angles),
 // exactly odd-symmetric: grid_coordinate(n - i, n) == -grid_coordinate(i, n).
 double grid_coordinate(int i, int n);
+
+// Face texture resolution from the aberration's magnification (the 1/D rule): per face, the
+// power of two S at which one texel covers at most `texels_per_pixel`^-1 output pixels
+// wherever the face is seen, found from the Jacobian d(pixel)/d(face coordinate) at probe
+// points; faces not seen get min_size.
+std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const PerspectiveView& view,
+                                           double texels_per_pixel = 1.0, int min_size = 32,
+                                           int max_size = 4096);
 
 struct InterpolationError {
   double max_px = 0.0;      // largest error over the samples that land in the image, pixels
@@ -50,5 +72,8 @@ struct InterpolationError {
 // in output pixels, for the given view. Samples `per_edge` points along each barycentric axis.
 InterpolationError measure_interpolation_error(const SphereMesh& mesh, const PerspectiveView& view,
                                                int per_edge = 6);
+// The same for one face's triangles only.
+InterpolationError measure_face_interpolation_error(const SphereMesh& mesh, int face,
+                                                    const PerspectiveView& view, int per_edge = 6);
 
 }  // namespace terrell::physics

@@ -2,6 +2,7 @@
 add_executable(terrell_unit_tests
   physics_test.cpp
   scene_test.cpp
+  box_room_test.cpp
   scene_corpus_test.cpp
   image_test.cpp)
 target_link_libraries(terrell_unit_tests PRIVATE terrell_physics terrell_scene terrell_image

@@ -1,7 +1,9 @@
 // Terrell physics tests: aberration, Doppler, cube faces, camera and the aberrated sphere.
 // Expectations are computed from the formulas in ../shared/physics.md, and cross-checked
 // against its worked numbers.
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 #include <set>
 #include <tuple>
@@ -254,6 +256,39 @@ TEST(SphereMesh, FaceMeshesShareEdgesExactly) {
   EXPECT_EQ(grid_coordinate(0, n), -1.0);
   EXPECT_EQ(grid_coordinate(n, n), 1.0);
   for (int i = 0; i <= n; ++i) EXPECT_EQ(grid_coordinate(n - i, n), -grid_coordinate(i, n));
+}
+
+// With a different cell count per face the mesh must stay closed: every edge (by bitwise
+// vertex positions) is shared by exactly two triangles, so no crack can open between faces.
+TEST(SphereMesh, MixedFaceResolutionsStayWatertight) {
+  const SphereMesh mesh = build_sphere_mesh(glm::dvec3(0.2, -0.7, 0.4), {8, 16, 32, 8, 4, 64});
+  using Key = std::tuple<float, float, float>;
+  std::map<std::pair<Key, Key>, int> edges;
+  auto key = [&](std::uint32_t v) {
+    return Key{mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z};
+  };
+  for (std::size_t k = 0; k < mesh.indices.size(); k += 3) {
+    for (int e = 0; e < 3; ++e) {
+      Key a = key(mesh.indices[k + static_cast<std::size_t>(e)]);
+      Key b = key(mesh.indices[k + static_cast<std::size_t>((e + 1) % 3)]);
+      if (b < a) std::swap(a, b);
+      ++edges[{a, b}];
+    }
+  }
+  int bad = 0;
+  for (const auto& [edge, count] : edges) bad += count != 2 ? 1 : 0;
+  EXPECT_EQ(bad, 0) << "of " << edges.size() << " edges";
+  EXPECT_EQ(mesh.face_cells[5], 64);
+}
+
+TEST(SphereMesh, PlanPutsCellsWhereTheErrorIs) {
+  PerspectiveView view;  // looking along -Z
+  const auto uniform = plan_face_cells(glm::dvec3(0.0), view, 0.25);
+  const auto fast = plan_face_cells(glm::dvec3(0.99, 0, 0), view, 0.25);
+  // Looking across fast motion needs finer cells than at rest, and the plan meets its target.
+  EXPECT_GT(*std::max_element(fast.begin(), fast.end()), *std::max_element(uniform.begin(), uniform.end()));
+  const auto e = measure_interpolation_error(build_sphere_mesh(glm::dvec3(0.99, 0, 0), fast), view, 4);
+  EXPECT_LT(e.max_px, 0.5);
 }
 
 TEST(SphereMesh, InterpolationErrorShrinksQuadratically) {

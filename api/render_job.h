@@ -1,0 +1,31 @@
+// Terrell api: one render from request to encoded bytes, the code path the CLI and the HTTP
+// service share (the same request gives the same bytes).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "api/render_request.h"
+#include "renderer/pipeline/gpu_scene.h"
+#include "renderer/pipeline/renderer.h"
+
+namespace terrell::api {
+
+struct RenderOutput {
+  std::vector<std::uint8_t> bytes;  // PNG or EXR
+  ImageFormat format = ImageFormat::png;
+  pipeline::StageTimings timings;   // encode and total include the encoding
+  pipeline::View view;              // the view actually rendered (defaults resolved)
+  int face_size = 0;
+  int tessellation = 0;
+};
+
+// Validates, resolves, renders and encodes. The renderer's context must be current.
+Result<RenderOutput> render_to_image(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
+                                     const RenderRequest& request, const Limits& limits = {});
+
+// The timings as one JSON object with millisecond values, keys in the paper's order.
+std::string timings_json(const pipeline::StageTimings& t);
+
+}  // namespace terrell::api

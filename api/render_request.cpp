@@ -1,0 +1,127 @@
+// Terrell api: render request validation and resolution (see render_request.h).
+#include "api/render_request.h"
+
+#include <cmath>
+#include <string>
+
+#include "renderer/physics/camera.h"
+#include "renderer/physics/relativity.h"
+
+namespace terrell::api {
+
+Result<ImageFormat> parse_format(const std::string& name) {
+  if (name == "png") return ImageFormat::png;
+  if (name == "exr") return ImageFormat::exr;
+  return make_error(ErrorCode::invalid_argument, "format must be 'png' or 'exr' (got '" + name + "')",
+                    "image.format");
+}
+
+const char* to_string(ImageFormat format) { return format == ImageFormat::png ? "png" : "exr"; }
+const char* content_type(ImageFormat format) {
+  return format == ImageFormat::png ? "image/png" : "image/x-exr";
+}
+
+namespace {
+
+bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+Status bad(const std::string& field, const std::string& message) {
+  return make_error(ErrorCode::invalid_argument, field + " " + message, field);
+}
+
+}  // namespace
+
+Status validate(const RenderRequest& r, const Limits& limits) {
+  const ObserverRequest& o = r.observer;
+  if (o.position && !finite(*o.position)) return bad("observer.position", "must be finite");
+  if (o.orientation) {
+    const glm::dvec4 q = *o.orientation;
+    if (!(std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && std::isfinite(q.w))) {
+      return bad("observer.orientation", "must be finite");
+    }
+    if (std::abs(glm::length(q) - 1.0) > 1e-3) {
+      return bad("observer.orientation", "must be a unit quaternion [x, y, z, w] (length " +
+                                             std::to_string(glm::length(q)) + ")");
+    }
+    if (o.look_at) return bad("observer.look_at", "cannot be given together with orientation");
+  }
+  if (o.look_at && !finite(*o.look_at)) return bad("observer.look_at", "must be finite");
+  if (o.up) {
+    if (!finite(*o.up) || glm::length(*o.up) == 0.0) return bad("observer.up", "must be a finite non-zero vector");
+    if (!o.look_at) return bad("observer.up", "needs observer.look_at");
+  }
+  if (auto st = physics::validate_velocity(o.velocity, "observer.velocity"); !st) return st;
+
+  const ImageRequest& im = r.image;
+  if (im.width < 1 || im.width > limits.max_image_dimension) {
+    return bad("image.width", "must be in [1, " + std::to_string(limits.max_image_dimension) +
+                                  "] (got " + std::to_string(im.width) + ")");
+  }
+  if (im.height < 1 || im.height > limits.max_image_dimension) {
+    return bad("image.height", "must be in [1, " + std::to_string(limits.max_image_dimension) +
+                                   "] (got " + std::to_string(im.height) + ")");
+  }
+  if (static_cast<long long>(im.width) * im.height > limits.max_image_pixels) {
+    return make_error(ErrorCode::limit_exceeded,
+                      "image.width x image.height must be at most " +
+                          std::to_string(limits.max_image_pixels) + " pixels",
+                      "image.width");
+  }
+  if (im.fov_y && !(std::isfinite(*im.fov_y) && *im.fov_y > 0.0 && *im.fov_y < 179.0)) {
+    return bad("image.fov_y", "must be in (0, 179) degrees");
+  }
+  if (r.render.face_size != 0 && (r.render.face_size < 16 || r.render.face_size > limits.max_face_size)) {
+    return bad("render.face_size", "must be 0 (automatic) or in [16, " +
+                                       std::to_string(limits.max_face_size) + "] (got " +
+                                       std::to_string(r.render.face_size) + ")");
+  }
+  if (r.render.tessellation != 0 &&
+      (r.render.tessellation < 1 || r.render.tessellation > limits.max_tessellation)) {
+    return bad("render.tessellation", "must be 0 (default) or in [1, " +
+                                          std::to_string(limits.max_tessellation) + "] (got " +
+                                          std::to_string(r.render.tessellation) + ")");
+  }
+  return {};
+}
+
+Result<pipeline::View> resolve_view(const RenderRequest& r, const scene::Scene& scene) {
+  pipeline::View v;
+  v.width = r.image.width;
+  v.height = r.image.height;
+  v.velocity = r.observer.velocity;
+  const scene::Camera* cam = scene.cameras.empty() ? nullptr : &scene.cameras.front();
+  const double default_fov = (cam != nullptr && cam->perspective && !r.observer.position)
+                                 ? glm::degrees(static_cast<double>(cam->yfov))
+                                 : 90.0;
+  v.fov_y = glm::radians(r.image.fov_y.value_or(default_fov));
+
+  const glm::dvec3 centre = scene.bounds.empty ? glm::dvec3(0.0) : glm::dvec3(scene.bounds.center());
+  if (r.observer.position) {
+    v.position = *r.observer.position;
+  } else if (cam != nullptr) {
+    v.position = glm::dvec3(cam->position);
+  } else {
+    // Outside the bounds, far enough that the bounding sphere fits the vertical field of
+    // view, from the front (+Z) and a little above.
+    const double radius = scene.bounds.empty ? 1.0 : std::max(1e-3, static_cast<double>(scene.bounds.radius()));
+    const double distance = 1.1 * radius / std::sin(0.5 * std::min(v.fov_y, glm::radians(120.0)));
+    v.position = centre + distance * glm::normalize(glm::dvec3(0.0, 0.35, 1.0));
+  }
+
+  if (r.observer.orientation) {
+    v.orientation = physics::quat_from_xyzw(*r.observer.orientation);
+  } else if (r.observer.look_at) {
+    auto q = physics::look_at_orientation(v.position, *r.observer.look_at,
+                                          r.observer.up.value_or(glm::dvec3(0, 1, 0)));
+    if (!q) return q.error();
+    v.orientation = *q;
+  } else if (cam != nullptr) {
+    v.orientation = physics::quat_from_xyzw(glm::dvec4(cam->orientation));
+  } else if (glm::length(centre - v.position) > 1e-9) {
+    auto q = physics::look_at_orientation(v.position, centre, glm::dvec3(0, 1, 0));
+    v.orientation = q ? *q : glm::dquat(1, 0, 0, 0);  // straight up/down: keep the identity
+  }
+  return v;
+}
+
+}  // namespace terrell::api

@@ -1,0 +1,63 @@
+// Terrell api: the render request as users give it (CLI options now, JSON bodies in the HTTP
+// service), its validation against configured limits, and its resolution against a scene
+// into a fully specified pipeline::View. No civetweb, no GL.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include <glm/glm.hpp>
+
+#include "renderer/core/result.h"
+#include "renderer/pipeline/renderer.h"
+#include "renderer/scene/scene.h"
+
+namespace terrell::api {
+
+enum class ImageFormat { png, exr };
+Result<ImageFormat> parse_format(const std::string& name);
+const char* to_string(ImageFormat format);
+const char* content_type(ImageFormat format);  // image/png, image/x-exr
+
+struct ObserverRequest {
+  std::optional<glm::dvec3> position;     // world, metres
+  std::optional<glm::dvec4> orientation;  // unit quaternion [x, y, z, w], camera -> world
+  std::optional<glm::dvec3> look_at;      // world point (instead of orientation)
+  std::optional<glm::dvec3> up;           // with look_at; default +Y
+  glm::dvec3 velocity{0.0};               // beta in world axes, |beta| < 1
+};
+
+struct ImageRequest {
+  int width = 512;
+  int height = 512;
+  std::optional<double> fov_y;  // degrees; default: the scene camera's when its pose is used, else 90
+  ImageFormat format = ImageFormat::png;
+};
+
+struct RenderOptions {
+  pipeline::Method method = pipeline::Method::sphere;
+  int face_size = 0;     // 0 = automatic
+  int tessellation = 0;  // 0 = default
+};
+
+struct RenderRequest {
+  ObserverRequest observer;
+  ImageRequest image;
+  RenderOptions render;
+};
+
+struct Limits {
+  int max_image_dimension = 8192;
+  long long max_image_pixels = 4096LL * 4096LL;
+  int max_face_size = pipeline::kMaxFaceSize;
+  int max_tessellation = 512;
+};
+
+// Checks every field; the error names the field ("image.width", "observer.velocity").
+Status validate(const RenderRequest& request, const Limits& limits = {});
+
+// Fills what the request leaves open from the scene: the first scene camera's pose, else a
+// pose outside the bounds that frames the scene, looking at its centre. Given values win.
+Result<pipeline::View> resolve_view(const RenderRequest& request, const scene::Scene& scene);
+
+}  // namespace terrell::api

@@ -1,0 +1,48 @@
+// Terrell pipeline: the normal (non-relativistic) rendering of the static scene in its rest
+// frame: glTF PBR metallic-roughness with punctual lights, shaded in linear light. Used for
+// the six cube faces and for the plain single-pass reference frame.
+#pragma once
+
+#include <memory>
+
+#include <glm/glm.hpp>
+
+#include "renderer/core/result.h"
+#include "renderer/gl/objects.h"
+#include "renderer/pipeline/gpu_scene.h"
+
+namespace terrell::pipeline {
+
+// The documented default light rig, used when a scene has no KHR_lights_punctual lights.
+// Fixed in the scene frame (world axes): a white key light shining down from +Y, +Z, +X,
+// a dimmer fill from -X, -Z, and ambient irradiance.
+struct DefaultRig {
+  static constexpr float kKeyIntensity = 2.5f;   // lux, direction (-0.4, -0.8, -0.45)
+  static constexpr float kFillIntensity = 0.8f;  // lux, direction (0.6, -0.3, 0.75)
+  static constexpr float kAmbient = 0.25f;       // linear irradiance factor
+};
+
+struct SceneCamera {
+  glm::mat4 view{1.0f};        // world -> eye
+  glm::mat4 projection{1.0f};  // eye -> clip
+  glm::vec3 eye{0.0f};         // world position (rest frame) for specular shading
+};
+
+class ScenePass {
+ public:
+  static Result<ScenePass> create(const gl::Api& gl);
+
+  // Draws every instance with the camera into the bound framebuffer and viewport. Sets the
+  // whole GL state it needs (depth, culling, blending); does not clear.
+  void draw(const gl::Api& gl, const GpuScene& scene, const SceneCamera& camera) const;
+
+ private:
+  gl::Program program_;
+  struct Locations;
+  std::shared_ptr<const Locations> loc_;
+};
+
+// Near and far planes that hold the scene's bounds from `eye`.
+glm::vec2 depth_range_for(const scene::Bounds& bounds, const glm::vec3& eye);
+
+}  // namespace terrell::pipeline

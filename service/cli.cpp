@@ -1,0 +1,276 @@
+// Terrell service: command line (see cli.h).
+#include "service/cli.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "api/render_job.h"
+#include "renderer/context/context.h"
+#include "renderer/image/image.h"
+#include "renderer/scene/box_room.h"
+#include "renderer/scene/loader.h"
+#include "service/scene_files.h"
+
+namespace terrell::service {
+
+namespace {
+
+const char* const kUsage = R"(usage:
+  terrell render [--scene FILE] [--position x,y,z] [--orientation x,y,z,w | --look-at x,y,z [--up x,y,z]]
+                 [--velocity bx,by,bz] [--width W] [--height H] [--fov-y DEG] [--format png|exr]
+                 [--method sphere|plain] [--face-size N] [--tessellation N]
+                 [--backend egl|osmesa] [--egl-device N] [--out FILE] [--timings]
+  terrell info [--backend egl|osmesa] [--egl-device N]
+
+With no --scene, the built-in box room is rendered; with no --velocity too, it is seen at
+beta = 0.9 toward its far wall (velocity 0,0,-0.9). Output defaults to frame.png / frame.exr.
+)";
+
+struct CliError {
+  std::string option;
+  std::string message;
+};
+
+Result<std::vector<double>> parse_numbers(const std::string& option, const std::string& text, std::size_t n) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || end == item.c_str() || *end != '\0') {
+      return make_error(ErrorCode::invalid_argument,
+                        "--" + option + " expects " + std::to_string(n) + " comma-separated numbers (got '" + text + "')",
+                        option);
+    }
+    out.push_back(v);
+  }
+  if (out.size() != n) {
+    return make_error(ErrorCode::invalid_argument,
+                      "--" + option + " expects " + std::to_string(n) + " comma-separated numbers (got '" + text + "')",
+                      option);
+  }
+  return out;
+}
+
+Result<int> parse_int(const std::string& option, const std::string& text) {
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || errno != 0 || v < -1000000000L || v > 1000000000L) {
+    return make_error(ErrorCode::invalid_argument, "--" + option + " expects an integer (got '" + text + "')",
+                      option);
+  }
+  return static_cast<int>(v);
+}
+
+int fail(const Error& e) {
+  std::cerr << "terrell: error: " << e.message;
+  if (!e.field.empty() && e.message.find(e.field) == std::string::npos) std::cerr << " (" << e.field << ")";
+  std::cerr << "\n";
+  switch (e.code) {
+    case ErrorCode::invalid_argument: return 2;
+    case ErrorCode::gl: return 4;
+    default: return 3;
+  }
+}
+
+// Parses "--name value" and "--name=value" pairs; flags listed in `flags` take no value.
+Result<std::map<std::string, std::string>> parse_options(int argc, char** argv, int first,
+                                                        const std::vector<std::string>& known,
+                                                        const std::vector<std::string>& flags) {
+  std::map<std::string, std::string> opts;
+  for (int i = first; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a.rfind("--", 0) != 0) {
+      return make_error(ErrorCode::invalid_argument, "unexpected argument '" + a + "'");
+    }
+    std::string name = a.substr(2), value;
+    const auto eq = name.find('=');
+    const bool has_eq = eq != std::string::npos;
+    if (has_eq) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+    }
+    const bool is_flag = std::find(flags.begin(), flags.end(), name) != flags.end();
+    if (!is_flag && std::find(known.begin(), known.end(), name) == known.end()) {
+      return make_error(ErrorCode::invalid_argument, "unknown option --" + name, name);
+    }
+    if (is_flag) {
+      if (has_eq) return make_error(ErrorCode::invalid_argument, "--" + name + " takes no value", name);
+      opts[name] = "1";
+      continue;
+    }
+    if (!has_eq) {
+      if (i + 1 >= argc) return make_error(ErrorCode::invalid_argument, "--" + name + " needs a value", name);
+      value = argv[++i];
+    }
+    opts[name] = value;
+  }
+  return opts;
+}
+
+Result<std::unique_ptr<context::Context>> make_context(const std::map<std::string, std::string>& o) {
+  context::ContextOptions copts;
+  if (auto it = o.find("backend"); it != o.end()) {
+    auto b = context::parse_backend(it->second);
+    if (!b) return Error{b.error().code, "--backend: " + b.error().message, "backend"};
+    copts.backend = *b;
+  }
+  if (auto it = o.find("egl-device"); it != o.end()) {
+    auto d = parse_int("egl-device", it->second);
+    if (!d) return d.error();
+    if (*d < 0) return make_error(ErrorCode::invalid_argument, "--egl-device must be >= 0", "egl-device");
+    copts.egl_device = *d;
+  }
+  return context::create_context(copts);
+}
+
+int cmd_info(int argc, char** argv) {
+  auto o = parse_options(argc, argv, 2, {"backend", "egl-device"}, {});
+  if (!o) return fail(o.error());
+  auto ctx = make_context(*o);
+  std::cout << "EGL devices:\n";
+  for (const auto& d : context::list_egl_devices()) std::cout << "  " << d << "\n";
+  std::cout << "OSMesa backend in this build: " << (context::osmesa_available_in_build() ? "yes" : "no") << "\n";
+  if (!ctx) return fail(ctx.error());
+  const auto& i = (*ctx)->info();
+  std::cout << "backend:  " << i.backend << (i.device.empty() ? "" : " " + i.device) << "\n"
+            << "vendor:   " << i.vendor << "\n"
+            << "renderer: " << i.renderer << "\n"
+            << "version:  " << i.version << "\n"
+            << "GLSL:     " << i.glsl << "\n"
+            << "max texture size: " << i.max_texture_size << "\n";
+  return 0;
+}
+
+int cmd_render(int argc, char** argv, int first) {
+  auto parsed = parse_options(argc, argv, first,
+                              {"scene", "position", "orientation", "look-at", "up", "velocity", "width",
+                               "height", "fov-y", "format", "method", "face-size", "tessellation",
+                               "backend", "egl-device", "out"},
+                              {"timings"});
+  if (!parsed) return fail(parsed.error());
+  const auto& o = *parsed;
+  api::RenderRequest req;
+  auto vec3 = [&](const char* name, std::optional<glm::dvec3>& dst) -> Status {
+    if (auto it = o.find(name); it != o.end()) {
+      auto v = parse_numbers(name, it->second, 3);
+      if (!v) return v.error();
+      dst = glm::dvec3((*v)[0], (*v)[1], (*v)[2]);
+    }
+    return {};
+  };
+  auto integer = [&](const char* name, int& dst) -> Status {
+    if (auto it = o.find(name); it != o.end()) {
+      auto v = parse_int(name, it->second);
+      if (!v) return v.error();
+      dst = *v;
+    }
+    return {};
+  };
+  std::optional<glm::dvec3> velocity;
+  for (auto st : {vec3("position", req.observer.position), vec3("look-at", req.observer.look_at),
+                  vec3("up", req.observer.up), vec3("velocity", velocity), integer("width", req.image.width),
+                  integer("height", req.image.height), integer("face-size", req.render.face_size),
+                  integer("tessellation", req.render.tessellation)}) {
+    if (!st) return fail(st.error());
+  }
+  if (auto it = o.find("orientation"); it != o.end()) {
+    auto v = parse_numbers("orientation", it->second, 4);
+    if (!v) return fail(v.error());
+    req.observer.orientation = glm::dvec4((*v)[0], (*v)[1], (*v)[2], (*v)[3]);
+  }
+  if (auto it = o.find("fov-y"); it != o.end()) {
+    auto v = parse_numbers("fov-y", it->second, 1);
+    if (!v) return fail(v.error());
+    req.image.fov_y = (*v)[0];
+  }
+  if (auto it = o.find("format"); it != o.end()) {
+    auto f = api::parse_format(it->second);
+    if (!f) return fail(Error{f.error().code, "--format: " + f.error().message, "format"});
+    req.image.format = *f;
+  }
+  if (auto it = o.find("method"); it != o.end()) {
+    auto m = pipeline::parse_method(it->second);
+    if (!m) return fail(Error{m.error().code, "--method: " + m.error().message, "method"});
+    req.render.method = *m;
+  }
+  const bool builtin = o.find("scene") == o.end();
+  // The demo default: the box room at beta = 0.9 toward its far wall.
+  req.observer.velocity = velocity.value_or(builtin ? glm::dvec3(0.0, 0.0, -0.9) : glm::dvec3(0.0));
+  if (auto st = api::validate(req); !st) {
+    Error e = st.error();
+    // Name the CLI option rather than the API field.
+    static const std::map<std::string, std::string> kOption = {
+        {"observer.velocity", "--velocity"}, {"observer.position", "--position"},
+        {"observer.orientation", "--orientation"}, {"observer.look_at", "--look-at"},
+        {"observer.up", "--up"}, {"image.width", "--width"}, {"image.height", "--height"},
+        {"image.fov_y", "--fov-y"}, {"render.face_size", "--face-size"},
+        {"render.tessellation", "--tessellation"}};
+    if (auto it = kOption.find(e.field); it != kOption.end()) e.message = it->second + ": " + e.message;
+    return fail(e);
+  }
+
+  scene::Scene scene;
+  if (builtin) {
+    scene = scene::make_box_room();
+  } else {
+    auto files = read_scene_files(o.at("scene"));
+    if (!files) return fail(Error{files.error().code, "--scene: " + files.error().message, "scene"});
+    scene::LoadOptions lo;
+    lo.main_file = files->main_file;
+    auto loaded = scene::load_gltf(files->files, lo);
+    if (!loaded) {
+      Error e = loaded.error();
+      e.message = "--scene " + o.at("scene") + ": " + e.message +
+                  (e.field.empty() ? "" : " (at " + e.field + ")");
+      return fail(e);
+    }
+    scene = std::move(*loaded);
+    for (const auto& w : scene.warnings) std::cerr << "terrell: warning: " << w << "\n";
+  }
+
+  auto ctx = make_context(o);
+  if (!ctx) return fail(ctx.error());
+  auto gpu = pipeline::upload_scene((*ctx)->gl(), scene);
+  if (!gpu) return fail(gpu.error());
+  auto renderer = pipeline::Renderer::create(**ctx);
+  if (!renderer) return fail(renderer.error());
+  auto out = api::render_to_image(*renderer, *gpu, req);
+  if (!out) return fail(out.error());
+  const std::string path = o.count("out") ? o.at("out") : std::string("frame.") + api::to_string(req.image.format);
+  if (auto st = image::write_file(path, out->bytes); !st) return fail(st.error());
+  if (o.count("timings")) {
+    std::cout << api::timings_json(out->timings) << std::endl;
+  } else {
+    std::cerr << "terrell: wrote " << path << " (" << out->view.width << "x" << out->view.height << ", "
+              << out->bytes.size() << " bytes)\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+int run_cli(int argc, char** argv) {
+  if (argc < 2) return cmd_render(argc, argv, 1);
+  const std::string cmd = argv[1];
+  if (cmd == "render") return cmd_render(argc, argv, 2);
+  if (cmd == "info") return cmd_info(argc, argv);
+  if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+    std::cout << kUsage;
+    return 0;
+  }
+  std::cerr << "terrell: unknown command '" << cmd << "'\n" << kUsage;
+  return 2;
+}
+
+}  // namespace terrell::service

@@ -1,0 +1,294 @@
+// Terrell pipeline tests with a real headless context: method sphere against analytic
+// results (markers where the formula puts them, beta = 0 equals a plain render, a uniform sky
+// shows no seams or holes), EXR values, determinism and GL object leaks.
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "api/render_job.h"
+#include "renderer/gl/objects.h"
+#include "renderer/physics/camera.h"
+#include "renderer/physics/relativity.h"
+#include "renderer/pipeline/gpu_scene.h"
+#include "renderer/scene/box_room.h"
+#include "tests/gl/gl_fixture.h"
+#include "tests/gl/test_scenes.h"
+
+namespace terrell::testing {
+namespace {
+
+using pipeline::Method;
+
+pipeline::View forward_view(int size = 512) {
+  pipeline::View v;
+  v.width = v.height = size;
+  v.fov_y = glm::radians(90.0);
+  return v;
+}
+
+physics::PerspectiveView as_perspective(const pipeline::View& v) {
+  physics::PerspectiveView p;
+  p.orientation = v.orientation;
+  p.fov_y = v.fov_y;
+  p.width = v.width;
+  p.height = v.height;
+  return p;
+}
+
+class PipelineTest : public GlTest {
+ protected:
+  Result<pipeline::Frame> render(const scene::Scene& s, const pipeline::View& v,
+                                 pipeline::RenderSettings settings = {}) {
+    auto gpu = pipeline::upload_scene(gl(), s);
+    if (!gpu) return gpu.error();
+    return renderer_->render(*gpu, v, settings);
+  }
+};
+
+// Box-filters an RGBA8 image by an integer factor (in linear light).
+image::Image8 downsample(const image::Image8& in, int k) {
+  image::Image8 out;
+  out.width = in.width / k;
+  out.height = in.height / k;
+  out.channels = 4;
+  out.pixels.resize(static_cast<std::size_t>(out.width) * out.height * 4);
+  for (int y = 0; y < out.height; ++y) {
+    for (int x = 0; x < out.width; ++x) {
+      for (int c = 0; c < 4; ++c) {
+        double sum = 0.0;
+        for (int dy = 0; dy < k; ++dy) {
+          for (int dx = 0; dx < k; ++dx) {
+            sum += static_cast<double>(image::srgb_to_linear(in.row(y * k + dy)[(x * k + dx) * 4 + c] / 255.0f));
+          }
+        }
+        out.row(y)[x * 4 + c] = static_cast<std::uint8_t>(
+            std::lround(255.0 * static_cast<double>(image::linear_to_srgb(static_cast<float>(sum / (k * k))))));
+      }
+    }
+  }
+  return out;
+}
+
+// At beta = 0 the sphere method only resamples the six faces, so its frame must equal one
+// plain perspective render. Both are rendered 4x supersampled and box-filtered to 256^2 before
+// comparing, so that the measure sees the picture rather than where each method's aliased
+// edge samples happen to fall.
+TEST_F(PipelineTest, BetaZeroEqualsAPlainRender) {
+  const scene::Scene room = scene::make_box_room();
+  auto gpu = pipeline::upload_scene(gl(), room);
+  ASSERT_TRUE(gpu);
+  pipeline::View v = forward_view(1024);
+  v.position = glm::dvec3(room.cameras[0].position);
+  pipeline::RenderSettings plain;
+  plain.method = Method::plain;
+  int index = 0;
+  for (const glm::dquat q : {glm::dquat(1, 0, 0, 0), glm::angleAxis(0.6, glm::dvec3(0, 1, 0)),
+                             glm::angleAxis(2.5, glm::normalize(glm::dvec3(0.3, 1, 0.2)))}) {
+    v.orientation = q;
+    auto reference = renderer_->render(*gpu, v, plain);
+    ASSERT_TRUE(reference) << reference.error().message;
+    const image::Image8 ref_small = downsample(reference->srgb, 4);
+    auto frame = renderer_->render(*gpu, v, {});
+    ASSERT_TRUE(frame) << frame.error().message;
+    const image::Image8 small = downsample(frame->srgb, 4);
+    const auto cmp = image::compare(small, ref_small);
+    const std::string tag = "beta0_" + std::to_string(index++);
+    save_for_review(small, tag + "_sphere");
+    save_for_review(ref_small, tag + "_plain");
+    save_for_review(image::diff_image(small, ref_small), tag + "_diff");
+    std::printf("[ beta 0 ] view %d: PSNR %.2f dB, max diff %d, faces up to %d texels\n", index,
+                cmp.psnr_db, cmp.max_abs_diff, frame->face_size);
+    EXPECT_GE(cmp.psnr_db, 40.0) << "max diff " << cmp.max_abs_diff;
+  }
+}
+
+// Coverage-weighted centroid, in pixels, of the image of a rest-frame disk (directions within
+// `alpha` of `n_rest`) as the aberration formula maps it, supersampled 8x8 per pixel.
+glm::dvec2 predicted_centroid(const physics::PerspectiveView& view, const glm::dvec3& beta,
+                              const glm::dvec3& n_rest, double alpha, const glm::dvec2& around,
+                              int radius) {
+  glm::dvec2 sum(0.0);
+  double weight = 0.0;
+  const double cos_alpha = std::cos(alpha);
+  for (int y = static_cast<int>(around.y) - radius; y <= static_cast<int>(around.y) + radius; ++y) {
+    for (int x = static_cast<int>(around.x) - radius; x <= static_cast<int>(around.x) + radius; ++x) {
+      for (int sy = 0; sy < 8; ++sy) {
+        for (int sx = 0; sx < 8; ++sx) {
+          const glm::dvec2 p(x + (sx + 0.5) / 8.0, y + (sy + 0.5) / 8.0);
+          const glm::dvec3 rest = physics::aberrate_to_rest(physics::pixel_to_direction(view, p), beta);
+          if (glm::dot(rest, n_rest) >= cos_alpha) {
+            sum += p;
+            weight += 1.0;
+          }
+        }
+      }
+    }
+  }
+  return weight > 0 ? sum / weight : glm::dvec2(-1.0);
+}
+
+// Linear-intensity-weighted centroid of the frame in a square window.
+glm::dvec2 measured_centroid(const image::Image8& img, const glm::dvec2& around, int radius, double* mass) {
+  glm::dvec2 sum(0.0);
+  double w = 0.0;
+  for (int y = static_cast<int>(around.y) - radius; y <= static_cast<int>(around.y) + radius; ++y) {
+    for (int x = static_cast<int>(around.x) - radius; x <= static_cast<int>(around.x) + radius; ++x) {
+      if (x < 0 || y < 0 || x >= img.width || y >= img.height) continue;
+      const double v = image::srgb_to_linear(img.row(y)[x * img.channels + 1] / 255.0f);
+      sum += v * glm::dvec2(x + 0.5, y + 0.5);
+      w += v;
+    }
+  }
+  *mass = w;
+  return w > 0 ? sum / w : glm::dvec2(-1.0);
+}
+
+struct MarkerCase {
+  double beta;
+  glm::dvec3 axis;  // motion direction
+  const char* name;
+};
+
+class MarkerTest : public PipelineTest, public ::testing::WithParamInterface<MarkerCase> {};
+
+TEST_P(MarkerTest, MarkersAppearWhereTheFormulaPutsThem) {
+  const MarkerCase c = GetParam();
+  const glm::dvec3 beta = c.beta * c.axis;
+  pipeline::View v = forward_view(512);
+  const physics::PerspectiveView pv = as_perspective(v);
+  const double ppr = physics::pixels_per_radian(pv);
+  // Markers placed so that they are *seen* on a 3x3 grid: the rest direction comes from the
+  // inverse map; each is sized to about 4 px radius in the output (rest size ~ seen size x D).
+  std::vector<glm::dvec3> dirs;
+  std::vector<double> alphas;
+  std::vector<glm::dvec2> targets;
+  for (double fy : {0.2, 0.5, 0.8}) {
+    for (double fx : {0.2, 0.5, 0.8}) {
+      const glm::dvec2 px(fx * v.width, fy * v.height);
+      const glm::dvec3 seen = physics::pixel_to_direction(pv, px);
+      const glm::dvec3 rest = physics::aberrate_to_rest(seen, beta);
+      const double d = physics::doppler_from_rest(rest, beta);
+      dirs.push_back(rest);
+      alphas.push_back(4.0 / ppr * d * 0.8);
+      targets.push_back(px);
+    }
+  }
+  const scene::Scene markers = make_marker_scene(dirs, alphas);
+  v.velocity = beta;
+  auto frame = render(markers, v);
+  ASSERT_TRUE(frame) << frame.error().message;
+  save_for_review(frame->srgb, std::string("markers_") + c.name);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < dirs.size(); ++i) {
+    const glm::dvec2 expect = predicted_centroid(pv, beta, dirs[i], alphas[i], targets[i], 14);
+    double mass = 0.0;
+    const glm::dvec2 got = measured_centroid(frame->srgb, expect, 14, &mass);
+    ASSERT_GT(mass, 5.0) << "marker " << i << " is missing near (" << expect.x << ", " << expect.y << ")";
+    const double err = glm::length(got - expect);
+    worst = std::max(worst, err);
+    EXPECT_LE(err, 0.5) << c.name << " marker " << i << " expected (" << expect.x << ", " << expect.y
+                        << ") got (" << got.x << ", " << got.y << ")";
+  }
+  std::printf("[ markers %s ] worst centroid error %.3f px\n", c.name, worst);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    AlongAndAcross, MarkerTest,
+    ::testing::Values(MarkerCase{0.5, {0, 0, -1}, "along_0_5"}, MarkerCase{0.9, {0, 0, -1}, "along_0_9"},
+                      MarkerCase{0.99, {0, 0, -1}, "along_0_99"}, MarkerCase{0.5, {1, 0, 0}, "across_0_5"},
+                      MarkerCase{0.9, {1, 0, 0}, "across_0_9"}, MarkerCase{0.99, {1, 0, 0}, "across_0_99"},
+                      MarkerCase{0.9, {0, 0, 1}, "against_0_9"}),
+    [](const auto& param_info) { return std::string(param_info.param.name); });
+
+TEST_F(PipelineTest, UniformSkyHasNoSeamsOrHoles) {
+  const glm::vec3 sky(0.3f, 0.5f, 0.7f);
+  const scene::Scene box = make_sky_box(sky);
+  pipeline::RenderSettings settings;
+  settings.uncovered_color = glm::vec4(1, 0, 1, 1);  // magenta shows any hole in the sphere
+  const std::uint8_t expect[3] = {
+      static_cast<std::uint8_t>(std::lround(image::linear_to_srgb(sky.r) * 255)),
+      static_cast<std::uint8_t>(std::lround(image::linear_to_srgb(sky.g) * 255)),
+      static_cast<std::uint8_t>(std::lround(image::linear_to_srgb(sky.b) * 255))};
+  for (const glm::dvec3 beta : {glm::dvec3(0.0), glm::dvec3(0, 0, -0.9), glm::dvec3(0.6, 0.5, 0.3),
+                                glm::dvec3(0, -0.99, 0)}) {
+    for (const glm::dquat q : {glm::dquat(1, 0, 0, 0), glm::angleAxis(0.785, glm::normalize(glm::dvec3(1, 1, 0))),
+                               glm::angleAxis(3.0, glm::dvec3(0, 1, 0))}) {
+      pipeline::View v = forward_view(256);
+      v.velocity = beta;
+      v.orientation = q;
+      auto frame = render(box, v, settings);
+      ASSERT_TRUE(frame) << frame.error().message;
+      int bad = 0;
+      for (int y = 0; y < frame->height; ++y) {
+        for (int x = 0; x < frame->width; ++x) {
+          const std::uint8_t* p = frame->srgb.row(y) + x * 4;
+          for (int k = 0; k < 3; ++k) bad += std::abs(p[k] - expect[k]) > 1 ? 1 : 0;
+        }
+      }
+      if (bad > 0) save_for_review(frame->srgb, "sky_seams");
+      EXPECT_EQ(bad, 0) << "beta (" << beta.x << "," << beta.y << "," << beta.z << ")";
+    }
+  }
+}
+
+TEST_F(PipelineTest, ExrValuesRoundTrip) {
+  const glm::vec3 sky(0.25f, 2.5f, 7.0f);  // above 1 must survive in EXR
+  const scene::Scene box = make_sky_box(sky);
+  scene::Scene s = box;
+  pipeline::RenderSettings settings;
+  settings.linear_float = true;
+  auto frame = render(s, forward_view(64), settings);
+  ASSERT_TRUE(frame) << frame.error().message;
+  auto bytes = image::encode_exr(frame->linear);
+  ASSERT_TRUE(bytes);
+  auto back = image::decodef(*bytes);
+  ASSERT_TRUE(back) << back.error().message;
+  ASSERT_EQ(back->width, 64);
+  for (std::size_t i = 0; i < back->pixels.size(); i += static_cast<std::size_t>(back->channels)) {
+    ASSERT_NEAR(back->pixels[i + 0], 0.25f, 0.25f * 2e-3f);
+    ASSERT_NEAR(back->pixels[i + 1], 2.5f, 2.5f * 2e-3f);
+    ASSERT_NEAR(back->pixels[i + 2], 7.0f, 7.0f * 2e-3f);
+  }
+}
+
+TEST_F(PipelineTest, SameRequestSameBytes) {
+  const scene::Scene room = scene::make_box_room();
+  auto gpu = pipeline::upload_scene(gl(), room);
+  ASSERT_TRUE(gpu);
+  api::RenderRequest req;
+  req.observer.velocity = glm::dvec3(0.3, 0.1, -0.8);
+  req.image.width = 200;
+  req.image.height = 120;
+  auto a = api::render_to_image(*renderer_, *gpu, req);
+  auto b = api::render_to_image(*renderer_, *gpu, req);
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->bytes, b->bytes);
+}
+
+TEST_F(PipelineTest, NoGlObjectsLeak) {
+  const long before = gl::live_objects();
+  {
+    auto r = pipeline::Renderer::create(*ctx_);
+    ASSERT_TRUE(r);
+    const scene::Scene room = scene::make_box_room();
+    auto gpu = pipeline::upload_scene(gl(), room);
+    ASSERT_TRUE(gpu);
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(r->render(*gpu, forward_view(128), {}));
+  }
+  EXPECT_EQ(gl::live_objects(), before);
+}
+
+TEST_F(PipelineTest, RejectsBadFaceSize) {
+  const scene::Scene box = make_sky_box(glm::vec3(1.0f));
+  pipeline::RenderSettings s;
+  s.face_size = 1 << 20;
+  auto frame = render(box, forward_view(32), s);
+  ASSERT_FALSE(frame);
+  EXPECT_EQ(frame.error().field, "render.face_size");
+}
+
+}  // namespace
+}  // namespace terrell::testing

@@ -1,0 +1,21 @@
+// Terrell GL tests: scenes the tests generate themselves (no files).
+#pragma once
+
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "renderer/scene/scene.h"
+
+namespace terrell::testing {
+
+// Small unlit white disks on black, one per rest-frame viewing direction `dirs[i]` (unit,
+// world axes), each subtending the half-angle `half_angles[i]` (radians) seen from the origin,
+// at `distance` metres.
+scene::Scene make_marker_scene(const std::vector<glm::dvec3>& dirs,
+                               const std::vector<double>& half_angles, double distance = 50.0);
+
+// An unlit, uniformly coloured cube of half-size `half` around the origin, seen from inside.
+scene::Scene make_sky_box(const glm::vec3& linear_color, float half = 20.0f);
+
+}  // namespace terrell::testing
