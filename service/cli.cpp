@@ -27,11 +27,14 @@ const char* const kUsage = R"(usage:
   terrell render [--scene FILE] [--position x,y,z] [--orientation x,y,z,w | --look-at x,y,z [--up x,y,z]]
                  [--velocity bx,by,bz] [--width W] [--height H] [--fov-y DEG] [--format png|exr]
                  [--method sphere|plain] [--face-size N] [--tessellation N]
-                 [--backend egl|osmesa] [--egl-device N] [--out FILE] [--timings]
+                 [--backend egl|osmesa] [--egl-device N] [--out FILE] [--timings] [--repeat N]
   terrell info [--backend egl|osmesa] [--egl-device N]
 
 With no --scene, the built-in box room is rendered; with no --velocity too, it is seen at
 beta = 0.9 toward its far wall (velocity 0,0,-0.9). Output defaults to frame.png / frame.exr.
+--timings prints the per-stage times (ms) as one JSON object on stdout; with --repeat N the
+frame is rendered N times and the times are the medians over frames 2..N (the first frame
+compiles shaders).
 )";
 
 struct CliError {
@@ -70,6 +73,23 @@ Result<int> parse_int(const std::string& option, const std::string& text) {
                       option);
   }
   return static_cast<int>(v);
+}
+
+pipeline::StageTimings median_timings(std::vector<pipeline::StageTimings> runs) {
+  auto median = [&](double pipeline::StageTimings::*field) {
+    std::vector<double> v;
+    for (const auto& r : runs) v.push_back(r.*field);
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  pipeline::StageTimings m;
+  m.faces_render = median(&pipeline::StageTimings::faces_render);
+  m.faces_transfer = median(&pipeline::StageTimings::faces_transfer);
+  m.sphere = median(&pipeline::StageTimings::sphere);
+  m.readback = median(&pipeline::StageTimings::readback);
+  m.encode = median(&pipeline::StageTimings::encode);
+  m.total = median(&pipeline::StageTimings::total);
+  return m;
 }
 
 int fail(const Error& e) {
@@ -156,7 +176,7 @@ int cmd_render(int argc, char** argv, int first) {
   auto parsed = parse_options(argc, argv, first,
                               {"scene", "position", "orientation", "look-at", "up", "velocity", "width",
                                "height", "fov-y", "format", "method", "face-size", "tessellation",
-                               "backend", "egl-device", "out"},
+                               "backend", "egl-device", "out", "repeat"},
                               {"timings"});
   if (!parsed) return fail(parsed.error());
   const auto& o = *parsed;
@@ -245,8 +265,20 @@ int cmd_render(int argc, char** argv, int first) {
   if (!gpu) return fail(gpu.error());
   auto renderer = pipeline::Renderer::create(**ctx);
   if (!renderer) return fail(renderer.error());
+  int repeat = 1;
+  if (auto st = integer("repeat", repeat); !st) return fail(st.error());
+  if (repeat < 1 || repeat > 100000) {
+    return fail(make_error(ErrorCode::invalid_argument, "--repeat must be in [1, 100000]", "repeat"));
+  }
   auto out = api::render_to_image(*renderer, *gpu, req);
   if (!out) return fail(out.error());
+  std::vector<pipeline::StageTimings> runs;
+  for (int i = 1; i < repeat; ++i) {
+    auto again = api::render_to_image(*renderer, *gpu, req);
+    if (!again) return fail(again.error());
+    runs.push_back(again->timings);
+  }
+  if (!runs.empty()) out->timings = median_timings(runs);
   const std::string path = o.count("out") ? o.at("out") : std::string("frame.") + api::to_string(req.image.format);
   if (auto st = image::write_file(path, out->bytes); !st) return fail(st.error());
   if (o.count("timings")) {
