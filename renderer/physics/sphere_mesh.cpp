@@ -132,8 +132,12 @@ std::array<int, kFaceCount> plan_face_cells(const glm::dvec3& beta, const Perspe
 
 std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const PerspectiveView& view,
                                            double texels_per_pixel, int min_size, int max_size) {
-  constexpr int kProbe = 24;
+  // Probes on a grid that includes the face's edges: a face seen over any area has its edge
+  // cross the image, so some edge probe lands inside. Only probes strictly inside the image
+  // (0.5 px in) count, so a face touching the image only along its border is not "seen".
+  constexpr int kProbe = 48;
   constexpr double kStep = 1e-4;  // face-coordinate step of the finite differences
+  constexpr double kInset = 0.5;  // pixels
   std::array<int, kFaceCount> sizes{};
   for (int f = 0; f < kFaceCount; ++f) {
     double worst = 0.0;  // largest output pixels per unit of face coordinate s or t
@@ -141,7 +145,10 @@ std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const Perspe
       for (int i = 0; i <= kProbe; ++i) {
         const double s = -1.0 + 2.0 * i / kProbe, t = -1.0 + 2.0 * j / kProbe;
         const auto p = project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s, t), beta));
-        if (!p || p->x < -1 || p->y < -1 || p->x > view.width + 1 || p->y > view.height + 1) continue;
+        if (!p || p->x < kInset || p->y < kInset || p->x > view.width - kInset ||
+            p->y > view.height - kInset) {
+          continue;
+        }
         const double ds = s < 0 ? kStep : -kStep, dt = t < 0 ? kStep : -kStep;
         const auto ps = project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s + ds, t), beta));
         const auto pt = project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s, t + dt), beta));
@@ -150,7 +157,7 @@ std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const Perspe
       }
     }
     // A face of S texels spans 2 units of s: S / 2 texels per unit.
-    const double want = 2.0 * worst * texels_per_pixel;
+    const double want = 2.0 * worst * texels_per_pixel * (1.0 - 1e-6);  // 512.0000001 is 512
     int size = min_size;
     while (size < want && size < max_size) size *= 2;
     sizes[static_cast<std::size_t>(f)] = size;
