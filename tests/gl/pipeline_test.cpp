@@ -3,6 +3,7 @@
 // shows no seams or holes), EXR values, determinism and GL object leaks.
 #include <cmath>
 #include <cstdio>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -151,6 +152,8 @@ struct MarkerCase {
   glm::dvec3 axis;  // motion direction
   const char* name;
 };
+
+void PrintTo(const MarkerCase& c, std::ostream* os) { *os << c.name; }
 
 class MarkerTest : public PipelineTest, public ::testing::WithParamInterface<MarkerCase> {};
 
