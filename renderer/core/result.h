@@ -17,6 +17,11 @@ enum class ErrorCode {
   unsupported,       // valid input we do not support (extensionsRequired, ...)
   limit_exceeded,    // over a configured limit (bytes, pixels, vertices, ...)
   not_found,         // a named thing does not exist
+  overloaded,        // the work queue is full: try again later (HTTP 503 + Retry-After)
+  deadline_exceeded, // the request's deadline passed before it could be served
+  unavailable,       // the service cannot serve now (no GL context, shutting down)
+  too_large,         // a request body or upload over its byte limit (HTTP 413)
+  unsupported_media, // a content type we do not accept (HTTP 415)
   io,                // reading or writing failed
   gl,                // the GL context or driver failed
   internal,          // a bug
