@@ -80,4 +80,10 @@ Result<BatchBody> batch_body_from_parts(const std::vector<Part>& parts, const Js
                                         bool* malformed);
 Result<SceneSpec> scene_from_parts(const std::vector<Part>& parts);
 
+// Standard base64 (RFC 4648 alphabet "A-Za-z0-9+/"): decoding accepts the text with or without
+// its '=' padding and rejects anything else (whitespace, the URL-safe alphabet, stray padding,
+// non-zero trailing bits). Used for "glb_base64" and the JSON render response's "image_base64".
+Result<std::vector<std::uint8_t>> decode_base64(const std::string& text);
+std::string encode_base64(const std::vector<std::uint8_t>& bytes);
+
 }  // namespace terrell::api

@@ -10,8 +10,9 @@ packages=(
   libegl-dev libgl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libosmesa6-dev
   # libraries
   libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libopenimageio-dev
-  libcivetweb-dev prometheus-cpp-dev
-  # tests
+  libcivetweb-dev prometheus-cpp-dev libssl-dev
+  # the README's curl example; tests
+  curl
   libgtest-dev libgmock-dev
 )
 

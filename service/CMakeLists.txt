@@ -1,6 +1,14 @@
-# The `terrell` program: CLI now, HTTP service (civetweb) next.
+# The `terrell` program: the CLI (render, info, batch) and the HTTP service (serve, civetweb).
+find_package(civetweb REQUIRED)
+find_package(prometheus-cpp REQUIRED)
+find_package(OpenSSL REQUIRED)
 add_library(terrell_service STATIC cli.cpp scene_files.cpp)
-target_link_libraries(terrell_service PUBLIC terrell_api terrell_context terrell_scene terrell_image)
+target_sources(terrell_service PRIVATE app.cpp config.cpp http_server.cpp metrics.cpp render_pool.cpp
+                                       scene_store.cpp serve.cpp)
+target_sources(terrell_service PRIVATE batch_manager.cpp batch_cli.cpp)
+target_link_libraries(terrell_service PUBLIC terrell_api terrell_context terrell_scene terrell_image
+                      civetweb::civetweb prometheus-cpp::core OpenSSL::Crypto Threads::Threads
+                      PRIVATE nlohmann_json::nlohmann_json)
 terrell_warnings(terrell_service)
 
 add_executable(terrell main.cpp)

@@ -17,7 +17,9 @@
 #include "renderer/image/image.h"
 #include "renderer/scene/box_room.h"
 #include "renderer/scene/loader.h"
+#include "service/batch_cli.h"
 #include "service/scene_files.h"
+#include "service/serve.h"
 
 namespace terrell::service {
 
@@ -29,6 +31,11 @@ const char* const kUsage = R"(usage:
                  [--method sphere|plain] [--face-size N] [--tessellation N]
                  [--backend egl|osmesa] [--egl-device N] [--out FILE] [--timings] [--repeat N]
   terrell info [--backend egl|osmesa] [--egl-device N]
+  terrell serve [--port P] [--host H] [--workers N] [--data-dir DIR] [--backend egl|osmesa]
+                [--egl-device N] [--queue N] [--timeout-ms MS] [--max-body-bytes B]
+                [--scene-cache-bytes B] [--http-threads N] [--max-image-pixels N] [--max-frames N]
+                [--max-batches N]        (each also as TERRELL_PORT, TERRELL_HOST, ...)
+  terrell batch FILE --out DIR [--shard i/n] [--scene FILE] [--backend egl|osmesa] [--egl-device N]
 
 With no --scene, the built-in box room is rendered; with no --velocity too, it is seen at
 beta = 0.9 toward its far wall (velocity 0,0,-0.9). Output defaults to frame.png / frame.exr.
@@ -297,6 +304,8 @@ int run_cli(int argc, char** argv) {
   const std::string cmd = argv[1];
   if (cmd == "render") return cmd_render(argc, argv, 2);
   if (cmd == "info") return cmd_info(argc, argv);
+  if (cmd == "serve") return run_serve(argc, argv, 2);
+  if (cmd == "batch") return run_batch_cli(argc, argv, 2);
   if (cmd == "--help" || cmd == "-h" || cmd == "help") {
     std::cout << kUsage;
     return 0;

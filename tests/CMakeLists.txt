@@ -6,7 +6,7 @@ include(GoogleTest)
 # wins at run time; this is the default (a user's clone may lack it; those tests then skip).
 set(TERRELL_SCENES_DIR "${PROJECT_SOURCE_DIR}/../shared/scenes" CACHE PATH "Conformance glTF corpus")
 
-add_library(terrell_testsupport STATIC support/test_support.cpp)
+add_library(terrell_testsupport STATIC support/test_support.cpp support/http_client.cpp)
 target_link_libraries(terrell_testsupport PUBLIC terrell_core GTest::gtest)
 target_compile_definitions(terrell_testsupport PUBLIC
   TERRELL_DEFAULT_SCENES_DIR="${TERRELL_SCENES_DIR}"
@@ -16,6 +16,7 @@ terrell_warnings(terrell_testsupport)
 
 add_subdirectory(unit)
 add_subdirectory(gl)
+add_subdirectory(e2e)
 
 # Measurement tools (not tests): the sphere interpolation-error table.
 add_executable(terrell_sphere_error tools/sphere_error.cpp)

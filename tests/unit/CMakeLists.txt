@@ -4,8 +4,26 @@ add_executable(terrell_unit_tests
   scene_test.cpp
   box_room_test.cpp
   scene_corpus_test.cpp
-  image_test.cpp)
-target_link_libraries(terrell_unit_tests PRIVATE terrell_physics terrell_scene terrell_image
-                      terrell_testsupport GTest::gtest_main)
+  image_test.cpp
+  api_test.cpp
+  multipart_test.cpp
+  batch_path_test.cpp)
+target_link_libraries(terrell_unit_tests PRIVATE terrell_api terrell_physics terrell_scene
+                      terrell_image terrell_testsupport nlohmann_json::nlohmann_json
+                      GTest::gtest_main)
 terrell_warnings(terrell_unit_tests)
 gtest_discover_tests(terrell_unit_tests DISCOVERY_TIMEOUT 60)
+
+# The batch manager and the batch CLI's shard logic, against a fake renderer (no GL).
+add_executable(terrell_batch_tests batch_test.cpp)
+target_link_libraries(terrell_batch_tests PRIVATE terrell_service terrell_testsupport
+                      nlohmann_json::nlohmann_json GTest::gtest_main)
+terrell_warnings(terrell_batch_tests)
+gtest_discover_tests(terrell_batch_tests DISCOVERY_TIMEOUT 60)
+
+# HTTP handlers without a server (fake renderer behind FrameRenderer).
+add_executable(terrell_service_tests app_test.cpp)
+target_link_libraries(terrell_service_tests PRIVATE terrell_service terrell_testsupport GTest::gtest_main
+                      nlohmann_json::nlohmann_json)
+terrell_warnings(terrell_service_tests)
+gtest_discover_tests(terrell_service_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,996 @@
+openapi: 3.1.0
+# Terrell v1 HTTP API. This file is embedded into the binary (api/CMakeLists.txt) and served at
+# GET /v1/openapi.yaml.
+info:
+  title: Terrell
+  version: 0.1.0
+  summary: Headless special-relativistic rendering (Weiskopf 1999) of glTF 2.0 scenes.
+  description: |
+    Give Terrell a glTF 2.0 scene, an observer pose and a velocity (a fraction of c) and it returns
+    the picture the moving observer sees, as PNG or EXR, with per-stage timings.
+
+    Conventions: world = glTF scene space (right-handed, +Y up, metres), every scene object at
+    rest in it. A camera looks along its local -Z with +Y up; an orientation is a unit quaternion
+    [x, y, z, w] (glTF order) taking camera axes to world axes as seen by the moving observer.
+    Velocities are beta = v / c in world axes, |beta| < 1.
+
+    Errors are RFC 9457 problem details (application/problem+json). A body that is not JSON,
+    is nested deeper than the limit (64 levels), has duplicate keys, or has a member of the wrong
+    JSON type or an unknown name is a 400; values of the right type that cannot be honoured
+    (|beta| >= 1, a zero-sized image, an unknown format) are a 422. The problem's `field` names
+    the offending member by its JSON path, e.g. `observer.velocity[1]` or
+    `frames[3].image.width`.
+servers:
+  - url: /
+tags:
+  - name: render
+    description: Single frames.
+  - name: scenes
+    description: Uploaded scenes, content-addressed ("sha256:<hex>") and cached.
+  - name: batches
+    description: Many frames of one scene, persisted on disk and rendered in the background.
+  - name: service
+    description: Health, readiness, metrics and information.
+
+paths:
+  /v1/render:
+    post:
+      tags: [render]
+      operationId: render
+      summary: Render one frame.
+      description: |
+        The scene is the built-in box room unless the body names one. Without a pose the first
+        scene camera is used, else a pose outside the scene's bounds (from +Z, a little above)
+        that frames its bounding sphere, looking at its centre. Given values always win.
+
+        The response is the encoded image (`image/png` or `image/x-exr`, by `image.format`),
+        or, when the request's Accept header includes `application/json`, a JSON object with the
+        image in base64, the resolved view and the timings. Every response carries a
+        `Server-Timing` header with the stage timings in milliseconds.
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/RenderRequest'
+            examples:
+              default:
+                summary: The built-in box room at beta = 0.9 toward its far wall
+                value:
+                  observer:
+                    velocity: [0, 0, -0.9]
+              full:
+                summary: Every member
+                value:
+                  scene:
+                    id: sha256:0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef
+                  observer:
+                    position: [0, 1, 5]
+                    look_at: [0, 1, 0]
+                    up: [0, 1, 0]
+                    velocity: [0.5, 0, 0]
+                  image:
+                    width: 1024
+                    height: 768
+                    fov_y: 70
+                    format: exr
+                  render:
+                    method: sphere
+                    face_size: 0
+                    tessellation: 0
+          multipart/form-data:
+            schema:
+              $ref: '#/components/schemas/RenderMultipart'
+            encoding:
+              request:
+                contentType: application/json
+      responses:
+        '200':
+          description: The rendered frame.
+          headers:
+            Server-Timing:
+              $ref: '#/components/headers/ServerTiming'
+          content:
+            image/png:
+              schema:
+                type: string
+                contentMediaType: image/png
+            image/x-exr:
+              schema:
+                type: string
+                contentMediaType: image/x-exr
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RenderResult'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMedia'
+        '422':
+          $ref: '#/components/responses/Unprocessable'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /v1/scenes:
+    post:
+      tags: [scenes]
+      operationId: uploadScene
+      summary: Upload a scene.
+      description: |
+        Loads and validates the scene and stores it under its content id: "sha256:" + the SHA-256
+        of its files (names and bytes, in name order), so the same upload gives the same id.
+        Scenes are cached with LRU eviction; a request naming an evicted id gets a 404 and should
+        upload again.
+
+        As JSON: `{"glb_base64": "..."}` or `{"gltf": {...}}` (a .gltf whose buffers and images
+        are data: URIs). As multipart/form-data: one part per file, each with a filename (a .glb,
+        or one .gltf and every file it names, by the names its URIs use).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SceneUpload'
+          multipart/form-data:
+            schema:
+              $ref: '#/components/schemas/SceneFiles'
+      responses:
+        '201':
+          description: Stored.
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SceneSummary'
+        '200':
+          description: The same scene was already stored.
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SceneSummary'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMedia'
+        '422':
+          $ref: '#/components/responses/Unprocessable'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /v1/scenes/{id}:
+    parameters:
+      - $ref: '#/components/parameters/SceneId'
+    get:
+      tags: [scenes]
+      operationId: getScene
+      summary: A stored scene's summary.
+      responses:
+        '200':
+          description: The scene.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SceneSummary'
+        '404':
+          $ref: '#/components/responses/NotFound'
+    delete:
+      tags: [scenes]
+      operationId: deleteScene
+      summary: Remove a stored scene from the cache.
+      responses:
+        '204':
+          description: Removed.
+        '404':
+          $ref: '#/components/responses/NotFound'
+
+  /v1/batches:
+    post:
+      tags: [batches]
+      operationId: createBatch
+      summary: Queue a batch of frames.
+      description: |
+        The frames are listed (`frames`) or interpolated along a camera path (`path`). The batch
+        is validated (every frame, and the scene must load) and persisted before the response;
+        frames are rendered in the background and survive a restart.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/BatchRequest'
+            examples:
+              path:
+                summary: A fly-by accelerating to 0.9 c
+                value:
+                  image: {width: 640, height: 360}
+                  path:
+                    keyframes:
+                      - {position: [-5, 1, 5], look_at: [0, 1, 0], velocity: [0, 0, 0]}
+                      - {position: [5, 1, 5], look_at: [0, 1, 0], velocity: [0.9, 0, 0]}
+                    frames: 120
+          multipart/form-data:
+            schema:
+              $ref: '#/components/schemas/BatchMultipart'
+            encoding:
+              request:
+                contentType: application/json
+      responses:
+        '202':
+          description: Accepted and queued.
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/BatchCreated'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMedia'
+        '422':
+          $ref: '#/components/responses/Unprocessable'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /v1/batches/{id}:
+    parameters:
+      - $ref: '#/components/parameters/BatchId'
+    get:
+      tags: [batches]
+      operationId: getBatch
+      summary: A batch's progress.
+      responses:
+        '200':
+          description: The batch's state.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/BatchStatus'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+    delete:
+      tags: [batches]
+      operationId: cancelBatch
+      summary: Cancel a batch (finished frames stay readable).
+      responses:
+        '204':
+          description: Cancelled.
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /v1/batches/{id}/frames/{n}:
+    parameters:
+      - $ref: '#/components/parameters/BatchId'
+      - name: n
+        in: path
+        required: true
+        description: Frame number, from 0.
+        schema:
+          type: integer
+          minimum: 0
+    get:
+      tags: [batches]
+      operationId: getBatchFrame
+      summary: One finished frame.
+      responses:
+        '200':
+          description: The frame, in the format its request asked for.
+          content:
+            image/png:
+              schema:
+                type: string
+                contentMediaType: image/png
+            image/x-exr:
+              schema:
+                type: string
+                contentMediaType: image/x-exr
+        '404':
+          description: No such batch or frame, or the frame is not finished yet.
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /v1/batches/{id}/archive:
+    parameters:
+      - $ref: '#/components/parameters/BatchId'
+    get:
+      tags: [batches]
+      operationId: getBatchArchive
+      summary: Every finished frame and timings.json as a tar archive.
+      responses:
+        '200':
+          description: The archive.
+          content:
+            application/x-tar:
+              schema:
+                type: string
+                contentMediaType: application/x-tar
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /healthz:
+    get:
+      tags: [service]
+      operationId: healthz
+      summary: Liveness; 200 while the process serves requests.
+      responses:
+        '200':
+          description: Alive.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  status:
+                    const: alive
+
+  /readyz:
+    get:
+      tags: [service]
+      operationId: readyz
+      summary: Readiness; 200 once a GL context renders, 503 otherwise.
+      responses:
+        '200':
+          description: Ready.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  status:
+                    const: ready
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /metrics:
+    get:
+      tags: [service]
+      operationId: metrics
+      summary: Prometheus metrics (text exposition format 0.0.4).
+      responses:
+        '200':
+          description: The metrics.
+          content:
+            text/plain:
+              schema:
+                type: string
+
+  /v1/info:
+    get:
+      tags: [service]
+      operationId: info
+      summary: Version, renderer backend and GL strings, configured limits.
+      responses:
+        '200':
+          description: Information about this instance.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Info'
+
+  /v1/openapi.yaml:
+    get:
+      tags: [service]
+      operationId: openapi
+      summary: This document.
+      responses:
+        '200':
+          description: The OpenAPI 3.1 document.
+          content:
+            application/yaml:
+              schema:
+                type: string
+
+components:
+  parameters:
+    SceneId:
+      name: id
+      in: path
+      required: true
+      description: A scene id as returned by POST /v1/scenes.
+      schema:
+        $ref: '#/components/schemas/SceneId'
+    BatchId:
+      name: id
+      in: path
+      required: true
+      description: A batch id as returned by POST /v1/batches.
+      schema:
+        type: string
+
+  headers:
+    Location:
+      description: The created resource.
+      schema:
+        type: string
+        format: uri-reference
+    RetryAfter:
+      description: Seconds to wait before retrying.
+      schema:
+        type: integer
+        minimum: 1
+    ServerTiming:
+      description: >-
+        Stage timings in milliseconds (faces_render, faces_transfer, sphere, readback, encode,
+        total, queue, scene_load), as `name;dur=ms` entries.
+      schema:
+        type: string
+
+  responses:
+    BadRequest:
+      description: >-
+        Malformed request: not JSON, nested too deep, duplicate keys, a member of the wrong type
+        or an unknown member, malformed multipart framing.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          example:
+            type: /problems/malformed-request
+            title: Malformed request
+            status: 400
+            detail: observer.velocity[1] must be a number (got a string)
+            field: observer.velocity[1]
+    NotFound:
+      description: No such scene, batch or frame.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    TooLarge:
+      description: The body, an upload or the scene's files are over their byte limit.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    UnsupportedMedia:
+      description: The Content-Type is neither application/json nor multipart/form-data.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    Unprocessable:
+      description: >-
+        Well-formed but not honourable: a value out of range (|beta| >= 1, image size, fov_y),
+        an invalid or unsupported scene, a limit (pixels, frames, vertices) exceeded.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          example:
+            type: /problems/invalid-argument
+            title: Invalid argument
+            status: 422
+            detail: observer.velocity must have |beta| < 1 (got |beta| = 1.200000)
+            field: observer.velocity
+    TooManyRequests:
+      description: Too many requests from this client; retry after the given delay.
+      headers:
+        Retry-After:
+          $ref: '#/components/headers/RetryAfter'
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    InternalError:
+      description: A rendering (GL) or I/O failure, or a bug.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    Unavailable:
+      description: >-
+        Overloaded (the render queue is full), the request's deadline passed, no GL context, or
+        the service is shutting down. Retry after the given delay.
+      headers:
+        Retry-After:
+          $ref: '#/components/headers/RetryAfter'
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+
+  schemas:
+    Vec3:
+      type: array
+      items:
+        type: number
+      minItems: 3
+      maxItems: 3
+    Quaternion:
+      description: Unit quaternion [x, y, z, w] (glTF order), camera axes -> world axes.
+      type: array
+      items:
+        type: number
+      minItems: 4
+      maxItems: 4
+
+    Observer:
+      description: >-
+        The observer's pose and velocity. Pose default: the scene's first camera; without one, a
+        pose outside the scene's bounds (from +Z, a little above) framing its bounding sphere,
+        looking at its centre. Give either `orientation` or `look_at` (with optional `up`).
+      type: object
+      additionalProperties: false
+      properties:
+        position:
+          $ref: '#/components/schemas/Vec3'
+          description: Eye position, world metres. Default, see above.
+        orientation:
+          $ref: '#/components/schemas/Quaternion'
+          description: >-
+            Camera -> world rotation as a unit quaternion [x, y, z, w] (length within 1e-3 of 1).
+            Not together with look_at. Default, see above.
+        look_at:
+          $ref: '#/components/schemas/Vec3'
+          description: A world point to look at, instead of orientation; must differ from position.
+        up:
+          $ref: '#/components/schemas/Vec3'
+          description: With look_at only; the image's up hint, not parallel to the view direction.
+          default: [0, 1, 0]
+        velocity:
+          $ref: '#/components/schemas/Vec3'
+          description: Beta = v / c in world axes; |beta| must be below 0.999999.
+          default: [0, 0, 0]
+
+    Image:
+      description: The output image.
+      type: object
+      additionalProperties: false
+      properties:
+        width:
+          type: integer
+          minimum: 1
+          maximum: 8192
+          default: 512
+          description: Pixels; width x height at most 4096 x 4096 (configurable).
+        height:
+          type: integer
+          minimum: 1
+          maximum: 8192
+          default: 512
+          description: Pixels.
+        fov_y:
+          type: number
+          exclusiveMinimum: 0
+          exclusiveMaximum: 179
+          description: >-
+            Vertical field of view in degrees. Default: the scene camera's when its pose is used,
+            else 90.
+        format:
+          type: string
+          enum: [png, exr]
+          default: png
+          description: png (8-bit sRGB) or exr (linear half-float RGB).
+
+    Render:
+      description: How to render.
+      type: object
+      additionalProperties: false
+      properties:
+        method:
+          type: string
+          enum: [sphere, plain]
+          default: sphere
+          description: >-
+            sphere: the relativistic method (six cube faces, an aberration-mapped sphere).
+            plain: one ordinary perspective render without relativity (the reference).
+        face_size:
+          type: integer
+          default: 0
+          description: >-
+            0: automatic per face (the 1/D rule: the power of two at which a texel covers at
+            most one output pixel wherever the face is seen). Otherwise every face N x N, N in
+            [16, 4096].
+        tessellation:
+          type: integer
+          default: 0
+          description: >-
+            0: adaptive (each face refined until the interpolation error is under 0.25 px).
+            Otherwise N x N cells on every face, N in [1, 512].
+
+    SceneId:
+      type: string
+      description: '"sha256:" followed by 64 hex digits, as returned by POST /v1/scenes.'
+      examples:
+        - sha256:0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef
+
+    Scene:
+      description: >-
+        Where the scene comes from; exactly one member. Absent: the built-in box room. The
+        decoded glb_base64 or serialized gltf may be at most the configured scene byte limit
+        (256 MiB by default; 413 beyond).
+      oneOf:
+        - type: object
+          additionalProperties: false
+          required: [id]
+          properties:
+            id:
+              $ref: '#/components/schemas/SceneId'
+        - type: object
+          additionalProperties: false
+          required: [glb_base64]
+          properties:
+            glb_base64:
+              type: string
+              contentEncoding: base64
+              contentMediaType: model/gltf-binary
+              description: A .glb in standard base64; '=' padding optional, no whitespace.
+        - type: object
+          additionalProperties: false
+          required: [gltf]
+          properties:
+            gltf:
+              type: object
+              description: >-
+                A glTF 2.0 JSON document; its buffers and images must use data: URIs.
+
+    SceneUpload:
+      description: POST /v1/scenes as JSON; like Scene but without `id`.
+      oneOf:
+        - type: object
+          additionalProperties: false
+          required: [glb_base64]
+          properties:
+            glb_base64:
+              type: string
+              contentEncoding: base64
+              contentMediaType: model/gltf-binary
+        - type: object
+          additionalProperties: false
+          required: [gltf]
+          properties:
+            gltf:
+              type: object
+
+    SceneFiles:
+      description: >-
+        One part per scene file, each with a filename: exactly one .gltf or .glb, plus the files
+        a .gltf names (by the relative names its URIs use).
+      type: object
+      additionalProperties:
+        type: string
+        contentMediaType: application/octet-stream
+
+    RenderRequest:
+      description: POST /v1/render as JSON; every member optional, unknown members are errors.
+      type: object
+      additionalProperties: false
+      properties:
+        scene:
+          $ref: '#/components/schemas/Scene'
+        observer:
+          $ref: '#/components/schemas/Observer'
+        image:
+          $ref: '#/components/schemas/Image'
+        render:
+          $ref: '#/components/schemas/Render'
+
+    RenderMultipart:
+      description: >-
+        A `request` part with the RenderRequest JSON without `scene` (optional: absent means
+        every default) and the scene's files as parts with filenames (none: the built-in box
+        room). Other parts are errors.
+      type: object
+      properties:
+        request:
+          $ref: '#/components/schemas/RenderRequestWithoutScene'
+      additionalProperties:
+        type: string
+        contentMediaType: application/octet-stream
+
+    RenderRequestWithoutScene:
+      type: object
+      additionalProperties: false
+      properties:
+        observer:
+          $ref: '#/components/schemas/Observer'
+        image:
+          $ref: '#/components/schemas/Image'
+        render:
+          $ref: '#/components/schemas/Render'
+
+    Frame:
+      description: One listed frame; its image and render members override the batch's.
+      type: object
+      additionalProperties: false
+      properties:
+        observer:
+          $ref: '#/components/schemas/Observer'
+        image:
+          $ref: '#/components/schemas/Image'
+        render:
+          $ref: '#/components/schemas/Render'
+
+    Keyframe:
+      description: >-
+        A camera path keyframe. Keyframes are equally spaced in time. Give exactly one of
+        orientation and look_at.
+      type: object
+      additionalProperties: false
+      required: [position]
+      properties:
+        position:
+          $ref: '#/components/schemas/Vec3'
+        orientation:
+          $ref: '#/components/schemas/Quaternion'
+        look_at:
+          $ref: '#/components/schemas/Vec3'
+        up:
+          $ref: '#/components/schemas/Vec3'
+          default: [0, 1, 0]
+        velocity:
+          $ref: '#/components/schemas/Vec3'
+          default: [0, 0, 0]
+
+    Path:
+      description: >-
+        A camera path sampled into `frames` evenly spaced frames: the first at the first
+        keyframe, the last at the last. Position is interpolated linearly, orientation by
+        shortest-path slerp and velocity linearly in rapidity (atanh(|beta|) along beta's
+        direction), so |beta| stays below 1.
+      type: object
+      additionalProperties: false
+      required: [keyframes, frames]
+      properties:
+        keyframes:
+          type: array
+          minItems: 1
+          items:
+            $ref: '#/components/schemas/Keyframe'
+        frames:
+          type: integer
+          minimum: 1
+          maximum: 10000
+          description: Number of frames (at most the configured limit, 10000 by default).
+
+    BatchRequest:
+      description: >-
+        POST /v1/batches as JSON: exactly one of `frames` and `path`. `image` and `render` are
+        shared by every frame (a listed frame may override them).
+      type: object
+      additionalProperties: false
+      properties:
+        scene:
+          $ref: '#/components/schemas/Scene'
+        image:
+          $ref: '#/components/schemas/Image'
+        render:
+          $ref: '#/components/schemas/Render'
+        frames:
+          type: array
+          minItems: 1
+          maxItems: 10000
+          items:
+            $ref: '#/components/schemas/Frame'
+        path:
+          $ref: '#/components/schemas/Path'
+      oneOf:
+        - required: [frames]
+        - required: [path]
+
+    BatchMultipart:
+      description: >-
+        A `request` part (required) with the BatchRequest JSON without `scene`, and the scene's
+        files as parts with filenames (none: the built-in box room).
+      type: object
+      required: [request]
+      properties:
+        request:
+          type: object
+          description: A BatchRequest without `scene`.
+      additionalProperties:
+        type: string
+        contentMediaType: application/octet-stream
+
+    Timings:
+      description: Stage timings in milliseconds; each GL stage is closed by glFinish.
+      type: object
+      properties:
+        faces_render:
+          type: number
+          description: The six cube-face renders of the static scene.
+        faces_transfer:
+          type: number
+          description: Copying the faces into textures (glCopyTexSubImage2D).
+        sphere:
+          type: number
+          description: Building (when needed) and drawing the aberration sphere.
+        readback:
+          type: number
+          description: glReadPixels.
+        encode:
+          type: number
+          description: PNG or EXR encoding.
+        total:
+          type: number
+          description: The render from first GL call to encoded bytes.
+        queue:
+          type: number
+          description: Waiting for a render worker (single frames only).
+        scene_load:
+          type: number
+          description: Loading or finding the scene (single frames only).
+
+    View:
+      description: The view actually rendered, every default resolved.
+      type: object
+      properties:
+        position:
+          $ref: '#/components/schemas/Vec3'
+        orientation:
+          $ref: '#/components/schemas/Quaternion'
+        velocity:
+          $ref: '#/components/schemas/Vec3'
+        fov_y:
+          type: number
+          description: Degrees.
+
+    RenderResult:
+      description: POST /v1/render with Accept application/json.
+      type: object
+      properties:
+        image_base64:
+          type: string
+          contentEncoding: base64
+        format:
+          type: string
+          enum: [png, exr]
+        content_type:
+          type: string
+          enum: [image/png, image/x-exr]
+        width:
+          type: integer
+        height:
+          type: integer
+        face_size:
+          type: integer
+          description: The largest face size used.
+        tessellation:
+          type: integer
+          description: The tessellation used.
+        scene:
+          type: string
+          description: The scene's identity ("sha256:..." or "builtin:box-room").
+        timings:
+          $ref: '#/components/schemas/Timings'
+        view:
+          $ref: '#/components/schemas/View'
+
+    SceneSummary:
+      type: object
+      properties:
+        id:
+          $ref: '#/components/schemas/SceneId'
+        bytes:
+          type: integer
+          description: Total size of the scene's files.
+        nodes:
+          type: integer
+        meshes:
+          type: integer
+        triangles:
+          type: integer
+        materials:
+          type: integer
+        textures:
+          type: integer
+        memory_bytes:
+          type: integer
+          description: Approximate resident size of the loaded scene.
+
+    BatchCreated:
+      type: object
+      properties:
+        id:
+          type: string
+        state:
+          const: queued
+        frames_total:
+          type: integer
+
+    BatchStatus:
+      type: object
+      properties:
+        id:
+          type: string
+        state:
+          type: string
+          enum: [queued, running, done, failed, cancelled]
+        frames_done:
+          type: integer
+        frames_total:
+          type: integer
+        timings:
+          $ref: '#/components/schemas/Timings'
+          description: Summed over finished frames (without queue and scene_load).
+        error:
+          type: string
+          description: Why the batch failed (state failed only).
+
+    Info:
+      type: object
+      properties:
+        service:
+          type: string
+        version:
+          type: string
+        renderer:
+          type: object
+          description: Backend, EGL devices, GL vendor, renderer and version.
+        ready:
+          type: boolean
+        not_ready_reason:
+          type: string
+        methods:
+          type: array
+          items:
+            type: string
+        formats:
+          type: array
+          items:
+            type: string
+        limits:
+          type: object
+        batches:
+          type: string
+
+    Problem:
+      description: RFC 9457 problem details.
+      type: object
+      required: [type, title, status, detail]
+      properties:
+        type:
+          type: string
+          format: uri-reference
+          description: >-
+            The problem type: /problems/<error-code> (malformed-request, invalid-argument,
+            invalid-scene, unsupported, limit-exceeded, not-found, too-large,
+            unsupported-media, overloaded, deadline-exceeded, unavailable, io, gl, internal),
+            or about:blank for plain HTTP errors (405, ...).
+        title:
+          type: string
+          description: Short, the same for every problem of the type.
+        status:
+          type: integer
+          description: The HTTP status.
+        detail:
+          type: string
+          description: This occurrence, human-readable.
+        field:
+          type: string
+          description: >-
+            The offending field's JSON path (e.g. observer.velocity[1]); absent when none.

@@ -1,0 +1,86 @@
+// Terrell service: the HTTP API as a plain function of a request, independent of civetweb (so
+// handlers are tested without a server). Routes, body parsing, problem+json errors, the
+// Server-Timing header, metrics. Never throws: every failure becomes a response.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "service/batch_manager.h"
+#include "service/config.h"
+#include "service/frame_renderer.h"
+#include "service/metrics.h"
+#include "service/scene_store.h"
+
+namespace terrell::service {
+
+struct HttpRequest {
+  std::string method;                         // "GET", "POST", ...
+  std::string path;                           // decoded path, no query
+  std::string query;                          // raw query string
+  std::map<std::string, std::string> headers;  // names lower-case
+  std::string body;
+  std::string header(const std::string& lower_name) const {
+    auto it = headers.find(lower_name);
+    return it == headers.end() ? std::string() : it->second;
+  }
+};
+
+struct HttpResponse {
+  int status = 200;
+  std::vector<std::pair<std::string, std::string>> headers;
+  std::string body;
+  std::string body_file;  // when set, the body is this file's contents (streamed)
+  void set(const std::string& name, const std::string& value) { headers.emplace_back(name, value); }
+};
+
+// The status of the pool, as the app sees it (tests fake it).
+class Readiness {
+ public:
+  virtual ~Readiness() = default;
+  virtual bool ready() const = 0;
+  virtual std::string why() const = 0;  // when not ready
+  virtual std::string info_json() const = 0;  // backend, GL strings, workers
+  virtual double queue_depth() const = 0;
+  virtual double busy_workers() const = 0;
+};
+
+class App {
+ public:
+  // batches may be null when the data folder cannot be used (batch routes then answer 503).
+  App(const ServiceConfig& config, FrameRenderer& renderer, Readiness& readiness, SceneStore& scenes,
+      BatchManager* batches, Metrics& metrics, std::string batches_error = {});
+
+  HttpResponse handle(const HttpRequest& request);
+  // Counts a response the HTTP layer made itself (body over its limit, truncated) and returns it.
+  HttpResponse handle_rejected(const HttpRequest& request, HttpResponse response);
+  Metrics& metrics() { return metrics_; }
+
+ private:
+  HttpResponse route(const HttpRequest& request, std::string* route_name);
+  HttpResponse post_render(const HttpRequest& request);
+  HttpResponse post_scene(const HttpRequest& request);
+  HttpResponse get_scene(const std::string& id);
+  HttpResponse delete_scene(const std::string& id);
+  HttpResponse post_batch(const HttpRequest& request);
+  HttpResponse get_batch(const std::string& id);
+  HttpResponse delete_batch(const std::string& id);
+  HttpResponse get_batch_frame(const std::string& id, const std::string& n);
+  HttpResponse get_batch_archive(const std::string& id);
+  HttpResponse info();
+  HttpResponse ready();
+
+  const ServiceConfig& config_;
+  FrameRenderer& renderer_;
+  Readiness& readiness_;
+  SceneStore& scenes_;
+  BatchManager* batches_;
+  Metrics& metrics_;
+  std::string batches_error_;
+};
+
+// A problem+json response.
+HttpResponse problem_response(const Error& error, bool malformed = false);
+
+}  // namespace terrell::service

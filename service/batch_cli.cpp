@@ -1,0 +1,393 @@
+// Terrell service: `terrell batch`, a batch rendered locally in shards (see batch_cli.h).
+#include "service/batch_cli.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <iterator>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "api/render_job.h"
+#include "api/request_json.h"
+#include "renderer/context/context.h"
+#include "renderer/scene/box_room.h"
+#include "renderer/scene/loader.h"
+#include "service/scene_files.h"
+
+namespace terrell::service {
+
+namespace {
+
+namespace fs = std::filesystem;
+using ojson = nlohmann::ordered_json;
+
+const char* const kBatchUsage = R"(usage:
+  terrell batch FILE --out DIR [--shard i/n] [--scene SCENE_FILE] [--backend egl|osmesa]
+                [--egl-device N]
+
+FILE is a batch as POST /v1/batches takes it (JSON). Frames k with k % n == i are rendered
+(default --shard 0/1: all), in order, to DIR/frame_000000.png (or .exr); frames already in DIR
+are skipped, so a restarted job resumes. --scene renders the frames in a .gltf/.glb from disk
+instead of the file's scene. Per-frame timings: DIR/timings_shard_<i>_of_<n>.json.
+Exit codes: 2 bad argument, 3 bad input (FILE, scene, DIR), 4 GL.
+)";
+
+constexpr int kExitArgs = 2;
+constexpr int kExitInput = 3;
+constexpr int kExitGl = 4;
+
+int fail(int code, const std::string& message) {
+  std::cerr << "terrell batch: error: " << message << "\n";
+  return code;
+}
+
+int exit_code_for(const Error& e) {
+  switch (e.code) {
+    case ErrorCode::gl:
+    case ErrorCode::unavailable: return kExitGl;
+    default: return kExitInput;
+  }
+}
+
+std::string describe(const Error& e) {
+  if (e.field.empty() || e.message.find(e.field) != std::string::npos) return e.message;
+  return e.message + " (at " + e.field + ")";
+}
+
+struct Options {
+  std::string file;
+  std::string out;
+  Shard shard;
+  std::optional<std::string> scene;
+  context::ContextOptions context;
+  bool help = false;
+};
+
+// "--name value" and "--name=value"; one positional argument (FILE).
+Result<Options> parse_args(int argc, char** argv, int first) {
+  Options o;
+  std::set<std::string> seen;
+  bool have_file = false;
+  for (int i = first; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      o.help = true;
+      return o;
+    }
+    if (a.rfind("--", 0) != 0) {
+      if (have_file) {
+        return make_error(ErrorCode::invalid_argument,
+                          "one batch FILE expected (got '" + o.file + "' and '" + a + "')");
+      }
+      o.file = a;
+      have_file = true;
+      continue;
+    }
+    std::string name = a.substr(2), value;
+    const auto eq = name.find('=');
+    if (eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+    } else {
+      if (name != "out" && name != "shard" && name != "scene" && name != "backend" &&
+          name != "egl-device") {
+        return make_error(ErrorCode::invalid_argument, "unknown option --" + name, name);
+      }
+      if (i + 1 >= argc) {
+        return make_error(ErrorCode::invalid_argument, "--" + name + " needs a value", name);
+      }
+      value = argv[++i];
+    }
+    if (!seen.insert(name).second) {
+      return make_error(ErrorCode::invalid_argument, "--" + name + " given twice", name);
+    }
+    if (name == "out") {
+      if (value.empty()) {
+        return make_error(ErrorCode::invalid_argument, "--out needs a folder", name);
+      }
+      o.out = value;
+    } else if (name == "shard") {
+      auto s = parse_shard(value);
+      if (!s) return s.error();
+      o.shard = *s;
+    } else if (name == "scene") {
+      o.scene = value;
+    } else if (name == "backend") {
+      auto b = context::parse_backend(value);
+      if (!b) return Error{ErrorCode::invalid_argument, "--backend: " + b.error().message, name};
+      o.context.backend = *b;
+    } else if (name == "egl-device") {
+      bool digits = !value.empty() && value.size() <= 6;
+      for (char c : value) digits = digits && c >= '0' && c <= '9';
+      if (!digits) {
+        return make_error(ErrorCode::invalid_argument,
+                          "--egl-device expects a device index >= 0 (got '" + value + "')", name);
+      }
+      o.context.egl_device = std::stoi(value);
+    } else {
+      return make_error(ErrorCode::invalid_argument, "unknown option --" + name, name);
+    }
+  }
+  if (!have_file) {
+    return make_error(ErrorCode::invalid_argument, "the batch FILE is missing", "FILE");
+  }
+  if (o.out.empty()) return make_error(ErrorCode::invalid_argument, "--out DIR is required", "out");
+  return o;
+}
+
+// Writes DIR/name via DIR/name.tmp and a rename: the file is whole or absent.
+Status write_atomic(const fs::path& path, const void* data, std::size_t size) {
+  fs::path tmp = path;
+  tmp += ".tmp";
+  auto err = [&](const std::string& what, int e) {
+    ::unlink(tmp.c_str());
+    return make_error(ErrorCode::io, what + " '" + path.string() + "': " +
+                                         std::error_code(e, std::generic_category()).message());
+  };
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return err("cannot create", errno);
+  const auto* p = static_cast<const char*>(data);
+  while (size > 0) {
+    const ssize_t n = ::write(fd, p, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int e = errno;
+      ::close(fd);
+      return err("cannot write", e);
+    }
+    p += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    const int e = errno;
+    ::close(fd);
+    return err("cannot write", e);
+  }
+  if (::close(fd) != 0) return err("cannot write", errno);
+  if (::rename(tmp.c_str(), path.c_str()) != 0) return err("cannot rename into", errno);
+  return {};
+}
+
+// The whole file, or nullopt when it cannot be read.
+std::optional<std::string> read_text(const fs::path& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return std::nullopt;
+  std::string out;
+  char buf[1 << 16];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
+  const bool ok = std::ferror(f) == 0;
+  std::fclose(f);
+  if (!ok) return std::nullopt;
+  return out;
+}
+
+std::string frame_file(std::size_t n, api::ImageFormat format) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "frame_%06zu.%s", n, api::to_string(format));
+  return buf;
+}
+
+struct FrameTimings {
+  pipeline::StageTimings timings;
+  double wall_ms = 0.0;  // render_to_image as this process saw it
+};
+
+ojson timings_object(const pipeline::StageTimings& t) { return ojson::parse(api::timings_json(t)); }
+
+pipeline::StageTimings timings_from(const nlohmann::json& j) {
+  pipeline::StageTimings t;
+  t.faces_render = j.value("faces_render", 0.0);
+  t.faces_transfer = j.value("faces_transfer", 0.0);
+  t.sphere = j.value("sphere", 0.0);
+  t.readback = j.value("readback", 0.0);
+  t.encode = j.value("encode", 0.0);
+  t.total = j.value("total", 0.0);
+  return t;
+}
+
+// The shard's timings file: every frame of this shard that has them (a restarted shard keeps
+// those of the frames it rendered before), plus totals.
+Status write_timings(const fs::path& path, const Shard& shard, std::size_t frames_total,
+                     const std::map<std::size_t, FrameTimings>& timings) {
+  ojson frames = ojson::array();
+  pipeline::StageTimings sum;
+  for (const auto& [n, t] : timings) {
+    ojson f;
+    f["frame"] = n;
+    f["wall_ms"] = t.wall_ms;
+    f["timings"] = timings_object(t.timings);
+    frames.push_back(std::move(f));
+    sum.faces_render += t.timings.faces_render;
+    sum.faces_transfer += t.timings.faces_transfer;
+    sum.sphere += t.timings.sphere;
+    sum.readback += t.timings.readback;
+    sum.encode += t.timings.encode;
+    sum.total += t.timings.total;
+  }
+  ojson j;
+  j["shard"] = std::to_string(shard.index) + "/" + std::to_string(shard.count);
+  j["frames_total"] = frames_total;
+  j["frames"] = std::move(frames);
+  j["totals"] = timings_object(sum);
+  const std::string text = j.dump(2) + "\n";
+  return write_atomic(path, text.data(), text.size());
+}
+
+// Timings of an earlier run of this shard, for frames whose images are present.
+std::map<std::size_t, FrameTimings> read_timings(const fs::path& path) {
+  std::map<std::size_t, FrameTimings> out;
+  const auto text = read_text(path);
+  if (!text) return out;
+  try {
+    const auto j = nlohmann::json::parse(*text);
+    for (const auto& f : j.at("frames")) {
+      FrameTimings t;
+      t.timings = timings_from(f.at("timings"));
+      t.wall_ms = f.value("wall_ms", 0.0);
+      out[f.at("frame").get<std::size_t>()] = t;
+    }
+  } catch (const std::exception&) {
+    out.clear();  // unreadable: start the timings afresh (the frames stay)
+  }
+  return out;
+}
+
+}  // namespace
+
+const char* batch_usage() { return kBatchUsage; }
+
+int run_batch_cli(int argc, char** argv, int first_arg) {
+  auto parsed = parse_args(argc, argv, first_arg);
+  if (!parsed) return fail(kExitArgs, describe(parsed.error()) + " (see terrell batch --help)");
+  const Options& o = *parsed;
+  if (o.help) {
+    std::cout << kBatchUsage;
+    return 0;
+  }
+
+  // The batch.
+  const auto text = read_text(o.file);
+  if (!text) return fail(kExitInput, "cannot read the batch FILE '" + o.file + "'");
+  bool malformed = false;
+  auto body = api::parse_batch_json(*text, api::JsonLimits{}, &malformed);
+  if (!body) return fail(kExitInput, o.file + ": " + describe(body.error()));
+  if (body->frames.empty()) return fail(kExitInput, o.file + ": the batch has no frames");
+  for (std::size_t n = 0; n < body->frames.size(); ++n) {
+    if (auto st = api::validate(body->frames[n]); !st) {
+      return fail(kExitInput,
+                  o.file + ": frames[" + std::to_string(n) + "]: " + describe(st.error()));
+    }
+  }
+
+  if (!o.scene && body->scene.kind == api::SceneSpec::Kind::id) {
+    return fail(kExitInput, o.file + ": the scene is a stored id ('" + body->scene.id +
+                                "'), which only the service knows: give the file with --scene");
+  }
+
+  // The output folder, and what is already there.
+  const fs::path out_dir(o.out);
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec || !fs::is_directory(out_dir, ec)) {
+    return fail(kExitInput, "--out: cannot create the folder '" + o.out + "'" +
+                                (ec ? ": " + ec.message() : std::string()));
+  }
+  std::vector<std::size_t> todo;
+  std::size_t shard_frames = 0;
+  for (std::size_t n = 0; n < body->frames.size(); ++n) {
+    if (!in_shard(n, o.shard)) continue;
+    ++shard_frames;
+    if (!fs::exists(out_dir / frame_file(n, body->frames[n].image.format), ec)) todo.push_back(n);
+  }
+  const fs::path timings_path = out_dir / ("timings_shard_" + std::to_string(o.shard.index) +
+                                           "_of_" + std::to_string(o.shard.count) + ".json");
+  std::map<std::size_t, FrameTimings> timings = read_timings(timings_path);
+  for (auto it = timings.begin(); it != timings.end();) {
+    const std::size_t n = it->first;
+    const bool keep = n < body->frames.size() && in_shard(n, o.shard) &&
+                      fs::exists(out_dir / frame_file(n, body->frames[n].image.format), ec);
+    it = keep ? std::next(it) : timings.erase(it);
+  }
+  std::cerr << "terrell batch: shard " << o.shard.index << "/" << o.shard.count << ": "
+            << shard_frames << " of " << body->frames.size() << " frames, "
+            << shard_frames - todo.size() << " already in " << o.out << "\n";
+  if (todo.empty()) {
+    if (auto st = write_timings(timings_path, o.shard, body->frames.size(), timings); !st) {
+      return fail(kExitInput, "--out: " + st.error().message);
+    }
+    return 0;
+  }
+
+  // The scene.
+  scene::Scene scene;
+  if (o.scene) {
+    auto files = read_scene_files(*o.scene);
+    if (!files) return fail(kExitInput, "--scene: " + describe(files.error()));
+    scene::LoadOptions lo;
+    lo.main_file = files->main_file;
+    auto loaded = scene::load_gltf(files->files, lo);
+    if (!loaded) return fail(kExitInput, "--scene " + *o.scene + ": " + describe(loaded.error()));
+    scene = std::move(*loaded);
+  } else if (body->scene.kind == api::SceneSpec::Kind::files) {
+    scene::LoadOptions lo;
+    lo.main_file = body->scene.main_file;
+    auto loaded = scene::load_gltf(body->scene.files, lo);
+    if (!loaded) return fail(kExitInput, o.file + ": scene: " + describe(loaded.error()));
+    scene = std::move(*loaded);
+  } else {
+    scene = scene::make_box_room();
+  }
+  for (const auto& w : scene.warnings) std::cerr << "terrell batch: warning: " << w << "\n";
+
+  // GL: one context, one upload, one renderer for the whole shard.
+  auto ctx = context::create_context(o.context);
+  if (!ctx) return fail(kExitGl, "cannot create a GL context: " + describe(ctx.error()));
+  auto gpu = pipeline::upload_scene((*ctx)->gl(), scene);
+  if (!gpu) return fail(exit_code_for(gpu.error()), "scene upload: " + describe(gpu.error()));
+  auto renderer = pipeline::Renderer::create(**ctx);
+  if (!renderer) return fail(kExitGl, describe(renderer.error()));
+
+  auto last_write = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < todo.size(); ++i) {
+    const std::size_t n = todo[i];
+    const auto& request = body->frames[n];
+    const auto t0 = std::chrono::steady_clock::now();
+    auto image = api::render_to_image(*renderer, *gpu, request);
+    if (!image) {
+      return fail(exit_code_for(image.error()),
+                  "frame " + std::to_string(n) + ": " + describe(image.error()));
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    const fs::path path = out_dir / frame_file(n, request.image.format);
+    if (auto st = write_atomic(path, image->bytes.data(), image->bytes.size()); !st) {
+      return fail(kExitInput, "--out: " + st.error().message);
+    }
+    timings[n] =
+        FrameTimings{image->timings, std::chrono::duration<double, std::milli>(t1 - t0).count()};
+    // The timings file is rewritten at most once a second (and at the end): cheap on long runs.
+    const bool last = i + 1 == todo.size();
+    if (last || std::chrono::steady_clock::now() - last_write > std::chrono::seconds(1)) {
+      if (auto st = write_timings(timings_path, o.shard, body->frames.size(), timings); !st) {
+        return fail(kExitInput, "--out: " + st.error().message);
+      }
+      last_write = std::chrono::steady_clock::now();
+    }
+  }
+  std::cerr << "terrell batch: wrote " << todo.size() << " frames to " << o.out << "\n";
+  return 0;
+}
+
+}  // namespace terrell::service

@@ -1,0 +1,1064 @@
+// Terrell service: batches of frames on disk and their runner (see batch_manager.h).
+//
+// <data-dir>/batches/<id>/
+//   request.json             the body as received (BatchBody::source_json)
+//   spec.json                what the runner needs, in our own format (no api JSON parser)
+//   scene/...                the scene's files (none for the built-in room)
+//   frames/frame_000000.png  one per finished frame (written as *.tmp, then renamed)
+//   frames/frame_000000.json its timings; written before the image, so a present image
+//                            always has them
+//   state                    "cancelled" or "failed: <reason>"; absent while queued/running/done
+//   archive.tar              written on demand
+// A batch folder is written as "<id>.tmp" and renamed, so it is complete or absent.
+#include "service/batch_manager.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <random>
+#include <set>
+#include <stdexcept>
+#include <system_error>
+
+#include <nlohmann/json.hpp>
+
+#include "api/render_job.h"
+
+namespace terrell::service {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;           // read
+using ojson = nlohmann::ordered_json;  // written (keys in a readable order)
+
+const char* to_string(BatchState state) {
+  switch (state) {
+    case BatchState::queued: return "queued";
+    case BatchState::running: return "running";
+    case BatchState::done: return "done";
+    case BatchState::failed: return "failed";
+    case BatchState::cancelled: return "cancelled";
+  }
+  return "unknown";
+}
+
+namespace {
+
+constexpr int kSpecVersion = 1;
+constexpr std::size_t kMaxIdLength = 64;
+
+std::string errno_text(int e) { return std::error_code(e, std::generic_category()).message(); }
+
+Error io_error(const std::string& what, const fs::path& path, int e) {
+  return make_error(ErrorCode::io, what + " '" + path.string() + "': " + errno_text(e));
+}
+
+// ---- files ---------------------------------------------------------------------------------
+
+// Writes the whole file (created or truncated); fsync when `sync`.
+Status write_file(const fs::path& path, const void* data, std::size_t size, bool sync) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return io_error("cannot create", path, errno);
+  const auto* p = static_cast<const char*>(data);
+  std::size_t left = size;
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int e = errno;
+      ::close(fd);
+      return io_error("cannot write", path, e);
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (sync && ::fsync(fd) != 0) {
+    const int e = errno;
+    ::close(fd);
+    return io_error("cannot write", path, e);
+  }
+  if (::close(fd) != 0) return io_error("cannot write", path, errno);
+  return {};
+}
+
+Status write_file(const fs::path& path, const std::string& text, bool sync) {
+  return write_file(path, text.data(), text.size(), sync);
+}
+
+// Writes to "<path>.tmp" and renames: the file is whole or absent.
+Status write_file_atomic(const fs::path& path, const void* data, std::size_t size, bool sync) {
+  fs::path tmp = path;
+  tmp += ".tmp";
+  if (auto st = write_file(tmp, data, size, sync); !st) {
+    ::unlink(tmp.c_str());
+    return st;
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int e = errno;
+    ::unlink(tmp.c_str());
+    return io_error("cannot rename into", path, e);
+  }
+  return {};
+}
+
+Status write_file_atomic(const fs::path& path, const std::string& text, bool sync) {
+  return write_file_atomic(path, text.data(), text.size(), sync);
+}
+
+Result<std::vector<std::uint8_t>> read_file(const fs::path& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    const int e = errno;
+    if (e == ENOENT) {
+      return make_error(ErrorCode::not_found, "'" + path.string() + "' does not exist");
+    }
+    return io_error("cannot read", path, e);
+  }
+  std::vector<std::uint8_t> out;
+  std::array<char, 1 << 16> buf;
+  for (;;) {
+    const ssize_t n = ::read(fd, buf.data(), buf.size());
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int e = errno;
+      ::close(fd);
+      return io_error("cannot read", path, e);
+    }
+    if (n == 0) break;
+    out.insert(out.end(), buf.data(), buf.data() + n);
+  }
+  ::close(fd);
+  return out;
+}
+
+Result<std::string> read_text(const fs::path& path) {
+  auto bytes = read_file(path);
+  if (!bytes) return bytes.error();
+  return std::string(bytes->begin(), bytes->end());
+}
+
+// ---- ids and names -------------------------------------------------------------------------
+
+std::string new_id() {
+  std::random_device rd;
+  static const char* const kHex = "0123456789abcdef";
+  std::string id = "b-";
+  for (int i = 0; i < 4; ++i) {
+    std::uint32_t v = rd();
+    for (int k = 0; k < 8; ++k) {
+      id += kHex[v & 0xFu];
+      v >>= 4;
+    }
+  }
+  return id;
+}
+
+// Ids reach the file system as folder names: only [0-9a-z-], bounded, starting with "b-".
+bool valid_id(const std::string& id) {
+  if (id.size() < 3 || id.size() > kMaxIdLength || id.compare(0, 2, "b-") != 0) return false;
+  return std::all_of(id.begin(), id.end(), [](char c) {
+    return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'z') || c == '-';
+  });
+}
+
+// A scene file key becomes a path under scene/: relative, '/' separated, no "." or ".."
+// components, no empty components, backslashes or control characters.
+bool safe_key(const std::string& key) {
+  if (key.empty() || key.size() > 1024 || key.front() == '/') return false;
+  for (char c : key) {
+    if (c == '\\' || static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return false;
+  }
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t slash = key.find('/', start);
+    const std::string part =
+        key.substr(start, slash == std::string::npos ? std::string::npos : slash - start);
+    if (part.empty() || part == "." || part == "..") return false;
+    if (slash == std::string::npos) return true;
+    start = slash + 1;
+  }
+}
+
+std::string frame_name(std::size_t n, api::ImageFormat format) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "frame_%06zu.%s", n, api::to_string(format));
+  return buf;
+}
+
+std::string frame_json_name(std::size_t n) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "frame_%06zu.json", n);
+  return buf;
+}
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// ---- spec.json: our own serialization of RenderRequest -------------------------------------
+
+ojson vec_json(const glm::dvec3& v) { return ojson::array({v.x, v.y, v.z}); }
+ojson vec_json(const glm::dvec4& v) { return ojson::array({v.x, v.y, v.z, v.w}); }
+
+template <class J>
+glm::dvec3 vec3_from(const J& j) {
+  if (!j.is_array() || j.size() != 3) throw std::runtime_error("expected 3 numbers");
+  return {j.at(0).template get<double>(), j.at(1).template get<double>(),
+          j.at(2).template get<double>()};
+}
+
+template <class J>
+glm::dvec4 vec4_from(const J& j) {
+  if (!j.is_array() || j.size() != 4) throw std::runtime_error("expected 4 numbers");
+  return {j.at(0).template get<double>(), j.at(1).template get<double>(),
+          j.at(2).template get<double>(), j.at(3).template get<double>()};
+}
+
+ojson request_to_json(const api::RenderRequest& r) {
+  ojson observer = ojson::object();
+  if (r.observer.position) observer["position"] = vec_json(*r.observer.position);
+  if (r.observer.orientation) observer["orientation"] = vec_json(*r.observer.orientation);
+  if (r.observer.look_at) observer["look_at"] = vec_json(*r.observer.look_at);
+  if (r.observer.up) observer["up"] = vec_json(*r.observer.up);
+  observer["velocity"] = vec_json(r.observer.velocity);
+  ojson image = {{"width", r.image.width},
+                 {"height", r.image.height},
+                 {"format", api::to_string(r.image.format)}};
+  if (r.image.fov_y) image["fov_y"] = *r.image.fov_y;
+  ojson render = {{"method", pipeline::to_string(r.render.method)},
+                  {"face_size", r.render.face_size},
+                  {"tessellation", r.render.tessellation}};
+  return {{"observer", observer}, {"image", image}, {"render", render}};
+}
+
+// Throws (nlohmann or std::runtime_error) on a malformed spec; the caller catches.
+template <class J>
+api::RenderRequest request_from_json(const J& j) {
+  api::RenderRequest r;
+  const J& o = j.at("observer");
+  if (o.contains("position")) r.observer.position = vec3_from(o.at("position"));
+  if (o.contains("orientation")) r.observer.orientation = vec4_from(o.at("orientation"));
+  if (o.contains("look_at")) r.observer.look_at = vec3_from(o.at("look_at"));
+  if (o.contains("up")) r.observer.up = vec3_from(o.at("up"));
+  r.observer.velocity = vec3_from(o.at("velocity"));
+  const J& im = j.at("image");
+  r.image.width = im.at("width").template get<int>();
+  r.image.height = im.at("height").template get<int>();
+  if (im.contains("fov_y")) r.image.fov_y = im.at("fov_y").template get<double>();
+  auto format = api::parse_format(im.at("format").template get<std::string>());
+  if (!format) throw std::runtime_error(format.error().message);
+  r.image.format = *format;
+  const J& rd = j.at("render");
+  auto method = pipeline::parse_method(rd.at("method").template get<std::string>());
+  if (!method) throw std::runtime_error(method.error().message);
+  r.render.method = *method;
+  r.render.face_size = rd.at("face_size").template get<int>();
+  r.render.tessellation = rd.at("tessellation").template get<int>();
+  return r;
+}
+
+// JSON has no NaN or infinity: a request that carries one cannot be persisted.
+std::optional<std::string> non_finite_field(const api::RenderRequest& r) {
+  auto bad3 = [](const glm::dvec3& v) {
+    return !std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z);
+  };
+  if (r.observer.position && bad3(*r.observer.position)) return "observer.position";
+  if (r.observer.orientation) {
+    const glm::dvec4& q = *r.observer.orientation;
+    if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z) || !std::isfinite(q.w)) {
+      return "observer.orientation";
+    }
+  }
+  if (r.observer.look_at && bad3(*r.observer.look_at)) return "observer.look_at";
+  if (r.observer.up && bad3(*r.observer.up)) return "observer.up";
+  if (bad3(r.observer.velocity)) return "observer.velocity";
+  if (r.image.fov_y && !std::isfinite(*r.image.fov_y)) return "image.fov_y";
+  return std::nullopt;
+}
+
+// ---- timings -------------------------------------------------------------------------------
+
+ojson timings_to_json(const pipeline::StageTimings& t) {
+  return ojson::parse(api::timings_json(t));
+}
+
+pipeline::StageTimings timings_from_json(const json& j) {
+  pipeline::StageTimings t;
+  t.faces_render = j.value("faces_render", 0.0);
+  t.faces_transfer = j.value("faces_transfer", 0.0);
+  t.sphere = j.value("sphere", 0.0);
+  t.readback = j.value("readback", 0.0);
+  t.encode = j.value("encode", 0.0);
+  t.total = j.value("total", 0.0);
+  return t;
+}
+
+void add(pipeline::StageTimings& sum, const pipeline::StageTimings& t) {
+  sum.faces_render += t.faces_render;
+  sum.faces_transfer += t.faces_transfer;
+  sum.sphere += t.sphere;
+  sum.readback += t.readback;
+  sum.encode += t.encode;
+  sum.total += t.total;
+}
+
+// ---- ustar ---------------------------------------------------------------------------------
+
+// A minimal POSIX ustar writer: 512-byte headers with octal fields and a checksum, file data
+// padded to 512 bytes, two zero blocks at the end. Names up to 100 bytes (ours are short).
+class TarWriter {
+ public:
+  explicit TarWriter(fs::path path) : path_(std::move(path)) {}
+  ~TarWriter() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  TarWriter(const TarWriter&) = delete;
+  TarWriter& operator=(const TarWriter&) = delete;
+
+  Status open() {
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd_ < 0) return io_error("cannot create", path_, errno);
+    return {};
+  }
+
+  Status add(const std::string& name, const std::uint8_t* data, std::size_t size,
+             std::int64_t mtime) {
+    if (name.empty() || name.size() > 100) {
+      return make_error(ErrorCode::internal, "tar member name too long: " + name);
+    }
+    if (size > 077777777777ULL) {
+      return make_error(ErrorCode::limit_exceeded, "tar member over 8 GiB: " + name);
+    }
+    std::array<char, 512> h{};
+    std::memcpy(h.data(), name.data(), name.size());
+    octal(h.data() + 100, 8, 0644);   // mode
+    octal(h.data() + 108, 8, 0);      // uid
+    octal(h.data() + 116, 8, 0);      // gid
+    octal(h.data() + 124, 12, size);  // size
+    octal(h.data() + 136, 12, static_cast<std::uint64_t>(std::max<std::int64_t>(mtime, 0)));
+    h[156] = '0';                             // regular file
+    std::memcpy(h.data() + 257, "ustar", 6);  // magic + NUL
+    h[263] = '0';                             // version "00"
+    h[264] = '0';
+    std::memset(h.data() + 148, ' ', 8);  // checksum
+    unsigned sum = 0;
+    for (char c : h) sum += static_cast<unsigned char>(c);
+    std::snprintf(h.data() + 148, 8, "%06o", sum);  // 6 digits, NUL; byte 155 stays ' '
+    h[155] = ' ';
+    if (auto st = put(h.data(), h.size()); !st) return st;
+    if (auto st = put(data, size); !st) return st;
+    static const std::array<char, 512> kZero{};
+    const std::size_t pad = (512 - size % 512) % 512;
+    return put(kZero.data(), pad);
+  }
+
+  Status finish() {
+    static const std::array<char, 1024> kZero{};
+    if (auto st = put(kZero.data(), kZero.size()); !st) return st;
+    const int fd = fd_;
+    fd_ = -1;
+    if (::close(fd) != 0) return io_error("cannot write", path_, errno);
+    return {};
+  }
+
+ private:
+  // `width` bytes: width-1 zero-padded octal digits and a NUL.
+  static void octal(char* field, std::size_t width, std::uint64_t value) {
+    for (std::size_t i = width - 1; i-- > 0;) {
+      field[i] = static_cast<char>('0' + (value & 7u));
+      value >>= 3;
+    }
+    field[width - 1] = '\0';
+  }
+
+  Status put(const void* data, std::size_t size) {
+    const auto* p = static_cast<const char*>(data);
+    while (size > 0) {
+      const ssize_t n = ::write(fd_, p, size);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        return io_error("cannot write", path_, errno);
+      }
+      p += n;
+      size -= static_cast<std::size_t>(n);
+    }
+    return {};
+  }
+
+  fs::path path_;
+  int fd_ = -1;
+};
+
+}  // namespace
+
+// ---- the manager ---------------------------------------------------------------------------
+
+namespace {
+
+struct FrameRecord {
+  bool done = false;
+  pipeline::StageTimings timings;
+  double queue_ms = 0.0;
+};
+
+// One batch in memory. Everything but archive_mu and the immutable fields (id, dir,
+// created_at_ns, formats, requests, scene_*) is guarded by Impl::mu.
+struct Batch {
+  std::string id;
+  fs::path dir;
+  std::int64_t created_at_ns = 0;
+  std::vector<api::ImageFormat> formats;     // per frame
+  std::vector<api::RenderRequest> requests;  // per frame; empty once the batch is finished
+  bool scene_builtin = true;
+  std::string scene_main_file;
+  std::vector<std::string> scene_files;  // keys under scene/
+
+  std::vector<FrameRecord> frames;
+  std::size_t frames_done = 0;
+  pipeline::StageTimings totals;
+  bool cancelled = false;
+  bool failed = false;
+  bool running = false;
+  std::string error;
+
+  std::mutex archive_mu;                                      // one archive build at a time
+  std::size_t archive_frames = static_cast<std::size_t>(-1);  // frames_done at the last build
+
+  bool finished() const { return cancelled || failed || frames_done == frames.size(); }
+};
+
+// Builds a Batch from its spec.json (throws on a malformed spec).
+template <class J>
+std::shared_ptr<Batch> batch_from_spec(const std::string& id, const fs::path& dir, const J& spec) {
+  auto b = std::make_shared<Batch>();
+  b->id = id;
+  b->dir = dir;
+  if (spec.at("version").template get<int>() != kSpecVersion) {
+    throw std::runtime_error("unknown spec version " + spec.at("version").dump());
+  }
+  if (spec.at("id").template get<std::string>() != id)
+    throw std::runtime_error("spec names another id");
+  b->created_at_ns = spec.at("created_at_ns").template get<std::int64_t>();
+  const J& scene = spec.at("scene");
+  const std::string kind = scene.at("kind").template get<std::string>();
+  if (kind == "files") {
+    b->scene_builtin = false;
+    b->scene_main_file = scene.at("main_file").template get<std::string>();
+    for (const auto& f : scene.at("files")) {
+      std::string key = f.template get<std::string>();
+      if (!safe_key(key)) throw std::runtime_error("unsafe scene file name in spec");
+      b->scene_files.push_back(std::move(key));
+    }
+  } else if (kind != "builtin") {
+    throw std::runtime_error("unknown scene kind '" + kind + "'");
+  }
+  const J& frames = spec.at("frames");
+  if (!frames.is_array() || frames.empty()) throw std::runtime_error("no frames");
+  if (frames.size() != spec.at("frames_total").template get<std::size_t>()) {
+    throw std::runtime_error("frames_total does not match the frames");
+  }
+  for (const auto& f : frames) {
+    b->requests.push_back(request_from_json(f));
+    b->formats.push_back(b->requests.back().image.format);
+  }
+  b->frames.resize(b->requests.size());
+  return b;
+}
+
+}  // namespace
+
+struct BatchManager::Impl {
+  Impl(std::string dir, FrameRenderer& r, SceneSource& s, BatchLimits l)
+      : data_dir(std::move(dir)),
+        batches_dir(data_dir / "batches"),
+        renderer(r),
+        scenes(s),
+        limits(l) {}
+
+  fs::path data_dir;
+  fs::path batches_dir;
+  FrameRenderer& renderer;
+  SceneSource& scenes;
+  BatchLimits limits;
+
+  std::mutex lifecycle_mu;  // start() / stop()
+  std::thread runner;
+
+  mutable std::mutex mu;
+  std::condition_variable cv;                             // queue changes, stop, cancel
+  std::map<std::string, std::shared_ptr<Batch>> batches;  // loaded so far
+  std::deque<std::shared_ptr<Batch>> queue;               // unfinished, in creation order
+  std::size_t reserved = 0;  // create() calls past the limit check, not yet queued
+  bool stopping = false;
+
+  // ---- loading ----
+
+  // Reads a batch folder: spec, state marker, finished frames and their timings.
+  Result<std::shared_ptr<Batch>> load(const std::string& id, bool clean_temporaries) {
+    const fs::path dir = batches_dir / id;
+    auto spec_text = read_text(dir / "spec.json");
+    if (!spec_text) return spec_text.error();
+    std::shared_ptr<Batch> b;
+    try {
+      b = batch_from_spec(id, dir, json::parse(*spec_text));
+    } catch (const std::exception& e) {
+      return make_error(ErrorCode::io, "batch " + id + ": unreadable spec.json: " + e.what());
+    }
+    if (auto state = read_text(dir / "state")) {
+      if (state->rfind("cancelled", 0) == 0) {
+        b->cancelled = true;
+      } else {
+        b->failed = true;
+        std::string reason = *state;
+        if (reason.rfind("failed: ", 0) == 0) reason = reason.substr(8);
+        while (!reason.empty() && (reason.back() == '\n' || reason.back() == '\r')) {
+          reason.pop_back();
+        }
+        b->error = reason;
+      }
+    }
+    std::set<std::string> present;
+    std::error_code ec;
+    for (fs::directory_iterator it(dir / "frames", ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string name = it->path().filename().string();
+      if (name.size() > 4 && name.compare(name.size() - 4, 4, ".tmp") == 0) {
+        if (clean_temporaries) fs::remove(it->path(), ec);
+        ec.clear();
+        continue;
+      }
+      present.insert(name);
+    }
+    for (std::size_t n = 0; n < b->frames.size(); ++n) {
+      if (!present.count(frame_name(n, b->formats[n]))) continue;
+      FrameRecord& f = b->frames[n];
+      f.done = true;
+      ++b->frames_done;
+      if (auto text = read_text(dir / "frames" / frame_json_name(n))) {
+        try {
+          const json j = json::parse(*text);
+          f.timings = timings_from_json(j.at("timings"));
+          f.queue_ms = j.value("queue_ms", 0.0);
+        } catch (const std::exception&) {
+          // Timings are informative; a damaged file leaves them at zero.
+        }
+      }
+      add(b->totals, f.timings);
+    }
+    if (b->finished()) b->requests.clear();
+    return b;
+  }
+
+  // The batch with this id: from memory, else from disk. Ids are checked before they touch
+  // the file system.
+  Result<std::shared_ptr<Batch>> find(const std::string& id) {
+    if (!valid_id(id)) return make_error(ErrorCode::not_found, "no such batch", "id");
+    {
+      std::lock_guard lk(mu);
+      if (auto it = batches.find(id); it != batches.end()) return it->second;
+    }
+    std::error_code ec;
+    if (!fs::is_directory(batches_dir / id, ec)) {
+      return make_error(ErrorCode::not_found, "no batch '" + id + "'", "id");
+    }
+    auto loaded = load(id, false);
+    if (!loaded) {
+      if (loaded.error().code == ErrorCode::not_found) {
+        return make_error(ErrorCode::not_found, "no batch '" + id + "'", "id");
+      }
+      return loaded.error();
+    }
+    std::lock_guard lk(mu);
+    return batches.emplace(id, *loaded).first->second;
+  }
+
+  // ---- state changes ----
+
+  void mark_failed(const std::shared_ptr<Batch>& b, const std::string& reason) {
+    // Persisting is best effort: if the disk is gone the batch fails in memory anyway.
+    if (auto st = write_file_atomic(b->dir / "state", "failed: " + reason + "\n", false); !st) {
+      std::cerr << "terrell: batch " << b->id << ": " << st.error().message << "\n";
+    }
+    std::lock_guard lk(mu);
+    b->failed = true;
+    b->error = reason;
+  }
+
+  // ---- the runner ----
+
+  void run() {
+    for (;;) {
+      std::shared_ptr<Batch> b;
+      {
+        std::unique_lock lk(mu);
+        cv.wait(lk, [&] { return stopping || !queue.empty(); });
+        if (stopping) return;
+        b = queue.front();
+        b->running = true;
+      }
+      process(b);
+      std::lock_guard lk(mu);
+      b->running = false;
+      if (b->finished()) {
+        b->requests.clear();
+        b->requests.shrink_to_fit();
+        queue.erase(std::remove(queue.begin(), queue.end(), b), queue.end());
+      }
+      if (stopping) return;
+    }
+  }
+
+  // Waits `d` or until stop/cancel; true when the runner should give up on this batch.
+  bool pause(const std::shared_ptr<Batch>& b, std::chrono::milliseconds d) {
+    std::unique_lock lk(mu);
+    return cv.wait_for(lk, d, [&] { return stopping || b->cancelled; });
+  }
+
+  void process(const std::shared_ptr<Batch>& b) {
+    api::SceneSpec spec;
+    if (!b->scene_builtin) {
+      spec.kind = api::SceneSpec::Kind::files;
+      spec.main_file = b->scene_main_file;
+      for (const auto& key : b->scene_files) {
+        auto bytes = read_file(b->dir / "scene" / key);
+        if (!bytes) return mark_failed(b, "scene file '" + key + "': " + bytes.error().message);
+        spec.files[key] = std::move(*bytes);
+      }
+    }
+    std::string key;
+    auto scene = scenes.load(spec, &key);
+    spec.files.clear();
+    if (!scene) return mark_failed(b, "scene: " + scene.error().message);
+    if (!*scene) return mark_failed(b, "scene: not loaded");
+
+    for (std::size_t n = 0; n < b->requests.size(); ++n) {
+      {
+        std::lock_guard lk(mu);
+        if (stopping || b->cancelled) return;
+        if (b->frames[n].done) continue;
+      }
+      RenderTask task;
+      task.scene = *scene;
+      task.scene_key = key;
+      task.request = b->requests[n];
+      std::optional<Result<RenderResult>> result;
+      for (;;) {
+        result.emplace(renderer.render(task));
+        if (*result) break;
+        const ErrorCode code = (*result).error().code;
+        if (code == ErrorCode::overloaded || code == ErrorCode::deadline_exceeded) {
+          if (pause(b, std::chrono::milliseconds(50))) return;
+        } else if (code == ErrorCode::unavailable) {
+          // No worker now (starting up or shutting down): not the batch's fault.
+          if (pause(b, std::chrono::milliseconds(250))) return;
+        } else {
+          break;
+        }
+      }
+      if (!*result) {
+        return mark_failed(b, "frame " + std::to_string(n) + ": " + (*result).error().message);
+      }
+      const RenderResult& r = **result;
+      if (auto st = write_frame(*b, n, r); !st) {
+        return mark_failed(b, "frame " + std::to_string(n) + ": " + st.error().message);
+      }
+      std::lock_guard lk(mu);
+      FrameRecord& f = b->frames[n];
+      f.done = true;
+      f.timings = r.output.timings;
+      f.queue_ms = r.queue_ms;
+      ++b->frames_done;
+      add(b->totals, f.timings);
+    }
+  }
+
+  // Timings first, then the image: a present image always has its timings.
+  Status write_frame(const Batch& b, std::size_t n, const RenderResult& r) {
+    ojson j = {{"frame", n},
+               {"queue_ms", r.queue_ms},
+               {"face_size", r.output.face_size},
+               {"tessellation", r.output.tessellation},
+               {"timings", timings_to_json(r.output.timings)}};
+    const fs::path frames = b.dir / "frames";
+    if (auto st = write_file_atomic(frames / frame_json_name(n), j.dump(), false); !st) return st;
+    return write_file_atomic(frames / frame_name(n, b.formats[n]), r.output.bytes.data(),
+                             r.output.bytes.size(), true);
+  }
+
+  // ---- create ----
+
+  // Writes the batch folder under "<id>.tmp" and renames it. Returns the spec written.
+  Result<ojson> persist(const std::string& id, const api::BatchBody& body,
+                        const api::SceneSpec& scene) {
+    std::error_code ec;
+    fs::create_directories(batches_dir, ec);
+    if (ec) {
+      return make_error(ErrorCode::io, "cannot create the batch folder '" + batches_dir.string() +
+                                           "': " + ec.message());
+    }
+    const fs::path tmp = batches_dir / (id + ".tmp");
+    const fs::path dir = batches_dir / id;
+    auto fail = [&](Error e) {
+      std::error_code ignored;
+      fs::remove_all(tmp, ignored);
+      e.message = "cannot store the batch: " + e.message;
+      return e;
+    };
+    for (const fs::path& d : {tmp, tmp / "scene", tmp / "frames"}) {
+      if (!fs::create_directory(d, ec)) {
+        return fail(make_error(ErrorCode::io, "cannot create '" + d.string() +
+                                                  "': " + (ec ? ec.message() : "it exists")));
+      }
+    }
+    if (auto st = write_file(tmp / "request.json", body.source_json, true); !st) {
+      return fail(st.error());
+    }
+    ojson files = ojson::array();
+    if (scene.kind == api::SceneSpec::Kind::files) {
+      for (const auto& [key, bytes] : scene.files) {
+        const fs::path p = tmp / "scene" / key;
+        if (key.find('/') != std::string::npos) {
+          fs::create_directories(p.parent_path(), ec);
+          if (ec) {
+            return fail(make_error(ErrorCode::io, "cannot create '" + p.parent_path().string() +
+                                                      "': " + ec.message()));
+          }
+        }
+        if (auto st = write_file(p, bytes.data(), bytes.size(), true); !st) return fail(st.error());
+        files.push_back(key);
+      }
+    }
+    ojson scene_json;
+    if (scene.kind == api::SceneSpec::Kind::files) {
+      scene_json = {{"kind", "files"}, {"main_file", scene.main_file}, {"files", files}};
+      if (body.scene.kind == api::SceneSpec::Kind::id) scene_json["source_id"] = body.scene.id;
+    } else {
+      scene_json = {{"kind", "builtin"}};
+    }
+    ojson frames = ojson::array();
+    for (const auto& r : body.frames) frames.push_back(request_to_json(r));
+    ojson spec = {{"version", kSpecVersion},   {"id", id},
+                  {"created_at_ns", now_ns()}, {"frames_total", body.frames.size()},
+                  {"scene", scene_json},       {"frames", frames}};
+    if (auto st = write_file(tmp / "spec.json", spec.dump(), true); !st) return fail(st.error());
+    fs::rename(tmp, dir, ec);
+    if (ec) {
+      return fail(make_error(ErrorCode::io, "cannot rename '" + tmp.string() + "' to '" +
+                                                dir.string() + "': " + ec.message()));
+    }
+    return spec;
+  }
+};
+
+// ---- public interface ------------------------------------------------------------------
+
+BatchManager::BatchManager(std::string data_dir, FrameRenderer& renderer, SceneSource& scenes,
+                           BatchLimits limits)
+    : impl_(std::make_unique<Impl>(std::move(data_dir), renderer, scenes, limits)) {}
+
+BatchManager::~BatchManager() { stop(); }
+
+Status BatchManager::start() {
+  Impl& m = *impl_;
+  std::lock_guard life(m.lifecycle_mu);
+  if (m.runner.joinable()) return {};
+  std::error_code ec;
+  fs::create_directories(m.batches_dir, ec);
+  if (ec || !fs::is_directory(m.batches_dir, ec)) {
+    return make_error(ErrorCode::io, "data folder '" + m.data_dir.string() +
+                                         "' cannot be used: cannot create '" +
+                                         m.batches_dir.string() + "'" +
+                                         (ec ? ": " + ec.message() : std::string()));
+  }
+  const fs::path probe = m.batches_dir / (".probe-" + new_id());
+  if (auto st = write_file(probe, "probe", false); !st) {
+    ::unlink(probe.c_str());
+    return make_error(ErrorCode::io, "data folder '" + m.data_dir.string() +
+                                         "' is not writable: " + st.error().message);
+  }
+  if (::unlink(probe.c_str()) != 0) {
+    return io_error("data folder is not writable: cannot remove", probe, errno);
+  }
+
+  std::vector<std::shared_ptr<Batch>> found;
+  for (fs::directory_iterator it(m.batches_dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    std::error_code ignored;
+    if (name.size() > 4 && name.compare(name.size() - 4, 4, ".tmp") == 0 &&
+        valid_id(name.substr(0, name.size() - 4))) {
+      fs::remove_all(it->path(), ignored);  // a create() that did not finish
+      continue;
+    }
+    if (!valid_id(name) || !it->is_directory(ignored)) continue;
+    {
+      std::lock_guard lk(m.mu);
+      if (auto known = m.batches.find(name); known != m.batches.end()) {
+        found.push_back(known->second);
+        continue;
+      }
+    }
+    auto b = m.load(name, true);
+    if (!b) {
+      std::cerr << "terrell: skipping batch " << name << ": " << b.error().message << "\n";
+      continue;
+    }
+    found.push_back(*b);
+  }
+  if (ec) {
+    return make_error(ErrorCode::io,
+                      "cannot list '" + m.batches_dir.string() + "': " + ec.message());
+  }
+
+  std::lock_guard lk(m.mu);
+  for (auto& b : found) {
+    auto& slot = m.batches.emplace(b->id, b).first->second;
+    if (!slot->finished() && std::find(m.queue.begin(), m.queue.end(), slot) == m.queue.end()) {
+      m.queue.push_back(slot);
+    }
+  }
+  std::stable_sort(m.queue.begin(), m.queue.end(), [](const auto& a, const auto& b) {
+    return a->created_at_ns != b->created_at_ns ? a->created_at_ns < b->created_at_ns
+                                                : a->id < b->id;
+  });
+  m.stopping = false;
+  m.runner = std::thread([&m] { m.run(); });
+  return {};
+}
+
+void BatchManager::stop() {
+  Impl& m = *impl_;
+  std::lock_guard life(m.lifecycle_mu);
+  if (!m.runner.joinable()) return;
+  {
+    std::lock_guard lk(m.mu);
+    m.stopping = true;
+  }
+  m.cv.notify_all();
+  m.runner.join();
+}
+
+Result<std::string> BatchManager::create(const api::BatchBody& body) {
+  Impl& m = *impl_;
+  if (body.frames.empty()) {
+    return make_error(ErrorCode::invalid_argument, "a batch needs at least one frame", "frames");
+  }
+  for (std::size_t n = 0; n < body.frames.size(); ++n) {
+    if (auto field = non_finite_field(body.frames[n])) {
+      const std::string path = "frames[" + std::to_string(n) + "]." + *field;
+      return make_error(ErrorCode::invalid_argument, path + " must be finite", path);
+    }
+  }
+  api::SceneSpec scene = body.scene;
+  if (scene.kind == api::SceneSpec::Kind::id) {
+    auto files = m.scenes.files_for(scene.id);
+    if (!files) return files.error();
+    if (files->kind != api::SceneSpec::Kind::files) {
+      return make_error(ErrorCode::internal, "stored scene '" + scene.id + "' has no files");
+    }
+    scene = std::move(*files);
+  }
+  if (scene.kind == api::SceneSpec::Kind::files) {
+    if (scene.files.empty()) {
+      return make_error(ErrorCode::invalid_argument, "the scene has no files", "scene");
+    }
+    for (const auto& entry : scene.files) {
+      if (!safe_key(entry.first)) {
+        return make_error(ErrorCode::invalid_argument,
+                          "scene file name '" + entry.first +
+                              "' must be a relative path without '.' or '..' parts",
+                          "scene");
+      }
+    }
+    if (!scene.main_file.empty() && !scene.files.count(scene.main_file)) {
+      return make_error(ErrorCode::invalid_argument,
+                        "scene main file '" + scene.main_file + "' is not among its files",
+                        "scene");
+    }
+  }
+
+  {
+    std::lock_guard lk(m.mu);
+    if (m.queue.size() + m.reserved >= m.limits.max_batches_queued) {
+      return make_error(ErrorCode::overloaded, std::to_string(m.queue.size() + m.reserved) +
+                                                   " batches are waiting (the limit is " +
+                                                   std::to_string(m.limits.max_batches_queued) +
+                                                   "); try again later");
+    }
+    ++m.reserved;
+  }
+  const std::string id = new_id();
+  auto spec = m.persist(id, body, scene);
+  std::shared_ptr<Batch> b;
+  if (spec) {
+    try {
+      b = batch_from_spec(id, m.batches_dir / id, *spec);
+    } catch (const std::exception& e) {
+      std::error_code ignored;
+      fs::remove_all(m.batches_dir / id, ignored);
+      spec = make_error(ErrorCode::internal,
+                        std::string("batch spec does not round-trip: ") + e.what());
+    }
+  }
+  std::lock_guard lk(m.mu);
+  --m.reserved;
+  if (!spec) return spec.error();
+  auto& slot = m.batches.emplace(id, b).first->second;
+  m.queue.push_back(slot);
+  m.cv.notify_all();
+  return id;
+}
+
+Result<BatchStatus> BatchManager::status(const std::string& id) const {
+  auto b = impl_->find(id);
+  if (!b) return b.error();
+  std::lock_guard lk(impl_->mu);
+  const Batch& batch = **b;
+  BatchStatus s;
+  s.id = batch.id;
+  s.frames_done = batch.frames_done;
+  s.frames_total = batch.frames.size();
+  s.totals = batch.totals;
+  s.error = batch.error;
+  if (batch.cancelled) {
+    s.state = BatchState::cancelled;
+  } else if (batch.failed) {
+    s.state = BatchState::failed;
+  } else if (batch.frames_done == batch.frames.size()) {
+    s.state = BatchState::done;
+  } else if (batch.running) {
+    s.state = BatchState::running;
+  } else {
+    s.state = BatchState::queued;
+  }
+  return s;
+}
+
+Result<std::vector<std::uint8_t>> BatchManager::frame(const std::string& id, std::size_t n,
+                                                      std::string* content_type) const {
+  auto b = impl_->find(id);
+  if (!b) return b.error();
+  fs::path path;
+  api::ImageFormat format;
+  {
+    std::lock_guard lk(impl_->mu);
+    const Batch& batch = **b;
+    if (n >= batch.frames.size()) {
+      return make_error(ErrorCode::not_found,
+                        "batch '" + id + "' has " + std::to_string(batch.frames.size()) +
+                            " frames (no frame " + std::to_string(n) + ")",
+                        "frame");
+    }
+    if (!batch.frames[n].done) {
+      return make_error(ErrorCode::not_found,
+                        "frame " + std::to_string(n) + " of batch '" + id + "' is not done yet",
+                        "frame");
+    }
+    format = batch.formats[n];
+    path = batch.dir / "frames" / frame_name(n, format);
+  }
+  auto bytes = read_file(path);
+  if (!bytes) return bytes.error();
+  if (content_type) *content_type = api::content_type(format);
+  return bytes;
+}
+
+Result<std::string> BatchManager::archive(const std::string& id) {
+  auto found = impl_->find(id);
+  if (!found) return found.error();
+  Batch& b = **found;
+  std::lock_guard archive_lock(b.archive_mu);
+  std::vector<std::pair<std::size_t, FrameRecord>> done;
+  pipeline::StageTimings totals;
+  std::size_t frames_done = 0;
+  {
+    std::lock_guard lk(impl_->mu);
+    for (std::size_t n = 0; n < b.frames.size(); ++n) {
+      if (b.frames[n].done) done.emplace_back(n, b.frames[n]);
+    }
+    totals = b.totals;
+    frames_done = b.frames_done;
+  }
+  const fs::path path = b.dir / "archive.tar";
+  std::error_code ec;
+  if (b.archive_frames == frames_done && fs::is_regular_file(path, ec)) return path.string();
+
+  fs::path tmp = path;
+  tmp += ".tmp";
+  TarWriter tar(tmp);
+  auto fail = [&](const Error& e) -> Error {
+    ::unlink(tmp.c_str());
+    return make_error(e.code, "cannot write the archive of batch '" + id + "': " + e.message);
+  };
+  if (auto st = tar.open(); !st) return fail(st.error());
+  const std::int64_t mtime = static_cast<std::int64_t>(std::time(nullptr));
+  ojson list = ojson::array();
+  for (const auto& [n, record] : done) {
+    const std::string name = frame_name(n, b.formats[n]);
+    auto bytes = read_file(b.dir / "frames" / name);
+    if (!bytes) return fail(bytes.error());
+    if (auto st = tar.add(name, bytes->data(), bytes->size(), mtime); !st) return fail(st.error());
+    ojson entry;
+    entry["frame"] = n;
+    entry["file"] = name;
+    entry["queue_ms"] = record.queue_ms;
+    entry["timings"] = timings_to_json(record.timings);
+    list.push_back(std::move(entry));
+  }
+  ojson summary;
+  summary["batch"] = id;
+  summary["frames_done"] = frames_done;
+  summary["frames_total"] = b.frames.size();
+  summary["frames"] = std::move(list);
+  summary["totals"] = timings_to_json(totals);
+  const std::string text = summary.dump(2) + "\n";
+  if (auto st = tar.add("timings.json", reinterpret_cast<const std::uint8_t*>(text.data()),
+                        text.size(), mtime);
+      !st) {
+    return fail(st.error());
+  }
+  if (auto st = tar.finish(); !st) return fail(st.error());
+  if (::rename(tmp.c_str(), path.c_str()) != 0) return fail(io_error("cannot rename", path, errno));
+  b.archive_frames = frames_done;
+  return path.string();
+}
+
+Status BatchManager::cancel(const std::string& id) {
+  auto found = impl_->find(id);
+  if (!found) return found.error();
+  const auto& b = *found;
+  {
+    std::lock_guard lk(impl_->mu);
+    if (b->finished()) return {};  // done, failed or already cancelled: nothing to stop
+  }
+  if (auto st = write_file_atomic(b->dir / "state", "cancelled\n", false); !st) {
+    return make_error(ErrorCode::io, "cannot cancel batch '" + id + "': " + st.error().message);
+  }
+  {
+    std::lock_guard lk(impl_->mu);
+    b->cancelled = true;
+    if (!b->running) {
+      auto& q = impl_->queue;
+      q.erase(std::remove(q.begin(), q.end(), b), q.end());
+    }
+  }
+  impl_->cv.notify_all();
+  return {};
+}
+
+std::size_t BatchManager::batches_pending() const {
+  std::lock_guard lk(impl_->mu);
+  return impl_->queue.size();
+}
+
+}  // namespace terrell::service

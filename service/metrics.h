@@ -1,0 +1,32 @@
+// Terrell service: Prometheus metrics (prometheus-cpp core, served as text by our own handler):
+// requests by route and status, render seconds by stage (histograms), queue depth, busy
+// workers, scene cache bytes, batches pending. Thread-safe.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "renderer/pipeline/renderer.h"
+
+namespace terrell::service {
+
+class Metrics {
+ public:
+  Metrics();
+  ~Metrics();
+  // `route` is the route pattern ("/v1/batches/{id}"), never the raw path.
+  void count_request(const std::string& method, const std::string& route, int status);
+  // Stage times in milliseconds; queue_ms and scene_load_ms too.
+  void observe_render(const pipeline::StageTimings& t, double queue_ms, double scene_load_ms);
+  void set_queue_depth(double v);
+  void set_busy_workers(double v);
+  void set_scene_cache_bytes(double v);
+  void set_batches_pending(double v);
+  std::string text() const;  // Prometheus text exposition format 0.0.4
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace terrell::service

@@ -1,0 +1,78 @@
+// Terrell service: the render workers. N threads, each owning one GL context (and one
+// pipeline::Renderer and a small cache of uploaded scenes) for its whole life, fed by a
+// bounded queue. A full queue refuses work at once (ErrorCode::overloaded) instead of queueing
+// without bound; every task carries a deadline. Thread-safe.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <future>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "renderer/context/context.h"
+#include "service/frame_renderer.h"
+
+namespace terrell::service {
+
+struct PoolOptions {
+  int workers = 1;
+  std::size_t queue_capacity = 16;   // tasks waiting for a worker
+  std::size_t scenes_per_worker = 8; // uploaded scenes kept per context (LRU)
+  context::ContextOptions context;
+  api::Limits limits;
+};
+
+struct PoolStats {
+  std::size_t queued = 0;
+  int busy = 0;
+  int workers_ready = 0;
+  std::size_t gpu_scenes = 0;
+};
+
+class RenderPool final : public FrameRenderer {
+ public:
+  explicit RenderPool(PoolOptions options);
+  ~RenderPool() override;  // stop()
+
+  // Starts the workers and waits until each has made its context (or failed). Failing to make
+  // any context is not fatal: ready() stays false, why() says why and render() answers
+  // ErrorCode::unavailable.
+  void start();
+  // Stops taking work, finishes every queued and running task, joins the workers.
+  void stop();
+
+  Result<RenderResult> render(const RenderTask& task) override;
+
+  bool ready() const;              // every worker has a context and the pool is accepting
+  std::string why() const;         // the reason when not ready
+  bool queue_full() const;
+  PoolStats stats() const;
+  int workers() const { return options_.workers; }
+  std::size_t queue_capacity() const { return options_.queue_capacity; }
+  context::ContextInfo context_info() const;  // of the first worker with a context
+
+ private:
+  struct Job;
+  void worker_main(int index);
+
+  PoolOptions options_;
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<std::shared_ptr<Job>> queue_;
+  std::vector<std::thread> threads_;
+  bool stopping_ = false;
+  bool started_ = false;
+  int ready_workers_ = 0;
+  int finished_init_ = 0;
+  int busy_ = 0;
+  std::size_t gpu_scenes_ = 0;
+  std::string why_;
+  context::ContextInfo info_;
+  std::condition_variable init_cv_;
+};
+
+}  // namespace terrell::service

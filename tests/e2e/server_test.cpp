@@ -1,0 +1,442 @@
+// Terrell end-to-end: the real `terrell serve` on 127.0.0.1 with a free port, waited for on
+// /readyz and stopped with SIGTERM. Frames posted in both body forms are diffed against the
+// goldens in tests/golden; every error status is provoked and its problem+json checked;
+// batches run to done, resume after SIGTERM and restart; 8 clients at once; same request,
+// same bytes.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <set>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "renderer/image/image.h"
+#include "tests/support/http_client.h"
+#include "tests/support/test_support.h"
+
+namespace terrell::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+std::string base64(const std::vector<std::uint8_t>& in) {
+  static const char* const a = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < in.size(); i += 3) {
+    const std::uint32_t n = (static_cast<std::uint32_t>(in[i]) << 16) |
+                            (i + 1 < in.size() ? static_cast<std::uint32_t>(in[i + 1]) << 8 : 0u) |
+                            (i + 2 < in.size() ? static_cast<std::uint32_t>(in[i + 2]) : 0u);
+    out += a[(n >> 18) & 63];
+    out += a[(n >> 12) & 63];
+    out += i + 1 < in.size() ? a[(n >> 6) & 63] : '=';
+    out += i + 2 < in.size() ? a[n & 63] : '=';
+  }
+  return out;
+}
+
+std::string temp_dir(const std::string& name) {
+  const std::string d = output_dir() + "/e2e-" + name + "-" + std::to_string(::getpid());
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::vector<std::string> server_args(const std::string& data_dir, std::vector<std::string> extra = {}) {
+  std::vector<std::string> a = {"--host", "127.0.0.1", "--port", "0", "--workers", "2", "--data-dir", data_dir};
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
+
+// Decodes a PNG response and checks it against a golden (tests/golden/<name>.png).
+void expect_golden(const HttpResult& r, const std::string& name) {
+  ASSERT_EQ(r.status, 200) << r.body;
+  ASSERT_EQ(r.header("content-type"), "image/png");
+  auto img = image::decode8(std::vector<std::uint8_t>(r.body.begin(), r.body.end()));
+  ASSERT_TRUE(img) << img.error().message;
+  const auto st = image::check_golden(*img, golden_dir() + "/" + name + ".png", output_dir() + "/e2e_" + name);
+  EXPECT_TRUE(st) << st.error().message;
+}
+
+void expect_problem(const HttpResult& r, int status, const std::string& field = {}) {
+  EXPECT_EQ(r.status, status) << r.body;
+  EXPECT_EQ(r.header("content-type"), "application/problem+json") << r.body;
+  const json j = json::parse(r.body, nullptr, false);
+  ASSERT_TRUE(j.is_object()) << r.body;
+  EXPECT_EQ(j.value("status", 0), status);
+  EXPECT_FALSE(j.value("title", std::string()).empty());
+  EXPECT_FALSE(j.value("type", std::string()).empty());
+  EXPECT_FALSE(j.value("detail", std::string()).empty());
+  if (!field.empty()) {
+    EXPECT_EQ(j.value("field", std::string()), field) << r.body;
+  }
+}
+
+class ServerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    data_ = new std::string(temp_dir("shared"));
+    server_ = new ServerProcess(TERRELL_BINARY, server_args(*data_));
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    server_ = nullptr;
+    delete data_;
+  }
+  void SetUp() override {
+    if (!server_->ok()) {
+      const char* req = std::getenv("TERRELL_REQUIRE_GL");
+      if (req != nullptr && std::string(req) == "1") FAIL() << "server did not become ready:\n" << server_->log();
+      GTEST_SKIP() << "server did not become ready (no GL context?):\n" << server_->log();
+    }
+  }
+  int port() const { return server_->port(); }
+  static ServerProcess* server_;
+  static std::string* data_;
+};
+ServerProcess* ServerTest::server_ = nullptr;
+std::string* ServerTest::data_ = nullptr;
+
+const std::map<std::string, std::string> kJson = {{"Content-Type", "application/json"}};
+
+TEST_F(ServerTest, HealthReadyInfoOpenApiMetrics) {
+  EXPECT_EQ(http_request(port(), "GET", "/healthz").status, 200);
+  EXPECT_EQ(http_request(port(), "GET", "/readyz").status, 200);
+  const auto info = http_request(port(), "GET", "/v1/info");
+  ASSERT_EQ(info.status, 200);
+  const json j = json::parse(info.body);
+  EXPECT_EQ(j["renderer"]["workers"], 2);
+  EXPECT_TRUE(j["limits"].contains("max_body_bytes"));
+  EXPECT_FALSE(j["renderer"]["gl_renderer"].get<std::string>().empty());
+  const auto spec = http_request(port(), "GET", "/v1/openapi.yaml");
+  ASSERT_EQ(spec.status, 200);
+  EXPECT_NE(spec.body.find("openapi: 3.1"), std::string::npos);
+  EXPECT_NE(spec.body.find("/v1/render"), std::string::npos);
+  http_request(port(), "POST", "/v1/render", "{}", kJson);
+  const auto m = http_request(port(), "GET", "/metrics");
+  ASSERT_EQ(m.status, 200);
+  EXPECT_NE(m.body.find("terrell_http_requests_total{"), std::string::npos);
+  EXPECT_NE(m.body.find("route=\"/v1/render\""), std::string::npos);
+  EXPECT_NE(m.body.find("terrell_render_stage_seconds_bucket{"), std::string::npos);
+  EXPECT_NE(m.body.find("terrell_render_queue_depth"), std::string::npos);
+  EXPECT_NE(m.body.find("terrell_scene_cache_bytes"), std::string::npos);
+}
+
+TEST_F(ServerTest, EmptyBodyRendersTheBoxRoomLikeTheReadme) {
+  // What `curl -X POST localhost:8080/v1/render -d '{}' -o frame.png` sends.
+  const auto r = http_request(port(), "POST", "/v1/render", "{}",
+                              {{"Content-Type", "application/x-www-form-urlencoded"}});
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.header("content-type"), "image/png");
+  const std::string timing = r.header("server-timing");
+  for (const char* stage : {"faces_render", "faces_transfer", "sphere", "readback", "encode", "total", "queue", "scene_load"}) {
+    EXPECT_NE(timing.find(std::string(stage) + ";dur="), std::string::npos) << timing;
+  }
+}
+
+TEST_F(ServerTest, BoxRoomMatchesTheGoldens) {
+  for (const auto& [beta, tag] : std::vector<std::pair<double, std::string>>{{0.0, "0"}, {0.9, "0_9"}, {0.99, "0_99"}}) {
+    const json body = {{"observer", {{"velocity", {0.0, 0.0, -beta}}}}, {"image", {{"width", 256}, {"height", 256}}}};
+    expect_golden(http_request(port(), "POST", "/v1/render", body.dump(), kJson), "box_room_beta_" + tag);
+  }
+}
+
+struct CorpusScene {
+  std::string folder, file, golden;
+};
+
+class CorpusServerTest : public ServerTest {
+ protected:
+  std::map<std::string, std::string> files(const CorpusScene& c) {
+    std::map<std::string, std::string> out;
+    for (const auto& e : fs::directory_iterator(*scenes_dir() + "/" + c.folder)) {
+      if (!e.is_regular_file()) continue;
+      auto bytes = read_file(e.path().string());
+      out[e.path().filename().string()] = std::string(bytes->begin(), bytes->end());
+    }
+    return out;
+  }
+};
+
+TEST_F(CorpusServerTest, SharedScenesInBothBodyFormsMatchTheGoldens) {
+  if (!scenes_dir()) GTEST_SKIP() << scenes_dir_skip_message();
+  // The goldens move toward the centre from the default pose, direction -(0, 0.35, 1)/|.|.
+  const double n = std::sqrt(0.35 * 0.35 + 1.0);
+  const json request = {{"observer", {{"velocity", {0.0, -0.9 * 0.35 / n, -0.9 / n}}}},
+                        {"image", {{"width", 256}, {"height", 256}}}};
+  // A .glb as JSON (base64) and as multipart.
+  const CorpusScene glb{"MetalRoughSpheresNoTextures", "MetalRoughSpheresNoTextures.glb", "metal_rough_spheres_beta_0_9"};
+  const auto glb_files = files(glb);
+  json with_scene = request;
+  const std::string& glb_bytes = glb_files.at(glb.file);
+  with_scene["scene"] = {{"glb_base64", base64(std::vector<std::uint8_t>(glb_bytes.begin(), glb_bytes.end()))}};
+  expect_golden(http_request(port(), "POST", "/v1/render", with_scene.dump(), kJson), glb.golden);
+  std::string type;
+  std::string body = multipart_body({{"request", "", "application/json", request.dump()},
+                                     {"scene", glb.file, "model/gltf-binary", glb_bytes}},
+                                    &type);
+  expect_golden(http_request(port(), "POST", "/v1/render", body, {{"Content-Type", type}}), glb.golden);
+  // A .gltf with its .bin as multipart.
+  const CorpusScene gltf{"OrientationTest", "OrientationTest.gltf", "orientation_test_beta_0_9"};
+  std::vector<FormPart> parts = {{"request", "", "application/json", request.dump()}};
+  for (const auto& [name, bytes] : files(gltf)) {
+    if (name.find(".gltf") != std::string::npos || name.find(".bin") != std::string::npos) {
+      parts.push_back({"file", name, "application/octet-stream", bytes});
+    }
+  }
+  body = multipart_body(parts, &type);
+  expect_golden(http_request(port(), "POST", "/v1/render", body, {{"Content-Type", type}}), gltf.golden);
+}
+
+TEST_F(CorpusServerTest, InlineGltfWithDataUris) {
+  if (!scenes_dir()) GTEST_SKIP() << scenes_dir_skip_message();
+  // SimpleMeshes embeds its buffer as a data: URI, so it can travel inline.
+  const auto bytes = read_file(*scenes_dir() + "/SimpleMeshes/SimpleMeshes.gltf");
+  ASSERT_TRUE(bytes);
+  json body = {{"scene", {{"gltf", json::parse(std::string(bytes->begin(), bytes->end()))}}},
+               {"image", {{"width", 64}, {"height", 64}}}};
+  const auto r = http_request(port(), "POST", "/v1/render", body.dump(), kJson);
+  EXPECT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.header("content-type"), "image/png");
+}
+
+TEST_F(ServerTest, ScenesAreContentAddressed) {
+  const auto bytes = [] {
+    // A one-triangle glTF with a data: buffer, made here.
+    const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    std::vector<std::uint8_t> b(sizeof pos);
+    std::memcpy(b.data(), pos, sizeof pos);
+    return base64(b);
+  }();
+  const json gltf = {{"asset", {{"version", "2.0"}}},
+                     {"buffers", {{{"byteLength", 36}, {"uri", "data:application/octet-stream;base64," + bytes}}}},
+                     {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
+                     {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
+                                     {"min", {0, 0, 0}}, {"max", {1, 1, 0}}}}},
+                     {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
+                     {"nodes", {{{"mesh", 0}}}},
+                     {"scenes", {{{"nodes", {0}}}}}};
+  const json up = {{"gltf", gltf}};
+  const auto a = http_request(port(), "POST", "/v1/scenes", up.dump(), kJson);
+  ASSERT_TRUE(a.status == 201 || a.status == 200) << a.body;
+  const json ja = json::parse(a.body);
+  const std::string id = ja["id"];
+  EXPECT_EQ(id.rfind("sha256:", 0), 0u);
+  EXPECT_EQ(a.header("location"), "/v1/scenes/" + id);
+  EXPECT_EQ(ja["triangles"], 1);
+  EXPECT_EQ(ja["meshes"], 1);
+  const auto b = http_request(port(), "POST", "/v1/scenes", up.dump(), kJson);
+  EXPECT_EQ(json::parse(b.body)["id"], id);
+  EXPECT_EQ(http_request(port(), "GET", "/v1/scenes/" + id).status, 200);
+  const json render = {{"scene", {{"id", id}}}, {"image", {{"width", 32}, {"height", 32}}}};
+  EXPECT_EQ(http_request(port(), "POST", "/v1/render", render.dump(), kJson).status, 200);
+  EXPECT_EQ(http_request(port(), "DELETE", "/v1/scenes/" + id).status, 204);
+  expect_problem(http_request(port(), "GET", "/v1/scenes/" + id), 404);
+  expect_problem(http_request(port(), "POST", "/v1/render", render.dump(), kJson), 404);
+}
+
+TEST_F(ServerTest, AcceptJsonGivesTimingsAndBase64) {
+  const json body = {{"image", {{"width", 64}, {"height", 48}, {"format", "exr"}}}};
+  auto headers = kJson;
+  headers["Accept"] = "application/json";
+  const auto r = http_request(port(), "POST", "/v1/render", body.dump(), headers);
+  ASSERT_EQ(r.status, 200) << r.body;
+  const json j = json::parse(r.body);
+  EXPECT_EQ(j["format"], "exr");
+  EXPECT_EQ(j["width"], 64);
+  for (const char* k : {"faces_render", "faces_transfer", "sphere", "readback", "encode", "total", "queue", "scene_load"}) {
+    EXPECT_TRUE(j["timings"].contains(k)) << k;
+  }
+  EXPECT_GT(j["image_base64"].get<std::string>().size(), 100u);
+}
+
+TEST_F(ServerTest, EveryErrorIsProblemJson) {
+  expect_problem(http_request(port(), "POST", "/v1/render", "{\"observer\": ", kJson), 400);
+  expect_problem(http_request(port(), "POST", "/v1/render", R"({"image": {"width": "big"}})", kJson), 400, "image.width");
+  expect_problem(http_request(port(), "GET", "/v1/nothing-here"), 404);
+  expect_problem(http_request(port(), "GET", "/v1/batches/b-0123456789abcdef"), 404);
+  expect_problem(http_request(port(), "GET", "/v1/render"), 405);
+  EXPECT_EQ(http_request(port(), "GET", "/v1/render").header("allow"), "POST");
+  expect_problem(http_request(port(), "POST", "/v1/render", "x", {{"Content-Type", "text/plain"}}), 415);
+  expect_problem(http_request(port(), "POST", "/v1/render", R"({"observer": {"velocity": [0, 0, 1.0]}})", kJson), 422,
+                 "observer.velocity");
+  expect_problem(http_request(port(), "POST", "/v1/render", R"({"image": {"width": 0}})", kJson), 422, "image.width");
+  expect_problem(http_request(port(), "POST", "/v1/render", R"({"scene": {"gltf": {"asset": {"version": "2.0"}, "buffers": [{"byteLength": 4, "uri": "/etc/passwd"}]}}})", kJson), 422);
+}
+
+TEST_F(ServerTest, BodyOverTheLimitIs413) {
+  const std::string data = temp_dir("small");
+  ServerProcess small(TERRELL_BINARY, server_args(data, {"--max-body-bytes", "2048", "--workers", "1"}));
+  ASSERT_TRUE(small.ok()) << small.log();
+  expect_problem(http_request(small.port(), "POST", "/v1/render", std::string(4096, ' '), kJson), 413);
+  EXPECT_EQ(small.terminate(), 0);
+}
+
+TEST_F(ServerTest, OverloadAnswers503WithRetryAfter) {
+  const std::string data = temp_dir("overload");
+  ServerProcess tiny(TERRELL_BINARY, server_args(data, {"--workers", "1", "--queue", "1"}));
+  ASSERT_TRUE(tiny.ok()) << tiny.log();
+  const json heavy = {{"image", {{"width", 1024}, {"height", 1024}}}, {"observer", {{"velocity", {0, 0, -0.9}}}}};
+  std::atomic<int> ok{0}, overloaded{0}, other{0};
+  std::vector<std::thread> clients;
+  for (int i = 0; i < 6; ++i) {
+    clients.emplace_back([&] {
+      const auto r = http_request(tiny.port(), "POST", "/v1/render", heavy.dump(), kJson);
+      if (r.status == 200) {
+        ++ok;
+      } else if (r.status == 503 && !r.header("retry-after").empty() &&
+                 r.header("content-type") == "application/problem+json") {
+        ++overloaded;
+      } else {
+        ++other;
+      }
+    });
+  }
+  for (auto& t : clients) t.join();
+  EXPECT_GE(ok.load(), 1);
+  EXPECT_GE(overloaded.load(), 1);
+  EXPECT_EQ(other.load(), 0);
+  EXPECT_EQ(tiny.terminate(), 0);
+}
+
+TEST_F(ServerTest, EightClientsAtOnceGetCorrectFrames) {
+  std::vector<std::thread> clients;
+  std::vector<HttpResult> results(8);
+  for (int i = 0; i < 8; ++i) {
+    clients.emplace_back([&, i] {
+      const double beta = i % 2 == 0 ? 0.9 : 0.0;
+      const json body = {{"observer", {{"velocity", {0.0, 0.0, -beta}}}}, {"image", {{"width", 256}, {"height", 256}}}};
+      results[static_cast<std::size_t>(i)] = http_request(port(), "POST", "/v1/render", body.dump(), kJson, 120000);
+    });
+  }
+  for (auto& t : clients) t.join();
+  for (int i = 0; i < 8; ++i) {
+    SCOPED_TRACE(i);
+    expect_golden(results[static_cast<std::size_t>(i)], i % 2 == 0 ? "box_room_beta_0_9" : "box_room_beta_0");
+  }
+}
+
+TEST_F(ServerTest, SameRequestSameBytes) {
+  const json body = {{"observer", {{"velocity", {0.2, 0.1, -0.7}}, {"position", {1, 1.5, 0}}}},
+                     {"image", {{"width", 160}, {"height", 90}}}};
+  const auto a = http_request(port(), "POST", "/v1/render", body.dump(), kJson);
+  const auto b = http_request(port(), "POST", "/v1/render", body.dump(), kJson);
+  ASSERT_EQ(a.status, 200);
+  EXPECT_EQ(a.body, b.body);
+}
+
+// Reads the ustar archive's member names.
+std::vector<std::string> tar_members(const std::string& tar) {
+  std::vector<std::string> names;
+  std::size_t at = 0;
+  while (at + 512 <= tar.size()) {
+    const std::string name(tar.c_str() + at);
+    if (name.empty()) break;
+    const std::size_t size = std::stoul(std::string(tar.c_str() + at + 124, 11), nullptr, 8);
+    names.push_back(name);
+    at += 512 + (size + 511) / 512 * 512;
+  }
+  return names;
+}
+
+json wait_batch(int port, const std::string& id, const std::string& state, int timeout_s) {
+  json j;
+  for (int i = 0; i < timeout_s * 10; ++i) {
+    const auto r = http_request(port, "GET", "/v1/batches/" + id);
+    if (r.status != 200) return json();
+    j = json::parse(r.body);
+    if (j["state"] == state || j["state"] == "failed") return j;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return j;
+}
+
+json path_batch(int frames) {
+  return {{"image", {{"width", 64}, {"height", 64}}},
+          {"path",
+           {{"frames", frames},
+            {"keyframes",
+             {{{"position", {0, 1.6, 2.5}}, {"orientation", {0, 0, 0, 1}}, {"velocity", {0, 0, 0}}},
+              {{"position", {0, 1.6, -8}}, {"look_at", {0, 1.6, -20}}, {"velocity", {0, 0, -0.95}}}}}}}};
+}
+
+TEST_F(ServerTest, BatchAlongAPathRunsToDoneWithEveryFrameInTheArchive) {
+  const auto created = http_request(port(), "POST", "/v1/batches", path_batch(24).dump(), kJson);
+  ASSERT_EQ(created.status, 202) << created.body;
+  const std::string id = json::parse(created.body)["id"];
+  EXPECT_EQ(created.header("location"), "/v1/batches/" + id);
+  const json st = wait_batch(port(), id, "done", 300);
+  ASSERT_EQ(st["state"], "done") << st.dump();
+  EXPECT_EQ(st["frames_done"], 24);
+  EXPECT_GT(st["timings"]["total"].get<double>(), 0.0);
+  const auto frame = http_request(port(), "GET", "/v1/batches/" + id + "/frames/23");
+  EXPECT_EQ(frame.status, 200);
+  EXPECT_EQ(frame.header("content-type"), "image/png");
+  expect_problem(http_request(port(), "GET", "/v1/batches/" + id + "/frames/24"), 404);
+  const auto tar = http_request(port(), "GET", "/v1/batches/" + id + "/archive");
+  ASSERT_EQ(tar.status, 200);
+  const auto names = tar_members(tar.body);
+  int frames = 0;
+  for (const auto& n : names) frames += n.find("frame_") == 0 ? 1 : 0;
+  EXPECT_EQ(frames, 24);
+  EXPECT_NE(std::find(names.begin(), names.end(), "timings.json"), names.end());
+}
+
+TEST_F(ServerTest, BatchInterruptedBySigtermResumesAfterRestart) {
+  const std::string data = temp_dir("resume");
+  std::string id;
+  {
+    ServerProcess first(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+    ASSERT_TRUE(first.ok()) << first.log();
+    json big = path_batch(40);
+    big["image"] = {{"width", 192}, {"height", 192}};
+    const auto created = http_request(first.port(), "POST", "/v1/batches", big.dump(), kJson);
+    ASSERT_EQ(created.status, 202) << created.body;
+    id = json::parse(created.body)["id"];
+    for (int i = 0; i < 600; ++i) {
+      const json j = json::parse(http_request(first.port(), "GET", "/v1/batches/" + id).body);
+      if (j["frames_done"].get<int>() >= 3) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    EXPECT_EQ(first.terminate(), 0) << first.log();
+  }
+  ServerProcess second(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+  ASSERT_TRUE(second.ok()) << second.log();
+  const json before = json::parse(http_request(second.port(), "GET", "/v1/batches/" + id).body);
+  EXPECT_LT(before["frames_done"].get<int>(), 40) << "the batch finished before SIGTERM: make it longer";
+  const json st = wait_batch(second.port(), id, "done", 600);
+  ASSERT_EQ(st["state"], "done") << st.dump();
+  const auto names = tar_members(http_request(second.port(), "GET", "/v1/batches/" + id + "/archive").body);
+  std::set<std::string> unique(names.begin(), names.end());
+  EXPECT_EQ(unique.size(), names.size()) << "a member appears twice";
+  int frames = 0;
+  for (const auto& n : names) frames += n.find("frame_") == 0 ? 1 : 0;
+  EXPECT_EQ(frames, 40);
+}
+
+TEST_F(ServerTest, SigtermDrainsARenderInFlight) {
+  const std::string data = temp_dir("drain");
+  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+  ASSERT_TRUE(s.ok()) << s.log();
+  HttpResult r;
+  std::thread client([&] {
+    const json heavy = {{"image", {{"width", 1024}, {"height", 1024}}}, {"observer", {{"velocity", {0, 0, -0.9}}}}};
+    r = http_request(s.port(), "POST", "/v1/render", heavy.dump(), kJson);
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(s.terminate(), 0) << s.log();
+  client.join();
+  EXPECT_EQ(r.status, 200) << "the render in flight was dropped\n" << s.log();
+}
+
+}  // namespace
+}  // namespace terrell::testing

@@ -1,0 +1,191 @@
+// Terrell test support: HTTP client and server process (see http_client.h).
+#include "tests/support/http_client.h"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <chrono>
+#include <cstring>
+#include <thread>
+
+namespace terrell::testing {
+
+namespace {
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+using Clock = std::chrono::steady_clock;
+
+}  // namespace
+
+HttpResult http_request(int port, const std::string& method, const std::string& path, const std::string& body,
+                        const std::map<std::string, std::string>& headers, int timeout_ms) {
+  HttpResult result;
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return result;
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    ::close(fd);
+    return result;
+  }
+  std::string req = method + " " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n";
+  bool has_length = false;
+  for (const auto& [k, v] : headers) {
+    req += k + ": " + v + "\r\n";
+    has_length = has_length || lower(k) == "content-length" || lower(k) == "transfer-encoding";
+  }
+  if (!has_length && (!body.empty() || method == "POST" || method == "PUT")) {
+    req += "Content-Length: " + std::to_string(body.size()) + "\r\n";
+  }
+  req += "\r\n";
+  req += body;
+  std::size_t sent = 0;
+  while (sent < req.size()) {
+    const ssize_t n = ::send(fd, req.data() + sent, req.size() - sent, MSG_NOSIGNAL);
+    if (n <= 0) break;  // the server may answer early (413) and close: read what it said
+    sent += static_cast<std::size_t>(n);
+  }
+  std::string raw;
+  char buf[65536];
+  const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+    if (left <= 0) break;
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, static_cast<int>(left)) <= 0) break;
+    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+    if (n <= 0) break;
+    raw.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  const auto end = raw.find("\r\n\r\n");
+  if (raw.rfind("HTTP/1.", 0) != 0 || end == std::string::npos) return result;
+  result.status = std::atoi(raw.c_str() + 9);
+  std::size_t pos = raw.find("\r\n") + 2;
+  while (pos < end) {
+    const std::size_t eol = raw.find("\r\n", pos);
+    const std::string line = raw.substr(pos, eol - pos);
+    const auto colon = line.find(':');
+    if (colon != std::string::npos) {
+      std::string v = line.substr(colon + 1);
+      v.erase(0, v.find_first_not_of(' '));
+      result.headers[lower(line.substr(0, colon))] = v;
+    }
+    pos = eol + 2;
+  }
+  result.body = raw.substr(end + 4);
+  return result;
+}
+
+std::string multipart_body(const std::vector<FormPart>& parts, std::string* content_type) {
+  const std::string boundary = "terrell-test-boundary-7d1f3a";
+  std::string out;
+  for (const FormPart& p : parts) {
+    out += "--" + boundary + "\r\nContent-Disposition: form-data; name=\"" + p.name + "\"";
+    if (!p.filename.empty()) out += "; filename=\"" + p.filename + "\"";
+    out += "\r\n";
+    if (!p.content_type.empty()) out += "Content-Type: " + p.content_type + "\r\n";
+    out += "\r\n" + p.bytes + "\r\n";
+  }
+  out += "--" + boundary + "--\r\n";
+  *content_type = "multipart/form-data; boundary=" + boundary;
+  return out;
+}
+
+ServerProcess::ServerProcess(const std::string& binary, const std::vector<std::string>& args, int ready_timeout_ms) {
+  int out[2];
+  if (::pipe(out) != 0) return;
+  pid_ = ::fork();
+  if (pid_ == 0) {
+    ::dup2(out[1], 1);
+    ::dup2(out[1], 2);
+    ::close(out[0]);
+    ::close(out[1]);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(binary.c_str()));
+    static char serve[] = "serve";
+    argv.push_back(serve);
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(binary.c_str(), argv.data());
+    ::_exit(127);
+  }
+  ::close(out[1]);
+  out_fd_ = out[0];
+  ::fcntl(out_fd_, F_SETFL, O_NONBLOCK);
+  const auto deadline = Clock::now() + std::chrono::milliseconds(ready_timeout_ms);
+  int port = 0;
+  while (Clock::now() < deadline && port == 0) {
+    pollfd p{out_fd_, POLLIN, 0};
+    if (::poll(&p, 1, 100) > 0) {
+      char buf[4096];
+      const ssize_t n = ::read(out_fd_, buf, sizeof buf);
+      if (n == 0) break;  // exited
+      if (n > 0) log_.append(buf, static_cast<std::size_t>(n));
+    }
+    const auto at = log_.find("listening on ");
+    if (at != std::string::npos) {
+      const auto colon = log_.find(':', at + 13);
+      if (colon != std::string::npos) port = std::atoi(log_.c_str() + colon + 1);
+    }
+  }
+  if (port == 0) return;
+  while (Clock::now() < deadline) {
+    if (http_request(port, "GET", "/readyz", {}, {}, 2000).status == 200) {
+      port_ = port;
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+
+ServerProcess::~ServerProcess() {
+  if (pid_ > 0) terminate();
+  if (out_fd_ >= 0) ::close(out_fd_);
+}
+
+int ServerProcess::terminate(int timeout_ms) {
+  if (pid_ <= 0) return -1;
+  ::kill(pid_, SIGTERM);
+  const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
+  int status = 0;
+  while (Clock::now() < deadline) {
+    const pid_t r = ::waitpid(pid_, &status, WNOHANG);
+    if (r == pid_) {
+      pid_ = -1;
+      return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    }
+    char buf[4096];
+    while (out_fd_ >= 0) {
+      const ssize_t n = ::read(out_fd_, buf, sizeof buf);
+      if (n <= 0) break;
+      log_.append(buf, static_cast<std::size_t>(n));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill_now();
+  return -1;
+}
+
+void ServerProcess::kill_now() {
+  if (pid_ <= 0) return;
+  ::kill(pid_, SIGKILL);
+  int status = 0;
+  ::waitpid(pid_, &status, 0);
+  pid_ = -1;
+}
+
+}  // namespace terrell::testing

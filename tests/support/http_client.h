@@ -1,0 +1,58 @@
+// Terrell test support: a tiny blocking HTTP/1.1 client over POSIX sockets (loopback only),
+// and a fixture helper that runs the real `terrell serve` as a child process.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace terrell::testing {
+
+struct HttpResult {
+  int status = 0;                              // 0: no response (connection failed)
+  std::map<std::string, std::string> headers;  // names lower-case
+  std::string body;
+  std::string header(const std::string& name) const {
+    auto it = headers.find(name);
+    return it == headers.end() ? std::string() : it->second;
+  }
+};
+
+// Sends one request to 127.0.0.1:port and reads the response until the server closes.
+HttpResult http_request(int port, const std::string& method, const std::string& path,
+                        const std::string& body = {},
+                        const std::map<std::string, std::string>& headers = {}, int timeout_ms = 60000);
+
+// Builds a multipart/form-data body; returns the Content-Type to send with it.
+struct FormPart {
+  std::string name;
+  std::string filename;  // empty: a plain field
+  std::string content_type;
+  std::string bytes;
+};
+std::string multipart_body(const std::vector<FormPart>& parts, std::string* content_type);
+
+// A running `terrell serve` on 127.0.0.1 with a free port.
+class ServerProcess {
+ public:
+  // Starts the binary with the args (after "serve"), waits for its "listening on" line and
+  // for GET /readyz to answer 200. Check ok() afterwards.
+  ServerProcess(const std::string& binary, const std::vector<std::string>& args, int ready_timeout_ms = 60000);
+  ~ServerProcess();  // SIGTERM and wait
+  bool ok() const { return port_ > 0; }
+  int port() const { return port_; }
+  const std::string& log() const { return log_; }
+  // SIGTERM, wait; returns the exit status (or -1).
+  int terminate(int timeout_ms = 60000);
+  // SIGKILL, wait.
+  void kill_now();
+
+ private:
+  int pid_ = -1;
+  int port_ = 0;
+  int out_fd_ = -1;
+  std::string log_;
+};
+
+}  // namespace terrell::testing

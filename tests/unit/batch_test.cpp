@@ -1,0 +1,877 @@
+// Terrell tests: the batch manager (persistence, resume, cancel, archive, limits, threads)
+// against a fake FrameRenderer and SceneSource, and the batch CLI's shard selection. No GL.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "service/batch_cli.h"
+#include "service/batch_manager.h"
+#include "tests/support/test_support.h"
+
+namespace terrell::service {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+// The frame index travels in observer.position.x (the fakes see only the request).
+int frame_index(const api::RenderRequest& r) {
+  return r.observer.position ? static_cast<int>(r.observer.position->x) : -1;
+}
+
+std::string payload(int n, double velocity) {
+  return "frame " + std::to_string(n) + " " + std::to_string(velocity);
+}
+
+pipeline::StageTimings timings_for(int n) {
+  pipeline::StageTimings t;
+  t.faces_render = 1.0 + n;
+  t.faces_transfer = 0.5;
+  t.sphere = 0.25;
+  t.readback = 0.125;
+  t.encode = 2.0;
+  t.total = 3.875 + n;
+  return t;
+}
+
+class FakeRenderer : public FrameRenderer {
+ public:
+  Result<RenderResult> render(const RenderTask& task) override {
+    const int n = frame_index(task.request);
+    {
+      std::unique_lock lk(mu_);
+      if (overload_left > 0) {
+        --overload_left;
+        ++refused;
+        return make_error(ErrorCode::overloaded, "queue full");
+      }
+      if (block_at && *block_at == n && !released_) {
+        blocked_ = true;
+        cv_.notify_all();
+        cv_.wait(lk, [&] { return released_; });
+      }
+      ++counts[n];
+      requests.push_back(task.request);
+      scene_keys.insert(task.scene_key);
+      if (fail_at && *fail_at == n) return make_error(ErrorCode::invalid_scene, "bad primitive");
+    }
+    if (delay.count() > 0) std::this_thread::sleep_for(delay);
+    RenderResult r;
+    const std::string text = payload(n, task.request.observer.velocity.z);
+    r.output.bytes.assign(text.begin(), text.end());
+    r.output.format = task.request.image.format;
+    r.output.timings = timings_for(n);
+    r.queue_ms = 0.5;
+    return r;
+  }
+
+  // Waits until a render is blocked at block_at.
+  bool wait_blocked(std::chrono::milliseconds timeout = 10s) {
+    std::unique_lock lk(mu_);
+    return cv_.wait_for(lk, timeout, [&] { return blocked_; });
+  }
+  void release() {
+    std::lock_guard lk(mu_);
+    released_ = true;
+    cv_.notify_all();
+  }
+  std::map<int, int> render_counts() {
+    std::lock_guard lk(mu_);
+    return counts;
+  }
+  std::vector<api::RenderRequest> seen_requests() {
+    std::lock_guard lk(mu_);
+    return requests;
+  }
+
+  int overload_left = 0;  // set before use
+  int refused = 0;
+  std::optional<int> block_at;
+  std::optional<int> fail_at;
+  std::chrono::milliseconds delay{0};
+  std::set<std::string> scene_keys;
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool blocked_ = false;
+  bool released_ = false;
+  std::map<int, int> counts;
+  std::vector<api::RenderRequest> requests;
+};
+
+class FakeSceneSource : public SceneSource {
+ public:
+  Result<std::shared_ptr<const scene::Scene>> load(const api::SceneSpec& spec,
+                                                   std::string* key) override {
+    std::lock_guard lk(mu);
+    loads.push_back(spec);
+    if (spec.kind == api::SceneSpec::Kind::files && spec.files.count("broken.gltf")) {
+      return make_error(ErrorCode::invalid_scene, "broken.gltf: not glTF");
+    }
+    if (key) *key = spec.kind == api::SceneSpec::Kind::builtin ? "builtin:box-room" : "files";
+    return std::shared_ptr<const scene::Scene>(std::make_shared<scene::Scene>());
+  }
+  Result<api::SceneSpec> files_for(const std::string& id) override {
+    std::lock_guard lk(mu);
+    if (auto it = stored.find(id); it != stored.end()) return it->second;
+    return make_error(ErrorCode::not_found, "no scene '" + id + "'");
+  }
+
+  std::mutex mu;
+  std::map<std::string, api::SceneSpec> stored;
+  std::vector<api::SceneSpec> loads;
+};
+
+// A fresh folder per test under the test output folder.
+std::string temp_dir(const std::string& name) {
+  const fs::path dir = fs::path(terrell::testing::output_dir()) / "batch" / name;
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+api::RenderRequest frame_request(int n) {
+  api::RenderRequest r;
+  r.observer.position = glm::dvec3(n, 1.0, 5.0);
+  r.observer.velocity = glm::dvec3(0.0, 0.0, -0.01 * n);
+  r.image.width = 64;
+  r.image.height = 48;
+  return r;
+}
+
+api::BatchBody make_body(int frames) {
+  api::BatchBody body;
+  for (int n = 0; n < frames; ++n) body.frames.push_back(frame_request(n));
+  body.source_json = R"({"frames": "as received"})";
+  return body;
+}
+
+bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout = 10s) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (done()) return true;
+    std::this_thread::sleep_for(2ms);
+  }
+  return done();
+}
+
+BatchState state_of(const BatchManager& m, const std::string& id) {
+  auto s = m.status(id);
+  return s ? s->state : BatchState::failed;
+}
+
+bool finished(const BatchManager& m, const std::string& id) {
+  const auto s = state_of(m, id);
+  return s == BatchState::done || s == BatchState::failed || s == BatchState::cancelled;
+}
+
+std::string as_text(const std::vector<std::uint8_t>& v) { return std::string(v.begin(), v.end()); }
+
+// ---- a small ustar reader for the archive test --------------------------------------------
+
+struct TarMember {
+  std::string name;
+  std::string data;
+};
+
+std::uint64_t octal_field(const char* p, std::size_t n) {
+  std::uint64_t v = 0;
+  for (std::size_t i = 0; i < n && p[i] >= '0' && p[i] <= '7'; ++i) v = v * 8 + (p[i] - '0');
+  return v;
+}
+
+// Walks the headers; fails the test on a bad magic, checksum or truncated file.
+std::vector<TarMember> read_tar(const std::string& path) {
+  auto bytes = terrell::testing::read_file(path);
+  EXPECT_TRUE(bytes.has_value()) << path;
+  std::vector<TarMember> out;
+  if (!bytes) return out;
+  const std::string tar(bytes->begin(), bytes->end());
+  EXPECT_EQ(tar.size() % 512, 0u);
+  std::size_t at = 0;
+  while (at + 512 <= tar.size()) {
+    const char* h = tar.data() + at;
+    if (std::all_of(h, h + 512, [](char c) { return c == 0; })) {
+      // The end: two zero blocks.
+      EXPECT_EQ(at + 1024, tar.size());
+      return out;
+    }
+    EXPECT_EQ(std::string(h + 257, 5), "ustar");
+    EXPECT_EQ(h[156], '0');
+    unsigned sum = 0;
+    for (std::size_t i = 0; i < 512; ++i) {
+      sum += (i >= 148 && i < 156) ? static_cast<unsigned>(' ') : static_cast<unsigned char>(h[i]);
+    }
+    EXPECT_EQ(octal_field(h + 148, 8), sum);
+    TarMember m;
+    m.name = std::string(h, strnlen(h, 100));
+    const std::uint64_t size = octal_field(h + 124, 12);
+    at += 512;
+    if (at + size > tar.size()) {
+      ADD_FAILURE() << "truncated member " << m.name;
+      return out;
+    }
+    m.data = tar.substr(at, size);
+    at += (size + 511) / 512 * 512;
+    out.push_back(std::move(m));
+  }
+  ADD_FAILURE() << "no end-of-archive blocks";
+  return out;
+}
+
+// ---- tests --------------------------------------------------------------------------------
+
+TEST(BatchManager, RunsToDoneFramesAndTotals) {
+  const std::string dir = temp_dir("done");
+  FakeRenderer renderer;
+  FakeSceneSource scenes;
+  BatchManager m(dir, renderer, scenes);
+  ASSERT_TRUE(m.start());
+  api::BatchBody body = make_body(5);
+  body.frames[4].image.format = api::ImageFormat::exr;
+  auto id = m.create(body);
+  ASSERT_TRUE(id) << id.error().message;
+  EXPECT_EQ(id->rfind("b-", 0), 0u);
+  EXPECT_EQ(id->size(), 34u);
+  ASSERT_TRUE(wait_until([&] { return finished(m, *id); }));
+
+  auto s = m.status(*id);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->state, BatchState::done);
+  EXPECT_EQ(s->frames_done, 5u);
+  EXPECT_EQ(s->frames_total, 5u);
+  EXPECT_TRUE(s->error.empty());
+  pipeline::StageTimings want;
+  for (int n = 0; n < 5; ++n) {
+    want.faces_render += timings_for(n).faces_render;
+    want.total += timings_for(n).total;
+    want.encode += timings_for(n).encode;
+  }
+  EXPECT_DOUBLE_EQ(s->totals.faces_render, want.faces_render);
+  EXPECT_DOUBLE_EQ(s->totals.total, want.total);
+  EXPECT_DOUBLE_EQ(s->totals.encode, want.encode);
+  EXPECT_EQ(m.batches_pending(), 0u);
+
+  for (int n = 0; n < 5; ++n) {
+    std::string type;
+    auto f = m.frame(*id, static_cast<std::size_t>(n), &type);
+    ASSERT_TRUE(f) << f.error().message;
+    EXPECT_EQ(as_text(*f), payload(n, -0.01 * n));
+    EXPECT_EQ(type, n == 4 ? "image/x-exr" : "image/png");
+  }
+  std::string type;
+  EXPECT_EQ(m.frame(*id, 5, &type).error().code, ErrorCode::not_found);
+
+  // The layout on disk.
+  const fs::path b = fs::path(dir) / "batches" / *id;
+  EXPECT_TRUE(fs::is_regular_file(b / "request.json"));
+  EXPECT_EQ(as_text(*terrell::testing::read_file((b / "request.json").string())), body.source_json);
+  EXPECT_TRUE(fs::is_regular_file(b / "spec.json"));
+  EXPECT_TRUE(fs::is_regular_file(b / "frames" / "frame_000000.png"));
+  EXPECT_TRUE(fs::is_regular_file(b / "frames" / "frame_000000.json"));
+  EXPECT_TRUE(fs::is_regular_file(b / "frames" / "frame_000004.exr"));
+  EXPECT_FALSE(fs::exists(b / "state"));
+  for (const auto& [n, count] : renderer.render_counts()) EXPECT_EQ(count, 1) << "frame " << n;
+  EXPECT_EQ(renderer.scene_keys, std::set<std::string>{"builtin:box-room"});
+  ASSERT_EQ(scenes.loads.size(), 1u);  // once per batch
+  EXPECT_EQ(scenes.loads[0].kind, api::SceneSpec::Kind::builtin);
+
+  // The status survives a restart (loaded from disk).
+  m.stop();
+  FakeRenderer renderer2;
+  BatchManager m2(dir, renderer2, scenes);
+  auto s2 = m2.status(*id);
+  ASSERT_TRUE(s2);
+  EXPECT_EQ(s2->state, BatchState::done);
+  EXPECT_EQ(s2->frames_done, 5u);
+  EXPECT_DOUBLE_EQ(s2->totals.total, want.total);
+}
+
+TEST(BatchManager, ArchiveHoldsEveryFinishedFrameOnce) {
+  const std::string dir = temp_dir("archive");
+  FakeRenderer renderer;
+  renderer.block_at = 3;
+  FakeSceneSource scenes;
+  BatchManager m(dir, renderer, scenes);
+  ASSERT_TRUE(m.start());
+  api::BatchBody body = make_body(6);
+  body.frames[1].image.format = api::ImageFormat::exr;
+  auto id = m.create(body);
+  ASSERT_TRUE(id);
+  ASSERT_TRUE(renderer.wait_blocked());
+  EXPECT_EQ(state_of(m, *id), BatchState::running);
+
+  // Unfinished: frames 0..2 only.
+  auto partial = m.archive(*id);
+  ASSERT_TRUE(partial) << partial.error().message;
+  {
+    auto members = read_tar(*partial);
+    std::vector<std::string> names;
+    for (const auto& mem : members) names.push_back(mem.name);
+    EXPECT_EQ(names, (std::vector<std::string>{"frame_000000.png", "frame_000001.exr",
+                                               "frame_000002.png", "timings.json"}));
+  }
+
+  renderer.release();
+  ASSERT_TRUE(wait_until([&] { return finished(m, *id); }));
+  auto path = m.archive(*id);
+  ASSERT_TRUE(path) << path.error().message;
+  EXPECT_EQ(fs::path(*path).filename(), "archive.tar");
+  EXPECT_FALSE(fs::exists(*path + ".tmp"));
+  const auto members = read_tar(*path);
+  ASSERT_EQ(members.size(), 7u);
+  for (int n = 0; n < 6; ++n) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06d.%s", n, n == 1 ? "exr" : "png");
+    EXPECT_EQ(members[static_cast<std::size_t>(n)].name, name);
+    EXPECT_EQ(members[static_cast<std::size_t>(n)].data, payload(n, -0.01 * n));
+  }
+  ASSERT_EQ(members[6].name, "timings.json");
+  const auto j = nlohmann::json::parse(members[6].data);
+  ASSERT_EQ(j.at("frames").size(), 6u);
+  double total = 0.0;
+  for (std::size_t n = 0; n < 6; ++n) {
+    EXPECT_EQ(j["frames"][n]["frame"].get<std::size_t>(), n);
+    EXPECT_DOUBLE_EQ(j["frames"][n]["timings"]["total"].get<double>(),
+                     timings_for(static_cast<int>(n)).total);
+    total += timings_for(static_cast<int>(n)).total;
+  }
+  EXPECT_DOUBLE_EQ(j["totals"]["total"].get<double>(), total);
+  // Asked again with nothing new, the same file comes back.
+  auto again = m.archive(*id);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(*again, *path);
+}
+
+TEST(BatchManager, RestartFinishesWithoutRenderingAnyFrameTwice) {
+  const std::string dir = temp_dir("restart");
+  FakeSceneSource scenes;
+  api::BatchBody body = make_body(12);
+  // Every field of the request, to check what a resumed batch reads back from spec.json.
+  body.frames[7].observer.orientation = glm::dvec4(0.1, 0.2, 0.3, 0.9273618495495703);
+  body.frames[8].observer.look_at = glm::dvec3(1.0 / 3.0, -2.5e-7, 1e300);
+  body.frames[8].observer.up = glm::dvec3(0.0, 0.0, 1.0);
+  body.frames[9].image.fov_y = 47.123456789012345;
+  body.frames[9].image.format = api::ImageFormat::exr;
+  body.frames[10].render.method = pipeline::Method::plain;
+  body.frames[10].render.face_size = 256;
+  body.frames[10].render.tessellation = 48;
+  body.frames[11].observer.velocity = glm::dvec3(0.1, -0.7, 0.6999999999999999);
+
+  FakeRenderer first;
+  first.block_at = 4;
+  std::string id;
+  {
+    auto m = std::make_unique<BatchManager>(dir, first, scenes);
+    ASSERT_TRUE(m->start());
+    auto created = m->create(body);
+    ASSERT_TRUE(created);
+    id = *created;
+    ASSERT_TRUE(first.wait_blocked());
+    // stop() waits for the frame in progress: release it while the manager is being stopped.
+    std::thread stopper([&] { m.reset(); });
+    std::this_thread::sleep_for(100ms);
+    first.release();
+    stopper.join();
+  }
+  const auto before = first.render_counts();
+  ASSERT_GE(before.size(), 5u);  // frames 0..4 (4 was in progress)
+  ASSERT_LT(before.size(), 12u);
+
+  FakeRenderer second;
+  BatchManager m2(dir, second, scenes);
+  auto s = m2.status(id);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->state, BatchState::queued);
+  EXPECT_EQ(s->frames_done, before.size());
+  ASSERT_TRUE(m2.start());
+  ASSERT_TRUE(wait_until([&] { return finished(m2, id); }));
+  s = m2.status(id);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->state, BatchState::done);
+  EXPECT_EQ(s->frames_done, 12u);
+
+  std::map<int, int> all = before;
+  for (const auto& [n, c] : second.render_counts()) all[n] += c;
+  ASSERT_EQ(all.size(), 12u);
+  for (const auto& [n, c] : all) EXPECT_EQ(c, 1) << "frame " << n << " rendered " << c << " times";
+  for (int n = 0; n < 12; ++n) {
+    std::string type;
+    auto f = m2.frame(id, static_cast<std::size_t>(n), &type);
+    ASSERT_TRUE(f);
+    EXPECT_EQ(as_text(*f),
+              payload(n, body.frames[static_cast<std::size_t>(n)].observer.velocity.z));
+  }
+
+  // The resumed frames' requests are exactly the originals.
+  for (const auto& r : second.seen_requests()) {
+    const auto& want = body.frames[static_cast<std::size_t>(frame_index(r))];
+    EXPECT_EQ(r.observer.position, want.observer.position);
+    EXPECT_EQ(r.observer.orientation, want.observer.orientation);
+    EXPECT_EQ(r.observer.look_at, want.observer.look_at);
+    EXPECT_EQ(r.observer.up, want.observer.up);
+    EXPECT_EQ(r.observer.velocity, want.observer.velocity);
+    EXPECT_EQ(r.image.width, want.image.width);
+    EXPECT_EQ(r.image.height, want.image.height);
+    EXPECT_EQ(r.image.fov_y, want.image.fov_y);
+    EXPECT_EQ(r.image.format, want.image.format);
+    EXPECT_EQ(r.render.method, want.render.method);
+    EXPECT_EQ(r.render.face_size, want.render.face_size);
+    EXPECT_EQ(r.render.tessellation, want.render.tessellation);
+  }
+  EXPECT_GE(second.seen_requests().size(), 5u);  // frames 7..11 at least were resumed
+}
+
+TEST(BatchManager, CrashLeftoversAreCleanedAndMissingFramesRerendered) {
+  const std::string dir = temp_dir("leftovers");
+  FakeSceneSource scenes;
+  std::string id;
+  {
+    FakeRenderer r;
+    BatchManager m(dir, r, scenes);
+    ASSERT_TRUE(m.start());
+    auto created = m.create(make_body(5));
+    ASSERT_TRUE(created);
+    id = *created;
+    ASSERT_TRUE(wait_until([&] { return finished(m, id); }));
+  }
+  const fs::path frames = fs::path(dir) / "batches" / id / "frames";
+  // A crash while writing frame 3: its timings landed, the image only as a temporary.
+  fs::rename(frames / "frame_000003.png", frames / "frame_000003.png.tmp");
+  // And a create() that never finished.
+  fs::create_directories(fs::path(dir) / "batches" / "b-0123.tmp" / "frames");
+
+  FakeRenderer r2;
+  BatchManager m2(dir, r2, scenes);
+  ASSERT_TRUE(m2.start());
+  ASSERT_TRUE(wait_until([&] { return finished(m2, id); }));
+  EXPECT_EQ(state_of(m2, id), BatchState::done);
+  EXPECT_EQ(r2.render_counts(), (std::map<int, int>{{3, 1}}));
+  EXPECT_FALSE(fs::exists(frames / "frame_000003.png.tmp"));
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "batches" / "b-0123.tmp"));
+}
+
+TEST(BatchManager, CancelStopsTheBatchAndIsPersisted) {
+  const std::string dir = temp_dir("cancel");
+  FakeRenderer renderer;
+  renderer.block_at = 2;
+  FakeSceneSource scenes;
+  std::string id;
+  {
+    BatchManager m(dir, renderer, scenes);
+    ASSERT_TRUE(m.start());
+    auto created = m.create(make_body(10));
+    ASSERT_TRUE(created);
+    id = *created;
+    ASSERT_TRUE(renderer.wait_blocked());
+    ASSERT_TRUE(m.cancel(id));
+    renderer.release();
+    ASSERT_TRUE(wait_until([&] { return m.batches_pending() == 0; }));
+    auto s = m.status(id);
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->state, BatchState::cancelled);
+    EXPECT_LE(s->frames_done, 3u);
+    EXPECT_TRUE(m.cancel(id));  // again: nothing to do
+  }
+  EXPECT_LE(renderer.render_counts().size(), 3u);
+  // After a restart it stays cancelled and is not resumed.
+  FakeRenderer r2;
+  BatchManager m2(dir, r2, scenes);
+  ASSERT_TRUE(m2.start());
+  std::this_thread::sleep_for(50ms);
+  EXPECT_EQ(state_of(m2, id), BatchState::cancelled);
+  EXPECT_TRUE(r2.render_counts().empty());
+  EXPECT_EQ(m2.batches_pending(), 0u);
+}
+
+TEST(BatchManager, CancelWhileQueued) {
+  const std::string dir = temp_dir("cancel_queued");
+  FakeRenderer renderer;
+  FakeSceneSource scenes;
+  BatchManager m(dir, renderer, scenes);  // not started: nothing runs
+  auto id = m.create(make_body(3));
+  ASSERT_TRUE(id);
+  EXPECT_EQ(state_of(m, *id), BatchState::queued);
+  EXPECT_EQ(m.batches_pending(), 1u);
+  ASSERT_TRUE(m.cancel(*id));
+  EXPECT_EQ(m.batches_pending(), 0u);
+  ASSERT_TRUE(m.start());
+  std::this_thread::sleep_for(50ms);
+  EXPECT_EQ(state_of(m, *id), BatchState::cancelled);
+  EXPECT_TRUE(renderer.render_counts().empty());
+}
+
+TEST(BatchManager, UnknownAndHostileIdsAreNotFound) {
+  const std::string dir = temp_dir("ids");
+  FakeRenderer renderer;
+  FakeSceneSource scenes;
+  BatchManager m(dir, renderer, scenes);
+  ASSERT_TRUE(m.start());
+  // Something a path-traversing id could reach.
+  fs::create_directories(fs::path(dir) / "evil" / "frames");
+  std::ofstream(fs::path(dir) / "evil" / "spec.json") << "{}";
+  const std::vector<std::string> ids = {"b-0123456789abcdef0123456789abcdef",
+                                        "",
+                                        "b-",
+                                        "../evil",
+                                        "b-../../evil",
+                                        "b-a/b",
+                                        "b-a\\b",
+                                        "B-ABC",
+                                        "b-abc.tmp",
+                                        "b-abc\n",
+                                        std::string("b-a\0b", 5),
+                                        "/etc/passwd",
+                                        std::string(200, 'b')};
+  for (const std::string& id : ids) {
+    SCOPED_TRACE(id);
+    EXPECT_EQ(m.status(id).error().code, ErrorCode::not_found);
+    std::string type;
+    EXPECT_EQ(m.frame(id, 0, &type).error().code, ErrorCode::not_found);
+    EXPECT_EQ(m.archive(id).error().code, ErrorCode::not_found);
+    EXPECT_EQ(m.cancel(id).error().code, ErrorCode::not_found);
+  }
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "evil" / "archive.tar"));
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "evil" / "state"));
+}
+
+TEST(BatchManager, UnusableDataDirIsAnIoError) {
+  const std::string dir = temp_dir("unusable");
+  const std::string file = dir + "/not-a-folder";
+  std::ofstream(file) << "x";
+  FakeRenderer renderer;
+  FakeSceneSource scenes;
+  const std::vector<std::string> dirs = {file, file + "/sub", "/proc/terrell-batch-test"};
+  for (const std::string& data : dirs) {
+    SCOPED_TRACE(data);
+    BatchManager m(data, renderer, scenes);
+    auto st = m.start();
+    ASSERT_FALSE(st);
+    EXPECT_EQ(st.error().code, ErrorCode::io);
+    EXPECT_NE(st.error().message.find(data), std::string::npos) << st.error().message;
+    auto id = m.create(make_body(2));
+    ASSERT_FALSE(id);
+    EXPECT_EQ(id.error().code, ErrorCode::io);
+    EXPECT_FALSE(id.error().message.empty());
+    EXPECT_EQ(m.batches_pending(), 0u);
+  }
+  EXPECT_EQ(as_text(*terrell::testing::read_file(file)), "x");
+}
+
+TEST(BatchManager, QueueLimitIsOverloaded) {
+  const std::string dir = temp_dir("overload");
+  FakeRenderer renderer;
+  FakeSceneSource scenes;
+  BatchLimits limits;
+  limits.max_batches_queued = 2;
+  BatchManager m(dir, renderer, scenes, limits);
+  ASSERT_TRUE(m.create(make_body(1)));
+  ASSERT_TRUE(m.create(make_body(1)));
+  EXPECT_EQ(m.batches_pending(), 2u);
+  auto third = m.create(make_body(1));
+  ASSERT_FALSE(third);
+  EXPECT_EQ(third.error().code, ErrorCode::overloaded);
+  // Nothing of the refused batch is on disk.
+  std::size_t folders = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(dir) / "batches")) {
+    (void)e;
+    ++folders;
+  }
+  EXPECT_EQ(folders, 2u);
+  ASSERT_TRUE(m.start());
+  ASSERT_TRUE(wait_until([&] { return m.batches_pending() == 0; }));
+  EXPECT_TRUE(m.create(make_body(1)));
+}
+
+TEST(BatchManager, OverloadedRendererIsRetriedNotFailed) {
+  const std::string dir = temp_dir("retry");
+  FakeRenderer renderer;
+  renderer.overload_left = 3;
+  FakeSceneSource scenes;
+  BatchManager m(dir, renderer, scenes);
+  ASSERT_TRUE(m.start());
+  auto id = m.create(make_body(4));
+  ASSERT_TRUE(id);
+  ASSERT_TRUE(wait_until([&] { return finished(m, *id); }));
+  EXPECT_EQ(state_of(m, *id), BatchState::done);
+  EXPECT_EQ(renderer.refused, 3);
+  for (const auto& [n, c] : renderer.render_counts()) EXPECT_EQ(c, 1) << n;
+  EXPECT_EQ(renderer.render_counts().size(), 4u);
+}
+
+TEST(BatchManager, FrameErrorFailsTheBatchAndTheQueueMovesOn) {
+  const std::string dir = temp_dir("fail");
+  FakeRenderer renderer;
+  renderer.fail_at = 2;
+  FakeSceneSource scenes;
+  std::string bad_id, good_id;
+  {
+    BatchManager m(dir, renderer, scenes);
+    ASSERT_TRUE(m.start());
+    auto bad = m.create(make_body(5));
+    ASSERT_TRUE(bad);
+    bad_id = *bad;
+    api::BatchBody body = make_body(2);  // frames 0, 1: fine
+    auto good = m.create(body);
+    ASSERT_TRUE(good);
+    good_id = *good;
+    ASSERT_TRUE(wait_until([&] { return finished(m, bad_id) && finished(m, good_id); }));
+    auto s = m.status(bad_id);
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->state, BatchState::failed);
+    EXPECT_NE(s->error.find("frame 2"), std::string::npos) << s->error;
+    EXPECT_NE(s->error.find("bad primitive"), std::string::npos) << s->error;
+    EXPECT_EQ(s->frames_done, 2u);
+    EXPECT_EQ(state_of(m, good_id), BatchState::done);
+  }
+  FakeRenderer r2;
+  BatchManager m2(dir, r2, scenes);
+  ASSERT_TRUE(m2.start());
+  auto s = m2.status(bad_id);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->state, BatchState::failed);
+  EXPECT_NE(s->error.find("bad primitive"), std::string::npos) << s->error;
+  std::this_thread::sleep_for(30ms);
+  EXPECT_TRUE(r2.render_counts().empty());
+}
+
+TEST(BatchManager, SceneFilesAreStoredWithTheBatch) {
+  const std::string dir = temp_dir("scene_files");
+  FakeRenderer renderer;
+  FakeSceneSource scenes;
+  BatchManager m(dir, renderer, scenes);
+  ASSERT_TRUE(m.start());
+
+  api::BatchBody body = make_body(2);
+  body.scene.kind = api::SceneSpec::Kind::files;
+  body.scene.main_file = "scene.gltf";
+  body.scene.files["scene.gltf"] = {'{', '}'};
+  body.scene.files["textures/wood grain.png"] = {1, 2, 3};
+  body.scene.files["buffers/a/b.bin"] = {0, 255};
+  auto id = m.create(body);
+  ASSERT_TRUE(id) << id.error().message;
+  ASSERT_TRUE(wait_until([&] { return finished(m, *id); }));
+  EXPECT_EQ(state_of(m, *id), BatchState::done);
+  const fs::path scene_dir = fs::path(dir) / "batches" / *id / "scene";
+  EXPECT_EQ(terrell::testing::read_file((scene_dir / "textures/wood grain.png").string()),
+            (std::vector<std::uint8_t>{1, 2, 3}));
+  {
+    std::lock_guard lk(scenes.mu);
+    ASSERT_EQ(scenes.loads.size(), 1u);
+    EXPECT_EQ(scenes.loads[0].kind, api::SceneSpec::Kind::files);
+    EXPECT_EQ(scenes.loads[0].main_file, "scene.gltf");
+    EXPECT_EQ(scenes.loads[0].files, body.scene.files);
+  }
+
+  // A stored scene id: its files are copied into the batch.
+  api::SceneSpec stored;
+  stored.kind = api::SceneSpec::Kind::files;
+  stored.main_file = "model.glb";
+  stored.files["model.glb"] = {'g', 'l', 'T', 'F'};
+  scenes.stored["sha256:abc"] = stored;
+  api::BatchBody by_id = make_body(1);
+  by_id.scene.kind = api::SceneSpec::Kind::id;
+  by_id.scene.id = "sha256:abc";
+  auto id2 = m.create(by_id);
+  ASSERT_TRUE(id2) << id2.error().message;
+  ASSERT_TRUE(wait_until([&] { return finished(m, *id2); }));
+  EXPECT_EQ(state_of(m, *id2), BatchState::done);
+  EXPECT_TRUE(fs::is_regular_file(fs::path(dir) / "batches" / *id2 / "scene" / "model.glb"));
+  {
+    std::lock_guard lk(scenes.mu);
+    ASSERT_EQ(scenes.loads.size(), 2u);
+    EXPECT_EQ(scenes.loads[1].files, stored.files);
+  }
+  by_id.scene.id = "sha256:unknown";
+  EXPECT_EQ(m.create(by_id).error().code, ErrorCode::not_found);
+
+  // A scene the loader rejects fails the batch.
+  api::BatchBody broken = make_body(1);
+  broken.scene.kind = api::SceneSpec::Kind::files;
+  broken.scene.files["broken.gltf"] = {'x'};
+  auto id3 = m.create(broken);
+  ASSERT_TRUE(id3);
+  ASSERT_TRUE(wait_until([&] { return finished(m, *id3); }));
+  auto s3 = m.status(*id3);
+  ASSERT_TRUE(s3);
+  EXPECT_EQ(s3->state, BatchState::failed);
+  EXPECT_NE(s3->error.find("not glTF"), std::string::npos) << s3->error;
+}
+
+TEST(BatchManager, UnsafeSceneFileNamesAreRefusedAndNothingIsLeft) {
+  const std::string dir = temp_dir("unsafe");
+  FakeRenderer renderer;
+  FakeSceneSource scenes;
+  BatchManager m(dir, renderer, scenes);
+  ASSERT_TRUE(m.start());
+  for (const std::string key : {"../escape.bin", "/abs.bin", "a/../../b.bin", "a//b.bin", "./a",
+                                "a\\..\\b", "dir/", ".."}) {
+    SCOPED_TRACE(key);
+    api::BatchBody body = make_body(1);
+    body.scene.kind = api::SceneSpec::Kind::files;
+    body.scene.main_file = "scene.gltf";
+    body.scene.files["scene.gltf"] = {'{', '}'};
+    body.scene.files[key] = {1};
+    auto id = m.create(body);
+    ASSERT_FALSE(id);
+    EXPECT_EQ(id.error().code, ErrorCode::invalid_argument);
+  }
+  api::BatchBody empty;
+  EXPECT_EQ(m.create(empty).error().code, ErrorCode::invalid_argument);
+  api::BatchBody nan = make_body(1);
+  nan.frames[0].observer.velocity.x = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(m.create(nan).error().code, ErrorCode::invalid_argument);
+  EXPECT_TRUE(fs::is_empty(fs::path(dir) / "batches"));
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "escape.bin"));
+  EXPECT_EQ(m.batches_pending(), 0u);
+}
+
+TEST(BatchManager, ManyThreadsReadWhileItRuns) {
+  const std::string dir = temp_dir("threads");
+  FakeRenderer renderer;
+  renderer.delay = 2ms;
+  FakeSceneSource scenes;
+  BatchManager m(dir, renderer, scenes);
+  ASSERT_TRUE(m.start());
+  auto id = m.create(make_body(40));
+  ASSERT_TRUE(id);
+  std::atomic<int> errors{0};
+  std::atomic<bool> done{false};
+  std::vector<std::thread> readers;
+  for (int t = 0; t < 8; ++t) {
+    readers.emplace_back([&, t] {
+      std::size_t last = 0;
+      while (!done.load()) {
+        auto s = m.status(*id);
+        if (!s || s->frames_done < last || s->frames_total != 40) ++errors;
+        if (s) last = s->frames_done;
+        for (std::size_t n = 0; n < last; ++n) {
+          std::string type;
+          auto f = m.frame(*id, n, &type);
+          if (!f || as_text(*f) != payload(static_cast<int>(n), -0.01 * static_cast<double>(n))) {
+            ++errors;
+          }
+        }
+        if (t == 0 && !m.archive(*id)) ++errors;
+        if (s && s->state == BatchState::done) done = true;
+      }
+    });
+  }
+  for (auto& r : readers) r.join();
+  EXPECT_EQ(errors.load(), 0);
+  EXPECT_EQ(state_of(m, *id), BatchState::done);
+  EXPECT_EQ(renderer.render_counts().size(), 40u);
+}
+
+TEST(BatchManager, ResumesInCreationOrder) {
+  const std::string dir = temp_dir("order");
+  FakeSceneSource scenes;
+  std::vector<std::string> ids;
+  {
+    FakeRenderer r;
+    BatchManager m(dir, r, scenes);  // never started: everything stays queued
+    for (int i = 0; i < 5; ++i) {
+      api::BatchBody body = make_body(2);
+      for (auto& f : body.frames) f.observer.velocity.x = 0.1 * i;  // tells the batches apart
+      auto id = m.create(body);
+      ASSERT_TRUE(id);
+      ids.push_back(*id);
+    }
+  }
+  // The second manager finishes them in creation order, one batch after the other.
+  FakeRenderer r2;
+  BatchManager m2(dir, r2, scenes);
+  ASSERT_TRUE(m2.start());
+  ASSERT_TRUE(wait_until([&] { return m2.batches_pending() == 0; }));
+  for (const auto& id : ids) EXPECT_EQ(state_of(m2, id), BatchState::done);
+  std::vector<double> order;
+  for (const auto& r : r2.seen_requests()) order.push_back(r.observer.velocity.x);
+  ASSERT_EQ(order.size(), 10u);
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    EXPECT_DOUBLE_EQ(order[k], 0.1 * static_cast<double>(k / 2)) << k;
+  }
+}
+
+// ---- the batch CLI's shards ---------------------------------------------------------------
+
+TEST(BatchCli, ParseShard) {
+  auto s = parse_shard("2/5");
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->index, 2);
+  EXPECT_EQ(s->count, 5);
+  ASSERT_TRUE(parse_shard("0/1"));
+  ASSERT_TRUE(parse_shard("99/100"));
+  for (const std::string bad :
+       {"3/2", "2/2", "a/b", "0/0", "1", "", "/", "1/", "/2", "-1/2", "1/-2", "1/2/3", " 1/2",
+        "1/2 ", "+1/2", "1.0/2", "0x1/2", "1/99999999999"}) {
+    SCOPED_TRACE(bad);
+    auto r = parse_shard(bad);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::invalid_argument);
+    EXPECT_NE(r.error().message.find("--shard"), std::string::npos);
+  }
+}
+
+TEST(BatchCli, ShardsPartitionTheFrames) {
+  for (int count = 1; count <= 7; ++count) {
+    std::vector<int> owners(50, 0);
+    for (int index = 0; index < count; ++index) {
+      for (std::size_t k = 0; k < owners.size(); ++k) {
+        if (in_shard(k, Shard{index, count})) ++owners[k];
+      }
+    }
+    for (int o : owners) EXPECT_EQ(o, 1);
+  }
+  EXPECT_TRUE(in_shard(7, Shard{2, 5}));
+  EXPECT_FALSE(in_shard(8, Shard{2, 5}));
+}
+
+TEST(BatchCli, BadArgumentsExitWith2) {
+  std::vector<std::vector<std::string>> cases = {
+      {"terrell", "batch"},            // no FILE
+      {"terrell", "batch", "f.json"},  // no --out
+      {"terrell", "batch", "f.json", "--out", "d", "--shard", "3/2"},
+      {"terrell", "batch", "f.json", "--out", "d", "--shard", "a/b"},
+      {"terrell", "batch", "f.json", "--out", "d", "--shard", "0/0"},
+      {"terrell", "batch", "f.json", "--out", "d", "--frobnicate", "1"},
+      {"terrell", "batch", "f.json", "g.json", "--out", "d"},
+      {"terrell", "batch", "f.json", "--out"},
+      {"terrell", "batch", "f.json", "--out", "d", "--backend", "vulkan"},
+      {"terrell", "batch", "f.json", "--out", "d", "--egl-device", "-1"},
+  };
+  for (auto& args : cases) {
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    EXPECT_EQ(run_batch_cli(static_cast<int>(argv.size()), argv.data(), 2), 2) << args.back();
+  }
+}
+
+TEST(BatchCli, UnreadableFileExitsWith3) {
+  std::vector<std::string> args = {"terrell", "batch", "/nonexistent/batch.json", "--out",
+                                   temp_dir("cli_missing")};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  EXPECT_EQ(run_batch_cli(static_cast<int>(argv.size()), argv.data(), 2), 3);
+}
+
+}  // namespace
+}  // namespace terrell::service
