@@ -1,6 +1,12 @@
 // Terrell service: command line (see cli.h).
 #include "service/cli.h"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/time.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
@@ -35,6 +41,9 @@ const char* const kUsage = R"(usage:
                 [--egl-device N] [--queue N] [--timeout-ms MS] [--max-body-bytes B]
                 [--scene-cache-bytes B] [--http-threads N] [--max-image-pixels N] [--max-frames N]
                 [--max-batches N]        (each also as TERRELL_PORT, TERRELL_HOST, ...)
+  terrell compare ACTUAL GOLDEN [--tolerance 5] [--max-fraction 0.001] [--min-psnr 40] [--out PREFIX]
+                (exit 0 when they match: the goldens' rule; else writes PREFIX.actual/.diff.png)
+  terrell healthcheck [--port P] [--path /healthz]   (exit 0 when 127.0.0.1:P answers 200; for HEALTHCHECK)
   terrell batch FILE --out DIR [--shard i/n] [--scene FILE] [--backend egl|osmesa] [--egl-device N]
 
 With no --scene, the built-in box room is rendered; with no --velocity too, it is seen at
@@ -99,6 +108,30 @@ pipeline::StageTimings median_timings(std::vector<pipeline::StageTimings> runs) 
   return m;
 }
 
+// Status code of GET path on 127.0.0.1:port, or 0 when there is no answer within timeout_ms.
+int http_get_status(int port, const std::string& path, int timeout_ms) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return 0;
+  timeval tv{timeout_ms / 1000, (timeout_ms % 1000) * 1000};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  ::setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  int status = 0;
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) {
+    const std::string req = "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+    if (::send(fd, req.data(), req.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(req.size())) {
+      char buf[64] = {};
+      const ssize_t n = ::recv(fd, buf, sizeof buf - 1, 0);
+      if (n > 12 && std::strncmp(buf, "HTTP/1.", 7) == 0) status = std::atoi(buf + 9);
+    }
+  }
+  ::close(fd);
+  return status;
+}
+
 int fail(const Error& e) {
   std::cerr << "terrell: error: " << e.message;
   if (!e.field.empty() && e.message.find(e.field) == std::string::npos) std::cerr << " (" << e.field << ")";
@@ -159,6 +192,56 @@ Result<std::unique_ptr<context::Context>> make_context(const std::map<std::strin
     copts.egl_device = *d;
   }
   return context::create_context(copts);
+}
+
+int cmd_compare(int argc, char** argv) {
+  if (argc < 4) return fail(make_error(ErrorCode::invalid_argument, "compare needs ACTUAL and GOLDEN images"));
+  auto o = parse_options(argc, argv, 4, {"tolerance", "max-fraction", "min-psnr", "out"}, {});
+  if (!o) return fail(o.error());
+  image::GoldenTolerance tol;
+  if (auto it = o->find("tolerance"); it != o->end()) {
+    auto v = parse_int("tolerance", it->second);
+    if (!v) return fail(v.error());
+    tol.tolerance = *v;
+  }
+  for (const auto& [name, dst] : {std::pair<const char*, double*>{"max-fraction", &tol.max_fraction},
+                                  std::pair<const char*, double*>{"min-psnr", &tol.min_psnr_db}}) {
+    if (auto it = o->find(name); it != o->end()) {
+      auto v = parse_numbers(name, it->second, 1);
+      if (!v) return fail(v.error());
+      *dst = (*v)[0];
+    }
+  }
+  auto actual = image::read8(argv[2]);
+  if (!actual) return fail(actual.error());
+  const std::string prefix = o->count("out") ? o->at("out") : std::string("compare");
+  auto st = image::check_golden(*actual, argv[3], prefix, tol);
+  if (!st) {
+    std::cerr << "terrell compare: " << st.error().message << "\n";
+    return 1;
+  }
+  std::cerr << "terrell compare: " << argv[2] << " matches " << argv[3] << "\n";
+  return 0;
+}
+
+// GET http://127.0.0.1:PORT/healthz with a plain socket: the container image has no curl.
+int cmd_healthcheck(int argc, char** argv) {
+  auto o = parse_options(argc, argv, 2, {"port", "path"}, {});
+  if (!o) return fail(o.error());
+  int port = 8080;
+  if (const char* env = std::getenv("TERRELL_PORT"); env != nullptr && *env != '\0') port = std::atoi(env);
+  if (auto it = o->find("port"); it != o->end()) {
+    auto p = parse_int("port", it->second);
+    if (!p) return fail(p.error());
+    port = *p;
+  }
+  const std::string path = o->count("path") ? o->at("path") : std::string("/healthz");
+  const int status = http_get_status(port, path, 5000);
+  if (status != 200) {
+    std::cerr << "terrell healthcheck: GET " << path << " on port " << port << " answered " << status << "\n";
+    return 1;
+  }
+  return 0;
 }
 
 int cmd_info(int argc, char** argv) {
@@ -305,6 +388,8 @@ int run_cli(int argc, char** argv) {
   if (cmd == "render") return cmd_render(argc, argv, 2);
   if (cmd == "info") return cmd_info(argc, argv);
   if (cmd == "serve") return run_serve(argc, argv, 2);
+  if (cmd == "healthcheck") return cmd_healthcheck(argc, argv);
+  if (cmd == "compare") return cmd_compare(argc, argv);
   if (cmd == "batch") return run_batch_cli(argc, argv, 2);
   if (cmd == "--help" || cmd == "-h" || cmd == "help") {
     std::cout << kUsage;
