@@ -122,7 +122,7 @@ curl -sf -X POST "127.0.0.1:${port}/v1/render" -H 'Content-Type: application/jso
 say "box room at beta 0.9 from inside the container matches tests/golden/box_room_beta_0_9.png"
 if [ -f "$scenes/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.glb" ]; then
   curl -sf -X POST "127.0.0.1:${port}/v1/render" \
-    -F 'request={"observer": {"velocity": [0, -0.2997, -0.8564]}, "image": {"width": 256, "height": 256}};type=application/json' \
+    -F 'request={"observer": {"velocity": [0, -0.2973153822552955, -0.8494725207294157]}, "image": {"width": 256, "height": 256}};type=application/json' \
     -F "file=@$scenes/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.glb" -o "$out/spheres.png"
   "$terrell" compare "$out/spheres.png" tests/golden/metal_rough_spheres_beta_0_9.png --out "$out/spheres"
   say "MetalRoughSpheresNoTextures (multipart upload) matches tests/golden/metal_rough_spheres_beta_0_9.png"

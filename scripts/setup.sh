@@ -7,7 +7,7 @@ packages=(
   # toolchain
   g++ cmake ninja-build pkg-config
   # headless OpenGL: EGL + Mesa llvmpipe, and OSMesa (optional backend, removed in Mesa 25.1)
-  libegl-dev libgl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libosmesa6-dev
+  libegl-dev libgl-dev libopengl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libosmesa6-dev
   # libraries
   libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libopenimageio-dev
   libcivetweb-dev prometheus-cpp-dev libssl-dev

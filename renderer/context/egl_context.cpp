@@ -7,6 +7,8 @@
 #include <map>
 #include <mutex>
 #include <string>
+#include <string_view>
+#include <algorithm>
 
 namespace terrell::context {
 
@@ -34,8 +36,13 @@ const EglExt& ext() {
 bool client_has(const char* name) {
   const char* exts = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
   if (exts == nullptr) return false;
-  const std::string all = std::string(" ") + exts + " ";
-  return all.find(std::string(" ") + name + " ") != std::string::npos;
+  const std::string_view all(exts), want(name);
+  for (std::size_t at = 0; at < all.size();) {  // space-separated names
+    const std::size_t end = std::min(all.find(' ', at), all.size());
+    if (all.substr(at, end - at) == want) return true;
+    at = end + 1;
+  }
+  return false;
 }
 
 std::string egl_error() {
