@@ -95,7 +95,8 @@ else
 fi
 
 build=("${engine[@]}" build --network host -t "$image" -f docker/Dockerfile .)
-[ "${engine[0]}" = podman ] && build=("${engine[@]}" build --pull=never --network host -t "$image" -f docker/Dockerfile .)
+# podman keeps HEALTHCHECK only in the docker image format.
+[ "${engine[0]}" = podman ] && build=("${engine[@]}" build --format docker --pull=never --network host -t "$image" -f docker/Dockerfile .)
 t0=$(date +%s)
 "${build[@]}" > "$work.build.log" 2>&1 || { tail -50 "$work.build.log"; exit 1; }
 cold=$(( $(date +%s) - t0 ))
@@ -134,8 +135,12 @@ echo "$metrics" | grep -q 'terrell_http_requests_total{.*route="/v1/render".*sta
   || { say "/metrics lacks the render count"; exit 1; }
 echo "$metrics" | grep -q 'terrell_render_stage_seconds_count{stage="total"}' || { say "/metrics lacks stage histograms"; exit 1; }
 say "/metrics counts the renders and their stages"
-health=$("${engine[@]}" inspect terrell-smoke --format '{{.State.Health.Status}}' 2>/dev/null || echo unknown)
-say "HEALTHCHECK status: $health"
+if [ "${engine[0]}" = podman ]; then
+  "${engine[@]}" healthcheck run terrell-smoke >/dev/null || { say "HEALTHCHECK failed"; exit 1; }
+  say "HEALTHCHECK (terrell healthcheck inside the container): healthy"
+else
+  say "HEALTHCHECK status: $(docker inspect terrell-smoke --format '{{.State.Health.Status}}')"
+fi
 
 t0=$(date +%s)
 "${engine[@]}" stop -t 30 terrell-smoke >/dev/null

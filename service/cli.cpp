@@ -220,7 +220,13 @@ int cmd_compare(int argc, char** argv) {
     std::cerr << "terrell compare: " << st.error().message << "\n";
     return 1;
   }
-  std::cerr << "terrell compare: " << argv[2] << " matches " << argv[3] << "\n";
+  auto golden = image::read8(argv[3]);
+  if (golden) {
+    const image::Comparison c = image::compare(*actual, *golden, tol.tolerance);
+    std::cerr << "terrell compare: " << argv[2] << " matches " << argv[3] << " (PSNR " << c.psnr_db
+              << " dB, max diff " << c.max_abs_diff << ", " << 100.0 * c.fraction_over << " % of pixels over "
+              << tol.tolerance << ")\n";
+  }
   return 0;
 }
 
