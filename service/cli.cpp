@@ -32,7 +32,7 @@ namespace terrell::service {
 namespace {
 
 const char* const kUsage = R"(usage:
-  terrell render [--scene FILE] [--position x,y,z] [--orientation x,y,z,w | --look-at x,y,z [--up x,y,z]]
+  terrell render [--scene FILE [--gltf-scene N]] [--position x,y,z] [--orientation x,y,z,w | --look-at x,y,z [--up x,y,z]]
                  [--velocity bx,by,bz] [--width W] [--height H] [--fov-y DEG] [--format png|exr]
                  [--method sphere|plain] [--face-size N] [--tessellation N]
                  [--backend egl|osmesa] [--egl-device N] [--out FILE] [--timings] [--repeat N]
@@ -272,7 +272,7 @@ int cmd_render(int argc, char** argv, int first) {
   auto parsed = parse_options(argc, argv, first,
                               {"scene", "position", "orientation", "look-at", "up", "velocity", "width",
                                "height", "fov-y", "format", "method", "face-size", "tessellation",
-                               "backend", "egl-device", "out", "repeat"},
+                               "backend", "egl-device", "out", "repeat", "gltf-scene"},
                               {"timings"});
   if (!parsed) return fail(parsed.error());
   const auto& o = *parsed;
@@ -344,6 +344,7 @@ int cmd_render(int argc, char** argv, int first) {
     if (!files) return fail(Error{files.error().code, "--scene: " + files.error().message, "scene"});
     scene::LoadOptions lo;
     lo.main_file = files->main_file;
+    if (auto st = integer("gltf-scene", lo.scene); !st) return fail(st.error());
     auto loaded = scene::load_gltf(files->files, lo);
     if (!loaded) {
       Error e = loaded.error();
