@@ -27,8 +27,9 @@ Result<RenderOutput> render_to_image(pipeline::Renderer& renderer, const pipelin
   out.tessellation = frame->tessellation;
   out.timings = frame->timings;
   const auto t0 = std::chrono::steady_clock::now();
-  Result<std::vector<std::uint8_t>> bytes =
-      out.format == ImageFormat::png ? image::encode_png(frame->srgb) : image::encode_exr(frame->linear);
+  Result<std::vector<std::uint8_t>> bytes = out.format == ImageFormat::png
+                                                ? image::encode_png(frame->srgb)
+                                                : image::encode_exr(frame->linear);
   if (!bytes) return bytes.error();
   out.bytes = std::move(*bytes);
   out.timings.encode =

@@ -15,8 +15,8 @@ namespace terrell::api {
 struct RenderOutput {
   std::vector<std::uint8_t> bytes;  // PNG or EXR
   ImageFormat format = ImageFormat::png;
-  pipeline::StageTimings timings;   // encode and total include the encoding
-  pipeline::View view;              // the view actually rendered (defaults resolved)
+  pipeline::StageTimings timings;  // encode and total include the encoding
+  pipeline::View view;             // the view actually rendered (defaults resolved)
   int face_size = 0;
   int tessellation = 0;
 };

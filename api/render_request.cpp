@@ -12,8 +12,8 @@ namespace terrell::api {
 Result<ImageFormat> parse_format(const std::string& name) {
   if (name == "png") return ImageFormat::png;
   if (name == "exr") return ImageFormat::exr;
-  return make_error(ErrorCode::invalid_argument, "format must be 'png' or 'exr' (got '" + name + "')",
-                    "image.format");
+  return make_error(ErrorCode::invalid_argument,
+                    "format must be 'png' or 'exr' (got '" + name + "')", "image.format");
 }
 
 const char* to_string(ImageFormat format) { return format == ImageFormat::png ? "png" : "exr"; }
@@ -23,7 +23,9 @@ const char* content_type(ImageFormat format) {
 
 namespace {
 
-bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool finite(const glm::dvec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 
 Status bad(const std::string& field, const std::string& message) {
   return make_error(ErrorCode::invalid_argument, field + " " + message, field);
@@ -47,7 +49,8 @@ Status validate(const RenderRequest& r, const Limits& limits) {
   }
   if (o.look_at && !finite(*o.look_at)) return bad("observer.look_at", "must be finite");
   if (o.up) {
-    if (!finite(*o.up) || glm::length(*o.up) == 0.0) return bad("observer.up", "must be a finite non-zero vector");
+    if (!finite(*o.up) || glm::length(*o.up) == 0.0)
+      return bad("observer.up", "must be a finite non-zero vector");
     if (!o.look_at) return bad("observer.up", "needs observer.look_at");
   }
   if (auto st = physics::validate_velocity(o.velocity, "observer.velocity"); !st) return st;
@@ -70,7 +73,8 @@ Status validate(const RenderRequest& r, const Limits& limits) {
   if (im.fov_y && !(std::isfinite(*im.fov_y) && *im.fov_y > 0.0 && *im.fov_y < 179.0)) {
     return bad("image.fov_y", "must be in (0, 179) degrees");
   }
-  if (r.render.face_size != 0 && (r.render.face_size < 16 || r.render.face_size > limits.max_face_size)) {
+  if (r.render.face_size != 0 &&
+      (r.render.face_size < 16 || r.render.face_size > limits.max_face_size)) {
     return bad("render.face_size", "must be 0 (automatic) or in [16, " +
                                        std::to_string(limits.max_face_size) + "] (got " +
                                        std::to_string(r.render.face_size) + ")");
@@ -95,7 +99,8 @@ Result<pipeline::View> resolve_view(const RenderRequest& r, const scene::Scene& 
                                  : 90.0;
   v.fov_y = glm::radians(r.image.fov_y.value_or(default_fov));
 
-  const glm::dvec3 centre = scene.bounds.empty ? glm::dvec3(0.0) : glm::dvec3(scene.bounds.center());
+  const glm::dvec3 centre =
+      scene.bounds.empty ? glm::dvec3(0.0) : glm::dvec3(scene.bounds.center());
   if (r.observer.position) {
     v.position = *r.observer.position;
   } else if (cam != nullptr) {
@@ -103,7 +108,8 @@ Result<pipeline::View> resolve_view(const RenderRequest& r, const scene::Scene& 
   } else {
     // Outside the bounds, far enough that the bounding sphere fits the vertical field of
     // view, from the front (+Z) and a little above.
-    const double radius = scene.bounds.empty ? 1.0 : std::max(1e-3, static_cast<double>(scene.bounds.radius()));
+    const double radius =
+        scene.bounds.empty ? 1.0 : std::max(1e-3, static_cast<double>(scene.bounds.radius()));
     const double distance = 1.1 * radius / std::sin(0.5 * std::min(v.fov_y, glm::radians(120.0)));
     v.position = centre + distance * glm::normalize(glm::dvec3(0.0, 0.35, 1.0));
   }

@@ -30,7 +30,8 @@ struct ObserverRequest {
 struct ImageRequest {
   int width = 512;
   int height = 512;
-  std::optional<double> fov_y;  // degrees; default: the scene camera's when its pose is used, else 90
+  std::optional<double>
+      fov_y;  // degrees; default: the scene camera's when its pose is used, else 90
   ImageFormat format = ImageFormat::png;
 };
 

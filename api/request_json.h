@@ -40,24 +40,27 @@ struct BatchBody {
 };
 
 struct JsonLimits {
-  std::size_t max_depth = 64;            // nesting of arrays/objects
-  std::size_t max_frames = 10000;        // frames per batch (listed or from a path)
+  std::size_t max_depth = 64;                // nesting of arrays/objects
+  std::size_t max_frames = 10000;            // frames per batch (listed or from a path)
   std::size_t max_scene_bytes = 256u << 20;  // decoded glb_base64 / inline gltf
 };
 
 // POST /v1/render with Content-Type application/json.
 // {"scene": {"id"} | {"glb_base64"} | {"gltf": {...}}, "observer": {...}, "image": {...},
 //  "render": {...}}; every member optional; unknown members are errors.
-Result<RenderBody> parse_render_json(const std::string& body, const JsonLimits& limits, bool* malformed);
+Result<RenderBody> parse_render_json(const std::string& body, const JsonLimits& limits,
+                                     bool* malformed);
 
 // POST /v1/scenes with application/json: {"glb_base64": "..."} or {"gltf": {...}}.
-Result<SceneSpec> parse_scene_json(const std::string& body, const JsonLimits& limits, bool* malformed);
+Result<SceneSpec> parse_scene_json(const std::string& body, const JsonLimits& limits,
+                                   bool* malformed);
 
 // POST /v1/batches with application/json: {"scene": ..., "frames": [{"observer", "image"?,
 // "render"?}, ...]} or {"scene": ..., "image"?, "render"?, "path": {"keyframes": [{"position",
 // "orientation" | "look_at" (+ "up"), "velocity"}, ...], "frames": N}}. A path interpolates
 // position linearly, orientation by slerp and velocity by rapidity (see batch_path.h).
-Result<BatchBody> parse_batch_json(const std::string& body, const JsonLimits& limits, bool* malformed);
+Result<BatchBody> parse_batch_json(const std::string& body, const JsonLimits& limits,
+                                   bool* malformed);
 
 // One part of a multipart/form-data body.
 struct Part {

@@ -41,7 +41,8 @@ class SceneSource {
  public:
   virtual ~SceneSource() = default;
   // The scene for a spec: the built-in room, a stored id, or files.
-  virtual Result<std::shared_ptr<const scene::Scene>> load(const api::SceneSpec& spec, std::string* key) = 0;
+  virtual Result<std::shared_ptr<const scene::Scene>> load(const api::SceneSpec& spec,
+                                                           std::string* key) = 0;
   // The files of a stored scene id (Kind::files), so a batch can keep its own copy.
   virtual Result<api::SceneSpec> files_for(const std::string& id) = 0;
 };
@@ -52,7 +53,8 @@ struct BatchLimits {
 
 class BatchManager {
  public:
-  BatchManager(std::string data_dir, FrameRenderer& renderer, SceneSource& scenes, BatchLimits limits = {});
+  BatchManager(std::string data_dir, FrameRenderer& renderer, SceneSource& scenes,
+               BatchLimits limits = {});
   ~BatchManager();  // stop()
 
   // Creates the data folder if needed, checks it is writable, resumes unfinished batches and
@@ -66,7 +68,8 @@ class BatchManager {
   Result<std::string> create(const api::BatchBody& body);
   Result<BatchStatus> status(const std::string& id) const;
   // A finished frame's bytes; not_found when the batch or frame does not exist or is not done.
-  Result<std::vector<std::uint8_t>> frame(const std::string& id, std::size_t n, std::string* content_type) const;
+  Result<std::vector<std::uint8_t>> frame(const std::string& id, std::size_t n,
+                                          std::string* content_type) const;
   // A tar of every finished frame plus timings.json, written into the batch folder; returns
   // its path. Fails with not_found for an unknown id.
   Result<std::string> archive(const std::string& id);

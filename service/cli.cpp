@@ -58,7 +58,8 @@ struct CliError {
   std::string message;
 };
 
-Result<std::vector<double>> parse_numbers(const std::string& option, const std::string& text, std::size_t n) {
+Result<std::vector<double>> parse_numbers(const std::string& option, const std::string& text,
+                                          std::size_t n) {
   std::vector<double> out;
   std::stringstream ss(text);
   std::string item;
@@ -67,14 +68,16 @@ Result<std::vector<double>> parse_numbers(const std::string& option, const std::
     const double v = std::strtod(item.c_str(), &end);
     if (item.empty() || end == item.c_str() || *end != '\0') {
       return make_error(ErrorCode::invalid_argument,
-                        "--" + option + " expects " + std::to_string(n) + " comma-separated numbers (got '" + text + "')",
+                        "--" + option + " expects " + std::to_string(n) +
+                            " comma-separated numbers (got '" + text + "')",
                         option);
     }
     out.push_back(v);
   }
   if (out.size() != n) {
     return make_error(ErrorCode::invalid_argument,
-                      "--" + option + " expects " + std::to_string(n) + " comma-separated numbers (got '" + text + "')",
+                      "--" + option + " expects " + std::to_string(n) +
+                          " comma-separated numbers (got '" + text + "')",
                       option);
   }
   return out;
@@ -85,8 +88,8 @@ Result<int> parse_int(const std::string& option, const std::string& text) {
   errno = 0;
   const long v = std::strtol(text.c_str(), &end, 10);
   if (text.empty() || *end != '\0' || errno != 0 || v < -1000000000L || v > 1000000000L) {
-    return make_error(ErrorCode::invalid_argument, "--" + option + " expects an integer (got '" + text + "')",
-                      option);
+    return make_error(ErrorCode::invalid_argument,
+                      "--" + option + " expects an integer (got '" + text + "')", option);
   }
   return static_cast<int>(v);
 }
@@ -121,7 +124,8 @@ int http_get_status(int port, const std::string& path, int timeout_ms) {
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   int status = 0;
   if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) {
-    const std::string req = "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+    const std::string req =
+        "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
     if (::send(fd, req.data(), req.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(req.size())) {
       char buf[64] = {};
       const ssize_t n = ::recv(fd, buf, sizeof buf - 1, 0);
@@ -134,7 +138,8 @@ int http_get_status(int port, const std::string& path, int timeout_ms) {
 
 int fail(const Error& e) {
   std::cerr << "terrell: error: " << e.message;
-  if (!e.field.empty() && e.message.find(e.field) == std::string::npos) std::cerr << " (" << e.field << ")";
+  if (!e.field.empty() && e.message.find(e.field) == std::string::npos)
+    std::cerr << " (" << e.field << ")";
   std::cerr << "\n";
   switch (e.code) {
     case ErrorCode::invalid_argument: return 2;
@@ -145,8 +150,8 @@ int fail(const Error& e) {
 
 // Parses "--name value" and "--name=value" pairs; flags listed in `flags` take no value.
 Result<std::map<std::string, std::string>> parse_options(int argc, char** argv, int first,
-                                                        const std::vector<std::string>& known,
-                                                        const std::vector<std::string>& flags) {
+                                                         const std::vector<std::string>& known,
+                                                         const std::vector<std::string>& flags) {
   std::map<std::string, std::string> opts;
   for (int i = first; i < argc; ++i) {
     std::string a = argv[i];
@@ -165,12 +170,14 @@ Result<std::map<std::string, std::string>> parse_options(int argc, char** argv, 
       return make_error(ErrorCode::invalid_argument, "unknown option --" + name, name);
     }
     if (is_flag) {
-      if (has_eq) return make_error(ErrorCode::invalid_argument, "--" + name + " takes no value", name);
+      if (has_eq)
+        return make_error(ErrorCode::invalid_argument, "--" + name + " takes no value", name);
       opts[name] = "1";
       continue;
     }
     if (!has_eq) {
-      if (i + 1 >= argc) return make_error(ErrorCode::invalid_argument, "--" + name + " needs a value", name);
+      if (i + 1 >= argc)
+        return make_error(ErrorCode::invalid_argument, "--" + name + " needs a value", name);
       value = argv[++i];
     }
     opts[name] = value;
@@ -178,7 +185,8 @@ Result<std::map<std::string, std::string>> parse_options(int argc, char** argv, 
   return opts;
 }
 
-Result<std::unique_ptr<context::Context>> make_context(const std::map<std::string, std::string>& o) {
+Result<std::unique_ptr<context::Context>> make_context(
+    const std::map<std::string, std::string>& o) {
   context::ContextOptions copts;
   if (auto it = o.find("backend"); it != o.end()) {
     auto b = context::parse_backend(it->second);
@@ -188,14 +196,16 @@ Result<std::unique_ptr<context::Context>> make_context(const std::map<std::strin
   if (auto it = o.find("egl-device"); it != o.end()) {
     auto d = parse_int("egl-device", it->second);
     if (!d) return d.error();
-    if (*d < 0) return make_error(ErrorCode::invalid_argument, "--egl-device must be >= 0", "egl-device");
+    if (*d < 0)
+      return make_error(ErrorCode::invalid_argument, "--egl-device must be >= 0", "egl-device");
     copts.egl_device = *d;
   }
   return context::create_context(copts);
 }
 
 int cmd_compare(int argc, char** argv) {
-  if (argc < 4) return fail(make_error(ErrorCode::invalid_argument, "compare needs ACTUAL and GOLDEN images"));
+  if (argc < 4)
+    return fail(make_error(ErrorCode::invalid_argument, "compare needs ACTUAL and GOLDEN images"));
   auto o = parse_options(argc, argv, 4, {"tolerance", "max-fraction", "min-psnr", "out"}, {});
   if (!o) return fail(o.error());
   image::GoldenTolerance tol;
@@ -204,8 +214,9 @@ int cmd_compare(int argc, char** argv) {
     if (!v) return fail(v.error());
     tol.tolerance = *v;
   }
-  for (const auto& [name, dst] : {std::pair<const char*, double*>{"max-fraction", &tol.max_fraction},
-                                  std::pair<const char*, double*>{"min-psnr", &tol.min_psnr_db}}) {
+  for (const auto& [name, dst] :
+       {std::pair<const char*, double*>{"max-fraction", &tol.max_fraction},
+        std::pair<const char*, double*>{"min-psnr", &tol.min_psnr_db}}) {
     if (auto it = o->find(name); it != o->end()) {
       auto v = parse_numbers(name, it->second, 1);
       if (!v) return fail(v.error());
@@ -224,8 +235,8 @@ int cmd_compare(int argc, char** argv) {
   if (golden) {
     const image::Comparison c = image::compare(*actual, *golden, tol.tolerance);
     std::cerr << "terrell compare: " << argv[2] << " matches " << argv[3] << " (PSNR " << c.psnr_db
-              << " dB, max diff " << c.max_abs_diff << ", " << 100.0 * c.fraction_over << " % of pixels over "
-              << tol.tolerance << ")\n";
+              << " dB, max diff " << c.max_abs_diff << ", " << 100.0 * c.fraction_over
+              << " % of pixels over " << tol.tolerance << ")\n";
   }
   return 0;
 }
@@ -235,7 +246,8 @@ int cmd_healthcheck(int argc, char** argv) {
   auto o = parse_options(argc, argv, 2, {"port", "path"}, {});
   if (!o) return fail(o.error());
   int port = 8080;
-  if (const char* env = std::getenv("TERRELL_PORT"); env != nullptr && *env != '\0') port = std::atoi(env);
+  if (const char* env = std::getenv("TERRELL_PORT"); env != nullptr && *env != '\0')
+    port = std::atoi(env);
   if (auto it = o->find("port"); it != o->end()) {
     auto p = parse_int("port", it->second);
     if (!p) return fail(p.error());
@@ -244,7 +256,8 @@ int cmd_healthcheck(int argc, char** argv) {
   const std::string path = o->count("path") ? o->at("path") : std::string("/healthz");
   const int status = http_get_status(port, path, 5000);
   if (status != 200) {
-    std::cerr << "terrell healthcheck: GET " << path << " on port " << port << " answered " << status << "\n";
+    std::cerr << "terrell healthcheck: GET " << path << " on port " << port << " answered "
+              << status << "\n";
     return 1;
   }
   return 0;
@@ -256,7 +269,8 @@ int cmd_info(int argc, char** argv) {
   auto ctx = make_context(*o);
   std::cout << "EGL devices:\n";
   for (const auto& d : context::list_egl_devices()) std::cout << "  " << d << "\n";
-  std::cout << "OSMesa backend in this build: " << (context::osmesa_available_in_build() ? "yes" : "no") << "\n";
+  std::cout << "OSMesa backend in this build: "
+            << (context::osmesa_available_in_build() ? "yes" : "no") << "\n";
   if (!ctx) return fail(ctx.error());
   const auto& i = (*ctx)->info();
   std::cout << "backend:  " << i.backend << (i.device.empty() ? "" : " " + i.device) << "\n"
@@ -269,11 +283,12 @@ int cmd_info(int argc, char** argv) {
 }
 
 int cmd_render(int argc, char** argv, int first) {
-  auto parsed = parse_options(argc, argv, first,
-                              {"scene", "position", "orientation", "look-at", "up", "velocity", "width",
-                               "height", "fov-y", "format", "method", "face-size", "tessellation",
-                               "backend", "egl-device", "out", "repeat", "gltf-scene"},
-                              {"timings"});
+  auto parsed =
+      parse_options(argc, argv, first,
+                    {"scene", "position", "orientation", "look-at", "up", "velocity", "width",
+                     "height", "fov-y", "format", "method", "face-size", "tessellation", "backend",
+                     "egl-device", "out", "repeat", "gltf-scene"},
+                    {"timings"});
   if (!parsed) return fail(parsed.error());
   const auto& o = *parsed;
   api::RenderRequest req;
@@ -294,10 +309,11 @@ int cmd_render(int argc, char** argv, int first) {
     return {};
   };
   std::optional<glm::dvec3> velocity;
-  for (auto st : {vec3("position", req.observer.position), vec3("look-at", req.observer.look_at),
-                  vec3("up", req.observer.up), vec3("velocity", velocity), integer("width", req.image.width),
-                  integer("height", req.image.height), integer("face-size", req.render.face_size),
-                  integer("tessellation", req.render.tessellation)}) {
+  for (auto st :
+       {vec3("position", req.observer.position), vec3("look-at", req.observer.look_at),
+        vec3("up", req.observer.up), vec3("velocity", velocity), integer("width", req.image.width),
+        integer("height", req.image.height), integer("face-size", req.render.face_size),
+        integer("tessellation", req.render.tessellation)}) {
     if (!st) return fail(st.error());
   }
   if (auto it = o.find("orientation"); it != o.end()) {
@@ -327,12 +343,18 @@ int cmd_render(int argc, char** argv, int first) {
     Error e = st.error();
     // Name the CLI option rather than the API field.
     static const std::map<std::string, std::string> kOption = {
-        {"observer.velocity", "--velocity"}, {"observer.position", "--position"},
-        {"observer.orientation", "--orientation"}, {"observer.look_at", "--look-at"},
-        {"observer.up", "--up"}, {"image.width", "--width"}, {"image.height", "--height"},
-        {"image.fov_y", "--fov-y"}, {"render.face_size", "--face-size"},
+        {"observer.velocity", "--velocity"},
+        {"observer.position", "--position"},
+        {"observer.orientation", "--orientation"},
+        {"observer.look_at", "--look-at"},
+        {"observer.up", "--up"},
+        {"image.width", "--width"},
+        {"image.height", "--height"},
+        {"image.fov_y", "--fov-y"},
+        {"render.face_size", "--face-size"},
         {"render.tessellation", "--tessellation"}};
-    if (auto it = kOption.find(e.field); it != kOption.end()) e.message = it->second + ": " + e.message;
+    if (auto it = kOption.find(e.field); it != kOption.end())
+      e.message = it->second + ": " + e.message;
     return fail(e);
   }
 
@@ -341,7 +363,8 @@ int cmd_render(int argc, char** argv, int first) {
     scene = scene::make_box_room();
   } else {
     auto files = read_scene_files(o.at("scene"));
-    if (!files) return fail(Error{files.error().code, "--scene: " + files.error().message, "scene"});
+    if (!files)
+      return fail(Error{files.error().code, "--scene: " + files.error().message, "scene"});
     scene::LoadOptions lo;
     lo.main_file = files->main_file;
     if (auto st = integer("gltf-scene", lo.scene); !st) return fail(st.error());
@@ -365,7 +388,8 @@ int cmd_render(int argc, char** argv, int first) {
   int repeat = 1;
   if (auto st = integer("repeat", repeat); !st) return fail(st.error());
   if (repeat < 1 || repeat > 100000) {
-    return fail(make_error(ErrorCode::invalid_argument, "--repeat must be in [1, 100000]", "repeat"));
+    return fail(
+        make_error(ErrorCode::invalid_argument, "--repeat must be in [1, 100000]", "repeat"));
   }
   auto out = api::render_to_image(*renderer, *gpu, req);
   if (!out) return fail(out.error());
@@ -376,13 +400,14 @@ int cmd_render(int argc, char** argv, int first) {
     runs.push_back(again->timings);
   }
   if (!runs.empty()) out->timings = median_timings(runs);
-  const std::string path = o.count("out") ? o.at("out") : std::string("frame.") + api::to_string(req.image.format);
+  const std::string path =
+      o.count("out") ? o.at("out") : std::string("frame.") + api::to_string(req.image.format);
   if (auto st = image::write_file(path, out->bytes); !st) return fail(st.error());
   if (o.count("timings")) {
     std::cout << api::timings_json(out->timings) << std::endl;
   } else {
-    std::cerr << "terrell: wrote " << path << " (" << out->view.width << "x" << out->view.height << ", "
-              << out->bytes.size() << " bytes)\n";
+    std::cerr << "terrell: wrote " << path << " (" << out->view.width << "x" << out->view.height
+              << ", " << out->bytes.size() << " bytes)\n";
   }
   return 0;
 }

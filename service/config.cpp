@@ -16,23 +16,31 @@ struct Setting {
 };
 
 const Setting kSettings[] = {
-    {"port", "TERRELL_PORT"},           {"host", "TERRELL_HOST"},
-    {"workers", "TERRELL_WORKERS"},     {"data-dir", "TERRELL_DATA_DIR"},
-    {"backend", "TERRELL_BACKEND"},     {"egl-device", "TERRELL_EGL_DEVICE"},
-    {"queue", "TERRELL_QUEUE"},         {"timeout-ms", "TERRELL_TIMEOUT_MS"},
-    {"max-body-bytes", "TERRELL_MAX_BODY_BYTES"}, {"scene-cache-bytes", "TERRELL_SCENE_CACHE_BYTES"},
-    {"http-threads", "TERRELL_HTTP_THREADS"},     {"max-image-pixels", "TERRELL_MAX_IMAGE_PIXELS"},
-    {"max-frames", "TERRELL_MAX_FRAMES"},         {"max-batches", "TERRELL_MAX_BATCHES"},
+    {"port", "TERRELL_PORT"},
+    {"host", "TERRELL_HOST"},
+    {"workers", "TERRELL_WORKERS"},
+    {"data-dir", "TERRELL_DATA_DIR"},
+    {"backend", "TERRELL_BACKEND"},
+    {"egl-device", "TERRELL_EGL_DEVICE"},
+    {"queue", "TERRELL_QUEUE"},
+    {"timeout-ms", "TERRELL_TIMEOUT_MS"},
+    {"max-body-bytes", "TERRELL_MAX_BODY_BYTES"},
+    {"scene-cache-bytes", "TERRELL_SCENE_CACHE_BYTES"},
+    {"http-threads", "TERRELL_HTTP_THREADS"},
+    {"max-image-pixels", "TERRELL_MAX_IMAGE_PIXELS"},
+    {"max-frames", "TERRELL_MAX_FRAMES"},
+    {"max-batches", "TERRELL_MAX_BATCHES"},
 };
 
-Result<long long> number(const std::string& name, const std::string& v, long long lo, long long hi) {
+Result<long long> number(const std::string& name, const std::string& v, long long lo,
+                         long long hi) {
   char* end = nullptr;
   errno = 0;
   const long long n = std::strtoll(v.c_str(), &end, 10);
   if (v.empty() || *end != '\0' || errno != 0 || n < lo || n > hi) {
     return make_error(ErrorCode::invalid_argument,
-                      "--" + name + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                          "] (got '" + v + "')",
+                      "--" + name + " must be an integer in [" + std::to_string(lo) + ", " +
+                          std::to_string(hi) + "] (got '" + v + "')",
                       name);
   }
   return n;
@@ -47,13 +55,15 @@ Result<ServiceConfig> parse_serve_args(int argc, char** argv, int first) {
   }
   for (int i = first; i < argc; ++i) {
     std::string a = argv[i];
-    if (a.rfind("--", 0) != 0) return make_error(ErrorCode::invalid_argument, "unexpected argument '" + a + "'");
+    if (a.rfind("--", 0) != 0)
+      return make_error(ErrorCode::invalid_argument, "unexpected argument '" + a + "'");
     std::string name = a.substr(2), value;
     if (const auto eq = name.find('='); eq != std::string::npos) {
       value = name.substr(eq + 1);
       name = name.substr(0, eq);
     } else {
-      if (i + 1 >= argc) return make_error(ErrorCode::invalid_argument, "--" + name + " needs a value", name);
+      if (i + 1 >= argc)
+        return make_error(ErrorCode::invalid_argument, "--" + name + " needs a value", name);
       value = argv[++i];
     }
     bool known = false;
@@ -75,7 +85,8 @@ Result<ServiceConfig> parse_serve_args(int argc, char** argv, int first) {
     return {};
   };
   for (auto st : {num("port", 0, 65535, c.port), num("workers", 0, 256, c.workers),
-                  num("queue", 0, 100000, c.queue_capacity), num("timeout-ms", 100, 3600000, c.request_timeout_ms),
+                  num("queue", 0, 100000, c.queue_capacity),
+                  num("timeout-ms", 100, 3600000, c.request_timeout_ms),
                   num("max-body-bytes", 1024, 1LL << 34, c.max_body_bytes),
                   num("scene-cache-bytes", 1 << 20, 1LL << 40, c.scene_cache_bytes),
                   num("http-threads", 1, 1024, c.http_threads),
@@ -96,7 +107,8 @@ Result<ServiceConfig> parse_serve_args(int argc, char** argv, int first) {
     if (!n) return n.error();
     c.context.egl_device = static_cast<int>(*n);
   }
-  if (c.workers == 0) c.workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (c.workers == 0)
+    c.workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (c.queue_capacity == 0) c.queue_capacity = static_cast<std::size_t>(4 * c.workers);
   c.scene_limits.max_total_bytes = std::min(c.scene_limits.max_total_bytes, c.max_body_bytes);
   return c;

@@ -15,20 +15,20 @@ namespace terrell::service {
 
 struct ServiceConfig {
   std::string host = "0.0.0.0";
-  int port = 8080;                      // 0 = any free port (printed at start-up)
-  int workers = 0;                      // render workers; 0 = the machine's cores
-  int http_threads = 16;                // civetweb worker threads
+  int port = 8080;        // 0 = any free port (printed at start-up)
+  int workers = 0;        // render workers; 0 = the machine's cores
+  int http_threads = 16;  // civetweb worker threads
   std::string data_dir = "terrell-data";
   context::ContextOptions context;
-  std::size_t queue_capacity = 0;       // 0 = 4 x workers
-  int request_timeout_ms = 30000;       // deadline of one render request, and socket timeouts
+  std::size_t queue_capacity = 0;  // 0 = 4 x workers
+  int request_timeout_ms = 30000;  // deadline of one render request, and socket timeouts
   std::size_t max_body_bytes = 64u << 20;
   std::size_t scene_cache_bytes = 512u << 20;
   int retry_after_s = 1;
-  api::Limits limits;                   // image pixels, face size, tessellation
-  api::JsonLimits json;                 // nesting depth, frames per batch, decoded scene bytes
-  scene::LoadLimits scene_limits;       // nodes, vertices, textures, ...
-  BatchLimits batch;                    // batches queued
+  api::Limits limits;              // image pixels, face size, tessellation
+  api::JsonLimits json;            // nesting depth, frames per batch, decoded scene bytes
+  scene::LoadLimits scene_limits;  // nodes, vertices, textures, ...
+  BatchLimits batch;               // batches queued
 };
 
 // Parses `terrell serve` options (argv[first..]) over the environment's TERRELL_* values.

@@ -16,7 +16,8 @@ using Clock = std::chrono::steady_clock;
 
 struct RenderTask {
   std::shared_ptr<const scene::Scene> scene;  // loaded scene (never null)
-  std::string scene_key;  // stable identity of the scene ("sha256:...", "builtin:box-room"), for GPU caches
+  std::string
+      scene_key;  // stable identity of the scene ("sha256:...", "builtin:box-room"), for GPU caches
   api::RenderRequest request;
   Clock::time_point deadline = Clock::time_point::max();
 };

@@ -94,14 +94,16 @@ Result<RenderResult> RenderPool::render(const RenderTask& task) {
     if (queue_.size() >= options_.queue_capacity) {
       return make_error(ErrorCode::overloaded, "all " + std::to_string(options_.workers) +
                                                    " render workers are busy and the queue of " +
-                                                   std::to_string(options_.queue_capacity) + " is full");
+                                                   std::to_string(options_.queue_capacity) +
+                                                   " is full");
     }
     queue_.push_back(job);
   }
   cv_.notify_one();
   if (future.wait_until(task.deadline) != std::future_status::ready) {
     job->abandoned = true;
-    return make_error(ErrorCode::deadline_exceeded, "the render did not finish before the request's deadline");
+    return make_error(ErrorCode::deadline_exceeded,
+                      "the render did not finish before the request's deadline");
   }
   return future.get();
 }
@@ -165,7 +167,8 @@ void RenderPool::worker_main(int index) {
       const double queue_ms =
           std::chrono::duration<double, std::milli>(Clock::now() - job->enqueued).count();
       if (job->abandoned || Clock::now() > job->task.deadline) {
-        result = make_error(ErrorCode::deadline_exceeded, "the request's deadline passed in the queue");
+        result =
+            make_error(ErrorCode::deadline_exceeded, "the request's deadline passed in the queue");
       } else {
         auto it = cache.entries.begin();
         for (; it != cache.entries.end(); ++it) {
@@ -186,7 +189,8 @@ void RenderPool::worker_main(int index) {
         if (!ok) {
           result = ok.error();
         } else {
-          auto out = api::render_to_image(*renderer, cache.entries.front().gpu, job->task.request, options_.limits);
+          auto out = api::render_to_image(*renderer, cache.entries.front().gpu, job->task.request,
+                                          options_.limits);
           if (out) {
             result = RenderResult{std::move(*out), queue_ms};
           } else {

@@ -20,8 +20,8 @@ namespace terrell::service {
 
 struct PoolOptions {
   int workers = 1;
-  std::size_t queue_capacity = 16;   // tasks waiting for a worker
-  std::size_t scenes_per_worker = 8; // uploaded scenes kept per context (LRU)
+  std::size_t queue_capacity = 16;    // tasks waiting for a worker
+  std::size_t scenes_per_worker = 8;  // uploaded scenes kept per context (LRU)
   context::ContextOptions context;
   api::Limits limits;
 };
@@ -47,8 +47,8 @@ class RenderPool final : public FrameRenderer {
 
   Result<RenderResult> render(const RenderTask& task) override;
 
-  bool ready() const;              // every worker has a context and the pool is accepting
-  std::string why() const;         // the reason when not ready
+  bool ready() const;       // every worker has a context and the pool is accepting
+  std::string why() const;  // the reason when not ready
   bool queue_full() const;
   PoolStats stats() const;
   int workers() const { return options_.workers; }

@@ -17,8 +17,8 @@ Result<SceneFiles> read_scene_files(const std::string& path, std::size_t max_byt
   }
   const std::string ext = main.extension().string();
   if (ext != ".gltf" && ext != ".glb") {
-    return make_error(ErrorCode::invalid_argument, "scene must be a .gltf or .glb file (got '" + path + "')",
-                      "scene");
+    return make_error(ErrorCode::invalid_argument,
+                      "scene must be a .gltf or .glb file (got '" + path + "')", "scene");
   }
   SceneFiles out;
   out.main_file = main.filename().string();
@@ -28,9 +28,9 @@ Result<SceneFiles> read_scene_files(const std::string& path, std::size_t max_byt
     const auto size = fs::file_size(p, ec);
     if (ec) return {};
     if (total + size > max_bytes || ++count > 10000) {
-      return make_error(ErrorCode::limit_exceeded,
-                        "the scene's folder holds more than " + std::to_string(max_bytes) + " bytes",
-                        "scene");
+      return make_error(
+          ErrorCode::limit_exceeded,
+          "the scene's folder holds more than " + std::to_string(max_bytes) + " bytes", "scene");
     }
     std::ifstream in(p, std::ios::binary);
     if (!in) return {};

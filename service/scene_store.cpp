@@ -52,7 +52,8 @@ std::size_t scene_memory_bytes(const scene::Scene& s) {
 }
 
 SceneStore::SceneStore(std::size_t budget_bytes, scene::LoadLimits limits)
-    : budget_(budget_bytes), limits_(limits),
+    : budget_(budget_bytes),
+      limits_(limits),
       builtin_(std::make_shared<const scene::Scene>(scene::make_box_room())) {}
 
 void SceneStore::evict_locked() {
@@ -91,8 +92,9 @@ Result<StoredScene> SceneStore::put(const api::SceneSpec& spec) {
   e.bytes = scene_memory_bytes(*e.scene) + file_bytes;
   if (e.bytes > budget_) {
     return make_error(ErrorCode::limit_exceeded,
-                      "the scene needs " + std::to_string(e.bytes) + " bytes, over the scene cache budget of " +
-                          std::to_string(budget_) + " bytes",
+                      "the scene needs " + std::to_string(e.bytes) +
+                          " bytes, over the scene cache budget of " + std::to_string(budget_) +
+                          " bytes",
                       "scene");
   }
   std::lock_guard<std::mutex> lock(mutex_);
@@ -112,7 +114,8 @@ Result<StoredScene> SceneStore::get(const std::string& id) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = index_.find(id);
   if (it == index_.end()) {
-    return make_error(ErrorCode::not_found, "no scene with id '" + id + "' (it may have been evicted)", "scene.id");
+    return make_error(ErrorCode::not_found,
+                      "no scene with id '" + id + "' (it may have been evicted)", "scene.id");
   }
   lru_.splice(lru_.begin(), lru_, it->second);
   return StoredScene{id, it->second->scene, it->second->bytes, false};
@@ -138,7 +141,8 @@ std::size_t SceneStore::count() const {
   return lru_.size();
 }
 
-Result<std::shared_ptr<const scene::Scene>> SceneStore::load(const api::SceneSpec& spec, std::string* key) {
+Result<std::shared_ptr<const scene::Scene>> SceneStore::load(const api::SceneSpec& spec,
+                                                             std::string* key) {
   switch (spec.kind) {
     case api::SceneSpec::Kind::builtin:
       if (key != nullptr) *key = kBuiltinSceneKey;
@@ -162,7 +166,8 @@ Result<std::shared_ptr<const scene::Scene>> SceneStore::load(const api::SceneSpe
 Result<api::SceneSpec> SceneStore::files_for(const std::string& id) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = index_.find(id);
-  if (it == index_.end()) return make_error(ErrorCode::not_found, "no scene with id '" + id + "'", "scene.id");
+  if (it == index_.end())
+    return make_error(ErrorCode::not_found, "no scene with id '" + id + "'", "scene.id");
   api::SceneSpec spec;
   spec.kind = api::SceneSpec::Kind::files;
   spec.files = *it->second->files;

@@ -45,7 +45,8 @@ class SceneStore final : public SceneSource {
   const scene::LoadLimits& limits() const { return limits_; }
 
   // SceneSource: builtin -> the box room; id -> get(); files -> put() (kept, content-addressed).
-  Result<std::shared_ptr<const scene::Scene>> load(const api::SceneSpec& spec, std::string* key) override;
+  Result<std::shared_ptr<const scene::Scene>> load(const api::SceneSpec& spec,
+                                                   std::string* key) override;
   Result<api::SceneSpec> files_for(const std::string& id) override;
 
  private:

@@ -1,10 +1,10 @@
 // Terrell service: the serve command (see serve.h).
 #include "service/serve.h"
 
+#include <pthread.h>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
-#include <pthread.h>
 
 #include <nlohmann/json.hpp>
 
@@ -96,14 +96,15 @@ int run_serve(int argc, char** argv, int first) {
     std::cerr << "terrell serve: error: " << st.error().message << "\n";
     return 3;
   }
-  std::printf("terrell serve: listening on %s:%d with %d render workers (%s)\n", config->host.c_str(),
-              server.port(), config->workers, pool.context_info().renderer.c_str());
+  std::printf("terrell serve: listening on %s:%d with %d render workers (%s)\n",
+              config->host.c_str(), server.port(), config->workers,
+              pool.context_info().renderer.c_str());
   std::fflush(stdout);
 
   int sig = 0;
   sigwait(&stop_signals, &sig);
-  std::printf("terrell serve: %s received, draining %ld request(s) in flight\n", sig == SIGTERM ? "SIGTERM" : "SIGINT",
-              server.in_flight());
+  std::printf("terrell serve: %s received, draining %ld request(s) in flight\n",
+              sig == SIGTERM ? "SIGTERM" : "SIGINT", server.in_flight());
   std::fflush(stdout);
   server.drain(config->request_timeout_ms + 5000);  // the renders in flight finish and are sent
   if (batches) batches->stop();

@@ -35,15 +35,18 @@ Status Context::finish_init(gl::Api::GetProc get_proc, void* user) {
   gl_.GetIntegerv(GL_MAJOR_VERSION, &major);
   gl_.GetIntegerv(GL_MINOR_VERSION, &minor);
   if (major * 10 + minor < 33) {
-    return make_error(ErrorCode::gl, "OpenGL 3.3 or newer is required (context has '" +
-                                         info_.version + "')");
+    return make_error(ErrorCode::gl,
+                      "OpenGL 3.3 or newer is required (context has '" + info_.version + "')");
   }
   // The relativistic stage uses fixed-function calls: a core profile would reject them.
   GLint mask = 0;
   if (major * 10 + minor >= 32) gl_.GetIntegerv(GL_CONTEXT_PROFILE_MASK, &mask);
-  if ((mask & GL_CONTEXT_CORE_PROFILE_BIT) != 0 && (mask & GL_CONTEXT_COMPATIBILITY_PROFILE_BIT) == 0) {
-    return make_error(ErrorCode::gl, "a compatibility-profile context is required (got a core "
-                                     "profile: '" + info_.version + "')");
+  if ((mask & GL_CONTEXT_CORE_PROFILE_BIT) != 0 &&
+      (mask & GL_CONTEXT_COMPATIBILITY_PROFILE_BIT) == 0) {
+    return make_error(ErrorCode::gl,
+                      "a compatibility-profile context is required (got a core "
+                      "profile: '" +
+                          info_.version + "')");
   }
   return gl::check_errors(gl_, "context initialisation");
 }
@@ -57,9 +60,10 @@ Result<std::unique_ptr<Context>> create_context(const ContextOptions& options) {
       char* end = nullptr;
       const long v = std::strtol(env, &end, 10);
       if (end == env || *end != '\0' || v < 0 || v > 1024) {
-        return make_error(ErrorCode::invalid_argument,
-                          std::string("TERRELL_EGL_DEVICE must be a device index (got '") + env + "')",
-                          "egl_device");
+        return make_error(
+            ErrorCode::invalid_argument,
+            std::string("TERRELL_EGL_DEVICE must be a device index (got '") + env + "')",
+            "egl_device");
       }
       device = static_cast<int>(v);
       explicit_device = true;

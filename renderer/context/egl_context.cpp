@@ -4,11 +4,11 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 
+#include <algorithm>
 #include <map>
 #include <mutex>
 #include <string>
 #include <string_view>
-#include <algorithm>
 
 namespace terrell::context {
 
@@ -23,11 +23,12 @@ struct EglExt {
 const EglExt& ext() {
   static const EglExt e = [] {
     EglExt x;
-    x.query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
-    x.query_device_string =
-        reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
-    x.get_platform_display =
-        reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+    x.query_devices =
+        reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
+    x.query_device_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(
+        eglGetProcAddress("eglQueryDeviceStringEXT"));
+    x.get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+        eglGetProcAddress("eglGetPlatformDisplayEXT"));
     return x;
   }();
   return e;
@@ -99,7 +100,8 @@ std::string describe_device(EGLDeviceEXT device, int index) {
       d += std::string(" ") + exts;
     }
 #ifdef EGL_DRM_DEVICE_FILE_EXT
-    if (const char* file = ext().query_device_string(device, EGL_DRM_DEVICE_FILE_EXT); file != nullptr) {
+    if (const char* file = ext().query_device_string(device, EGL_DRM_DEVICE_FILE_EXT);
+        file != nullptr) {
       d += std::string(" ") + file;
     }
 #endif
@@ -130,9 +132,20 @@ class EglContext final : public Context {
     display_ = display;
     info_.backend = std::move(backend);
     info_.device = std::move(device);
-    const EGLint config_attribs[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE,
-                                     EGL_OPENGL_BIT, EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8,
-                                     EGL_BLUE_SIZE, 8, EGL_ALPHA_SIZE, 8, EGL_DEPTH_SIZE, 24,
+    const EGLint config_attribs[] = {EGL_SURFACE_TYPE,
+                                     EGL_PBUFFER_BIT,
+                                     EGL_RENDERABLE_TYPE,
+                                     EGL_OPENGL_BIT,
+                                     EGL_RED_SIZE,
+                                     8,
+                                     EGL_GREEN_SIZE,
+                                     8,
+                                     EGL_BLUE_SIZE,
+                                     8,
+                                     EGL_ALPHA_SIZE,
+                                     8,
+                                     EGL_DEPTH_SIZE,
+                                     24,
                                      EGL_NONE};
     EGLConfig config = nullptr;
     EGLint count = 0;
@@ -179,7 +192,8 @@ class EglContext final : public Context {
 std::vector<std::string> list_egl_devices() {
   std::vector<std::string> out;
   const auto devices = query_devices();
-  for (std::size_t i = 0; i < devices.size(); ++i) out.push_back(describe_device(devices[i], static_cast<int>(i)));
+  for (std::size_t i = 0; i < devices.size(); ++i)
+    out.push_back(describe_device(devices[i], static_cast<int>(i)));
   return out;
 }
 
@@ -188,15 +202,17 @@ Result<std::unique_ptr<Context>> create_egl_context(int device, bool required) {
   if (client_has("EGL_EXT_platform_device") && ext().get_platform_display != nullptr) {
     const auto devices = query_devices();
     if (device >= 0 && static_cast<std::size_t>(device) < devices.size()) {
-      EGLDisplay dpy = ext().get_platform_display(EGL_PLATFORM_DEVICE_EXT,
-                                                  devices[static_cast<std::size_t>(device)], nullptr);
+      EGLDisplay dpy = ext().get_platform_display(
+          EGL_PLATFORM_DEVICE_EXT, devices[static_cast<std::size_t>(device)], nullptr);
       if (dpy != EGL_NO_DISPLAY) {
         auto ctx = std::unique_ptr<EglContext>(new EglContext());
-        auto st = ctx->init(dpy, "egl-device", describe_device(devices[static_cast<std::size_t>(device)], device));
+        auto st = ctx->init(dpy, "egl-device",
+                            describe_device(devices[static_cast<std::size_t>(device)], device));
         if (st) return std::unique_ptr<Context>(std::move(ctx));
         why = st.error().message;
       } else {
-        why = "eglGetPlatformDisplayEXT(device " + std::to_string(device) + ") failed: " + egl_error();
+        why = "eglGetPlatformDisplayEXT(device " + std::to_string(device) +
+              ") failed: " + egl_error();
       }
     } else {
       why = "EGL device " + std::to_string(device) + " does not exist (" +
@@ -210,7 +226,8 @@ Result<std::unique_ptr<Context>> create_egl_context(int device, bool required) {
                       "egl_device");
   }
   if (client_has("EGL_MESA_platform_surfaceless") && ext().get_platform_display != nullptr) {
-    EGLDisplay dpy = ext().get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    EGLDisplay dpy =
+        ext().get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     if (dpy != EGL_NO_DISPLAY) {
       auto ctx = std::unique_ptr<EglContext>(new EglContext());
       auto st = ctx->init(dpy, "egl-surfaceless", "");

@@ -45,16 +45,20 @@ const OsMesaLib& lib() {
       return x;
     }
     x.create = reinterpret_cast<decltype(x.create)>(dlsym(x.handle, "OSMesaCreateContextAttribs"));
-    x.make_current = reinterpret_cast<decltype(x.make_current)>(dlsym(x.handle, "OSMesaMakeCurrent"));
+    x.make_current =
+        reinterpret_cast<decltype(x.make_current)>(dlsym(x.handle, "OSMesaMakeCurrent"));
     x.destroy = reinterpret_cast<decltype(x.destroy)>(dlsym(x.handle, "OSMesaDestroyContext"));
     x.get_proc = reinterpret_cast<decltype(x.get_proc)>(dlsym(x.handle, "OSMesaGetProcAddress"));
-    if (!x.create || !x.make_current || !x.destroy || !x.get_proc) x.error = "libOSMesa lacks OSMesaCreateContextAttribs";
+    if (!x.create || !x.make_current || !x.destroy || !x.get_proc)
+      x.error = "libOSMesa lacks OSMesaCreateContextAttribs";
     return x;
   }();
   return l;
 }
 
-void* osmesa_get_proc(const char* name, void*) { return reinterpret_cast<void*>(lib().get_proc(name)); }
+void* osmesa_get_proc(const char* name, void*) {
+  return reinterpret_cast<void*>(lib().get_proc(name));
+}
 
 class OsMesaContext final : public Context {
  public:
@@ -63,8 +67,13 @@ class OsMesaContext final : public Context {
   }
 
   Status init() {
-    const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24,
-                           OSMESA_PROFILE, OSMESA_COMPAT_PROFILE, 0};
+    const int attribs[] = {OSMESA_FORMAT,
+                           OSMESA_RGBA,
+                           OSMESA_DEPTH_BITS,
+                           24,
+                           OSMESA_PROFILE,
+                           OSMESA_COMPAT_PROFILE,
+                           0};
     ctx_ = lib().create(attribs, nullptr);
     if (ctx_ == nullptr) return make_error(ErrorCode::gl, "OSMesaCreateContextAttribs failed");
     info_.backend = "osmesa";
@@ -98,8 +107,8 @@ Result<std::unique_ptr<Context>> create_osmesa_context() {
 }
 #else
 Result<std::unique_ptr<Context>> create_osmesa_context() {
-  return make_error(ErrorCode::unsupported, "this build has no OSMesa backend (TERRELL_WITH_OSMESA=OFF)",
-                    "backend");
+  return make_error(ErrorCode::unsupported,
+                    "this build has no OSMesa backend (TERRELL_WITH_OSMESA=OFF)", "backend");
 }
 #endif
 

@@ -12,19 +12,19 @@ namespace terrell {
 
 // What kind of failure; the HTTP layer maps these to status codes.
 enum class ErrorCode {
-  invalid_argument,  // a parameter is malformed or out of range (e.g. |beta| >= 1)
-  invalid_scene,     // the glTF is malformed or breaks the spec
-  unsupported,       // valid input we do not support (extensionsRequired, ...)
-  limit_exceeded,    // over a configured limit (bytes, pixels, vertices, ...)
-  not_found,         // a named thing does not exist
-  overloaded,        // the work queue is full: try again later (HTTP 503 + Retry-After)
-  deadline_exceeded, // the request's deadline passed before it could be served
-  unavailable,       // the service cannot serve now (no GL context, shutting down)
-  too_large,         // a request body or upload over its byte limit (HTTP 413)
-  unsupported_media, // a content type we do not accept (HTTP 415)
-  io,                // reading or writing failed
-  gl,                // the GL context or driver failed
-  internal,          // a bug
+  invalid_argument,   // a parameter is malformed or out of range (e.g. |beta| >= 1)
+  invalid_scene,      // the glTF is malformed or breaks the spec
+  unsupported,        // valid input we do not support (extensionsRequired, ...)
+  limit_exceeded,     // over a configured limit (bytes, pixels, vertices, ...)
+  not_found,          // a named thing does not exist
+  overloaded,         // the work queue is full: try again later (HTTP 503 + Retry-After)
+  deadline_exceeded,  // the request's deadline passed before it could be served
+  unavailable,        // the service cannot serve now (no GL context, shutting down)
+  too_large,          // a request body or upload over its byte limit (HTTP 413)
+  unsupported_media,  // a content type we do not accept (HTTP 415)
+  io,                 // reading or writing failed
+  gl,                 // the GL context or driver failed
+  internal,           // a bug
 };
 
 const char* to_string(ErrorCode code);
@@ -43,18 +43,30 @@ inline Error make_error(ErrorCode code, std::string message, std::string field =
 template <class T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : v_(std::move(value)) {}           // NOLINT: implicit by design
-  Result(Error error) : v_(std::move(error)) {}       // NOLINT: implicit by design
+  Result(T value) : v_(std::move(value)) {}      // NOLINT: implicit by design
+  Result(Error error) : v_(std::move(error)) {}  // NOLINT: implicit by design
   bool has_value() const { return v_.index() == 0; }
   explicit operator bool() const { return has_value(); }
-  T& value() & { assert(has_value()); return std::get<0>(v_); }
-  const T& value() const& { assert(has_value()); return std::get<0>(v_); }
-  T&& value() && { assert(has_value()); return std::get<0>(std::move(v_)); }
+  T& value() & {
+    assert(has_value());
+    return std::get<0>(v_);
+  }
+  const T& value() const& {
+    assert(has_value());
+    return std::get<0>(v_);
+  }
+  T&& value() && {
+    assert(has_value());
+    return std::get<0>(std::move(v_));
+  }
   T* operator->() { return &value(); }
   const T* operator->() const { return &value(); }
   T& operator*() & { return value(); }
   const T& operator*() const& { return value(); }
-  const Error& error() const { assert(!has_value()); return std::get<1>(v_); }
+  const Error& error() const {
+    assert(!has_value());
+    return std::get<1>(v_);
+  }
 
  private:
   std::variant<T, Error> v_;
@@ -68,7 +80,10 @@ class [[nodiscard]] Result<void> {
   Result(Error error) : error_(std::move(error)), ok_(false) {}  // NOLINT: implicit by design
   bool has_value() const { return ok_; }
   explicit operator bool() const { return ok_; }
-  const Error& error() const { assert(!ok_); return error_; }
+  const Error& error() const {
+    assert(!ok_);
+    return error_;
+  }
 
  private:
   Error error_;

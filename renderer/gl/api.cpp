@@ -6,9 +6,9 @@
 namespace terrell::gl {
 
 Status Api::load(GetProc get_proc, void* user) {
-#define TERRELL_GL_LOAD(name)                                                          \
-  name = reinterpret_cast<decltype(name)>(get_proc("gl" #name, user));                 \
-  if (name == nullptr) {                                                               \
+#define TERRELL_GL_LOAD(name)                                                            \
+  name = reinterpret_cast<decltype(name)>(get_proc("gl" #name, user));                   \
+  if (name == nullptr) {                                                                 \
     return make_error(ErrorCode::gl, "OpenGL entry point gl" #name " is not available"); \
   }
   TERRELL_GL_FUNCTIONS(TERRELL_GL_LOAD)
@@ -20,7 +20,8 @@ bool Api::has_extension(const char* name) const {
   GLint n = 0;
   GetIntegerv(GL_NUM_EXTENSIONS, &n);
   for (GLint i = 0; i < n; ++i) {
-    const auto* ext = reinterpret_cast<const char*>(GetStringi(GL_EXTENSIONS, static_cast<GLuint>(i)));
+    const auto* ext =
+        reinterpret_cast<const char*>(GetStringi(GL_EXTENSIONS, static_cast<GLuint>(i)));
     if (ext != nullptr && std::strcmp(ext, name) == 0) return true;
   }
   return false;

@@ -16,31 +16,40 @@
 namespace terrell::gl {
 
 // X(name): glName is loaded into Api::name.
-#define TERRELL_GL_FUNCTIONS(X)                                                                  \
-  /* OpenGL 1.1, fixed function included (compatibility profile) */                              \
-  X(Enable) X(Disable) X(Viewport) X(Scissor) X(Clear) X(ClearColor) X(ClearDepth) X(DepthFunc)  \
-  X(DepthMask) X(ColorMask) X(CullFace) X(FrontFace) X(BlendFunc) X(PixelStorei) X(ReadPixels)   \
-  X(ReadBuffer) X(DrawBuffer) X(GetIntegerv) X(GetFloatv) X(GetString) X(GetError) X(Finish)     \
-  X(Flush) X(GenTextures) X(DeleteTextures) X(BindTexture) X(TexImage2D) X(TexSubImage2D)        \
-  X(TexParameteri) X(TexParameterf) X(CopyTexImage2D) X(CopyTexSubImage2D) X(DrawArrays)         \
-  X(DrawElements) X(PointSize) X(LineWidth) X(PolygonOffset) X(MatrixMode) X(LoadMatrixd)        \
-  X(LoadIdentity) X(EnableClientState) X(DisableClientState) X(VertexPointer) X(TexCoordPointer) \
-  X(ColorPointer) X(TexEnvi) X(Color4f) X(ShadeModel) X(IsEnabled)                               \
-  /* OpenGL 1.3 - 4.x */                                                                         \
-  X(ActiveTexture) X(ClientActiveTexture) X(GenerateMipmap) X(GenFramebuffers)                   \
-  X(DeleteFramebuffers) X(BindFramebuffer) X(FramebufferTexture2D) X(FramebufferRenderbuffer)    \
-  X(CheckFramebufferStatus) X(GenRenderbuffers) X(DeleteRenderbuffers) X(BindRenderbuffer)       \
-  X(RenderbufferStorage) X(BlitFramebuffer) X(DrawBuffers) X(GenBuffers) X(DeleteBuffers)        \
-  X(BindBuffer) X(BufferData) X(BufferSubData) X(GenVertexArrays) X(DeleteVertexArrays)          \
-  X(BindVertexArray) X(VertexAttribPointer) X(EnableVertexAttribArray)                           \
-  X(DisableVertexAttribArray) X(VertexAttrib4f) X(CreateShader) X(ShaderSource)                  \
-  X(CompileShader) X(GetShaderiv) X(GetShaderInfoLog) X(DeleteShader) X(CreateProgram)           \
-  X(AttachShader) X(LinkProgram) X(GetProgramiv) X(GetProgramInfoLog) X(DeleteProgram)           \
-  X(UseProgram) X(GetUniformLocation) X(BindAttribLocation) X(Uniform1i) X(Uniform1f)            \
-  X(Uniform2f) X(Uniform2fv) X(Uniform3f) X(Uniform4f) X(Uniform3fv) X(Uniform4fv) X(Uniform1fv) X(Uniform1iv) \
-  X(UniformMatrix3fv) X(UniformMatrix4fv) X(BlendFuncSeparate) X(FenceSync) X(ClientWaitSync)   \
-  X(DeleteSync) X(GenQueries) X(DeleteQueries) X(BeginQuery) X(EndQuery)                         \
-  X(GetQueryObjectui64v) X(GetStringi)
+#define TERRELL_GL_FUNCTIONS(X)                                                                    \
+  /* OpenGL 1.1, fixed function included (compatibility profile) */                                \
+  X(Enable)                                                                                        \
+  X(Disable) X(Viewport) X(Scissor) X(Clear) X(ClearColor) X(ClearDepth) X(DepthFunc) X(DepthMask) \
+      X(ColorMask) X(CullFace) X(FrontFace) X(BlendFunc) X(PixelStorei) X(ReadPixels)              \
+          X(ReadBuffer) X(DrawBuffer) X(GetIntegerv) X(GetFloatv) X(GetString) X(GetError)         \
+              X(Finish) X(Flush) X(GenTextures) X(DeleteTextures) X(BindTexture) X(TexImage2D)     \
+                  X(TexSubImage2D) X(TexParameteri) X(TexParameterf) X(CopyTexImage2D)             \
+                      X(CopyTexSubImage2D) X(DrawArrays) X(DrawElements) X(PointSize) X(LineWidth) \
+                          X(PolygonOffset) X(MatrixMode) X(LoadMatrixd) X(LoadIdentity)            \
+                              X(EnableClientState) X(DisableClientState) X(VertexPointer)          \
+                                  X(TexCoordPointer) X(ColorPointer) X(TexEnvi) X(Color4f)         \
+                                      X(ShadeModel) X(IsEnabled) /* OpenGL 1.3 - 4.x */            \
+      X(ActiveTexture) X(ClientActiveTexture) X(GenerateMipmap) X(GenFramebuffers) X(              \
+          DeleteFramebuffers) X(BindFramebuffer) X(FramebufferTexture2D)                           \
+          X(FramebufferRenderbuffer) X(CheckFramebufferStatus) X(GenRenderbuffers) X(              \
+              DeleteRenderbuffers) X(BindRenderbuffer) X(RenderbufferStorage) X(BlitFramebuffer)   \
+              X(DrawBuffers) X(GenBuffers) X(DeleteBuffers) X(BindBuffer) X(BufferData)            \
+                  X(BufferSubData) X(GenVertexArrays) X(DeleteVertexArrays) X(BindVertexArray) X(  \
+                      VertexAttribPointer) X(EnableVertexAttribArray) X(DisableVertexAttribArray)  \
+                      X(VertexAttrib4f) X(CreateShader) X(ShaderSource) X(CompileShader)           \
+                          X(GetShaderiv) X(GetShaderInfoLog) X(DeleteShader) X(CreateProgram)      \
+                              X(AttachShader) X(LinkProgram) X(GetProgramiv) X(GetProgramInfoLog)  \
+                                  X(DeleteProgram) X(UseProgram) X(GetUniformLocation)             \
+                                      X(BindAttribLocation) X(Uniform1i) X(Uniform1f) X(Uniform2f) \
+                                          X(Uniform2fv) X(Uniform3f) X(Uniform4f) X(Uniform3fv)    \
+                                              X(Uniform4fv) X(Uniform1fv) X(Uniform1iv)            \
+                                                  X(UniformMatrix3fv) X(UniformMatrix4fv)          \
+                                                      X(BlendFuncSeparate) X(FenceSync)            \
+                                                          X(ClientWaitSync) X(DeleteSync)          \
+                                                              X(GenQueries) X(DeleteQueries)       \
+                                                                  X(BeginQuery) X(EndQuery)        \
+                                                                      X(GetQueryObjectui64v)       \
+                                                                          X(GetStringi)
 
 // A context's function table. Copyable plain data; load() fills every pointer or fails.
 struct Api {

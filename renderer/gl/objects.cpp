@@ -37,7 +37,8 @@ static Result<Shader> compile(const Api& gl, GLenum type, const char* source) {
   return shader;
 }
 
-Result<Program> make_program(const Api& gl, const char* vertex_source, const char* fragment_source) {
+Result<Program> make_program(const Api& gl, const char* vertex_source,
+                             const char* fragment_source) {
   auto vs = compile(gl, GL_VERTEX_SHADER, vertex_source);
   if (!vs) return vs.error();
   auto fs = compile(gl, GL_FRAGMENT_SHADER, fragment_source);

@@ -43,11 +43,19 @@ class Object {
 };
 
 namespace detail {
-#define TERRELL_GL_TRAITS(Type, gen, del)                                   \
-  struct Type##Traits {                                                     \
-    static inline std::atomic<long> live{0};                                            \
-    static GLuint create(const Api& gl) { GLuint id = 0; gl.gen(1, &id); if (id) ++live; return id; } \
-    static void destroy(const Api& gl, GLuint id) { gl.del(1, &id); --live; } \
+#define TERRELL_GL_TRAITS(Type, gen, del)           \
+  struct Type##Traits {                             \
+    static inline std::atomic<long> live{0};        \
+    static GLuint create(const Api& gl) {           \
+      GLuint id = 0;                                \
+      gl.gen(1, &id);                               \
+      if (id) ++live;                               \
+      return id;                                    \
+    }                                               \
+    static void destroy(const Api& gl, GLuint id) { \
+      gl.del(1, &id);                               \
+      --live;                                       \
+    }                                               \
   };
 TERRELL_GL_TRAITS(Texture, GenTextures, DeleteTextures)
 TERRELL_GL_TRAITS(Framebuffer, GenFramebuffers, DeleteFramebuffers)
@@ -58,11 +66,17 @@ TERRELL_GL_TRAITS(Query, GenQueries, DeleteQueries)
 #undef TERRELL_GL_TRAITS
 struct ShaderTraits {
   static inline std::atomic<long> live{0};
-  static void destroy(const Api& gl, GLuint id) { gl.DeleteShader(id); --live; }
+  static void destroy(const Api& gl, GLuint id) {
+    gl.DeleteShader(id);
+    --live;
+  }
 };
 struct ProgramTraits {
   static inline std::atomic<long> live{0};
-  static void destroy(const Api& gl, GLuint id) { gl.DeleteProgram(id); --live; }
+  static void destroy(const Api& gl, GLuint id) {
+    gl.DeleteProgram(id);
+    --live;
+  }
 };
 }  // namespace detail
 

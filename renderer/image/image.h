@@ -16,8 +16,12 @@ struct Image8 {
   int height = 0;
   int channels = 4;
   std::vector<std::uint8_t> pixels;  // width * height * channels, rows top to bottom
-  std::uint8_t* row(int y) { return pixels.data() + static_cast<std::size_t>(y) * width * channels; }
-  const std::uint8_t* row(int y) const { return pixels.data() + static_cast<std::size_t>(y) * width * channels; }
+  std::uint8_t* row(int y) {
+    return pixels.data() + static_cast<std::size_t>(y) * width * channels;
+  }
+  const std::uint8_t* row(int y) const {
+    return pixels.data() + static_cast<std::size_t>(y) * width * channels;
+  }
 };
 
 // Float image, linear colour (what EXR stores). channels is 1..4 (3 = RGB, 4 = RGBA).
@@ -34,17 +38,18 @@ struct PngOptions {
 };
 
 struct ExrOptions {
-  bool half = true;                 // half (true) or float (false) channels
-  std::string compression = "zip";  // OpenEXR compression: none, rle, zip, zips, piz, pxr24, b44, dwaa
-  bool alpha = false;               // write RGBA instead of RGB
+  bool half = true;  // half (true) or float (false) channels
+  std::string compression =
+      "zip";           // OpenEXR compression: none, rle, zip, zips, piz, pxr24, b44, dwaa
+  bool alpha = false;  // write RGBA instead of RGB
 };
 
 Result<std::vector<std::uint8_t>> encode_png(const Image8& image, const PngOptions& options = {});
 Result<std::vector<std::uint8_t>> encode_exr(const ImageF& image, const ExrOptions& options = {});
 
 // Decodes any format OpenImageIO reads (PNG, EXR, JPEG, ...) from memory.
-Result<Image8> decode8(const std::vector<std::uint8_t>& bytes);   // converted to 8 bit
-Result<ImageF> decodef(const std::vector<std::uint8_t>& bytes);   // as float, no colour conversion
+Result<Image8> decode8(const std::vector<std::uint8_t>& bytes);  // converted to 8 bit
+Result<ImageF> decodef(const std::vector<std::uint8_t>& bytes);  // as float, no colour conversion
 
 Result<Image8> read8(const std::string& path);
 Status write_file(const std::string& path, const std::vector<std::uint8_t>& bytes);
@@ -56,10 +61,10 @@ float linear_to_srgb(float linear);
 // Comparison of two 8-bit images of the same size and channel count.
 struct Comparison {
   bool same_size = false;
-  double psnr_db = 0.0;          // over all channels; +infinity when identical
-  int max_abs_diff = 0;          // largest per-channel difference, 0..255
-  double fraction_over = 0.0;    // fraction of pixels with any channel differing by > tolerance
-  int tolerance = 0;             // the tolerance fraction_over was counted with
+  double psnr_db = 0.0;        // over all channels; +infinity when identical
+  int max_abs_diff = 0;        // largest per-channel difference, 0..255
+  double fraction_over = 0.0;  // fraction of pixels with any channel differing by > tolerance
+  int tolerance = 0;           // the tolerance fraction_over was counted with
 };
 Comparison compare(const Image8& a, const Image8& b, int tolerance = 5);
 

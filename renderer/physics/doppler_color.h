@@ -62,8 +62,8 @@ class DopplerColorModel {
  private:
   glm::dvec3 project(double d, int k) const;  // linear sRGB of D * w_k(lambda D) B(lambda D, T)
   double t_;
-  double scale_;       // 1 / Y of B(T): keeps numbers near 1
-  glm::dmat3 m_inv_;   // inverse of the D = 1 projection
+  double scale_;      // 1 / Y of B(T): keeps numbers near 1
+  glm::dmat3 m_inv_;  // inverse of the D = 1 projection
   glm::dvec3 white_;
 };
 

@@ -17,9 +17,12 @@ bool needs_mipmaps(int min_filter) {
 
 int valid_filter(int f, bool min) {
   switch (f) {
-    case GL_NEAREST: case GL_LINEAR: return f;
-    case GL_NEAREST_MIPMAP_NEAREST: case GL_LINEAR_MIPMAP_NEAREST:
-    case GL_NEAREST_MIPMAP_LINEAR: case GL_LINEAR_MIPMAP_LINEAR: return min ? f : GL_LINEAR;
+    case GL_NEAREST:
+    case GL_LINEAR: return f;
+    case GL_NEAREST_MIPMAP_NEAREST:
+    case GL_LINEAR_MIPMAP_NEAREST:
+    case GL_NEAREST_MIPMAP_LINEAR:
+    case GL_LINEAR_MIPMAP_LINEAR: return min ? f : GL_LINEAR;
     default: return min ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR;
   }
 }
@@ -66,7 +69,8 @@ Result<GpuScene> upload_scene(const gl::Api& gl, const scene::Scene& scene) {
   gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
 
   // Which textures are used as sRGB (base colour, emissive) and which as linear data.
-  std::vector<bool> want_srgb(scene.textures.size(), false), want_linear(scene.textures.size(), false);
+  std::vector<bool> want_srgb(scene.textures.size(), false),
+      want_linear(scene.textures.size(), false);
   auto mark = [&](const scene::TextureRef& ref, bool srgb) {
     if (ref.texture < 0 || static_cast<std::size_t>(ref.texture) >= scene.textures.size()) return;
     (srgb ? want_srgb : want_linear)[static_cast<std::size_t>(ref.texture)] = true;
@@ -93,7 +97,8 @@ Result<GpuScene> upload_scene(const gl::Api& gl, const scene::Scene& scene) {
             : scene::Sampler{};
     if (want_srgb[i]) gpu.textures[i].srgb = make_image_texture(gl, image, sampler, true);
     if (want_linear[i]) gpu.textures[i].linear = make_image_texture(gl, image, sampler, false);
-    gpu.gpu_bytes += image.rgba8.size() * ((want_srgb[i] ? 1 : 0) + (want_linear[i] ? 1 : 0)) * 4 / 3;
+    gpu.gpu_bytes +=
+        image.rgba8.size() * ((want_srgb[i] ? 1 : 0) + (want_linear[i] ? 1 : 0)) * 4 / 3;
   }
 
   gpu.meshes.resize(scene.meshes.size());
@@ -128,7 +133,8 @@ Result<GpuScene> upload_scene(const gl::Api& gl, const scene::Scene& scene) {
       gl.BindVertexArray(g.vao.id());
       g.vertices = gl::make_buffer(gl);
       gl.BindBuffer(GL_ARRAY_BUFFER, g.vertices.id());
-      gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(block.size()), block.data(), GL_STATIC_DRAW);
+      gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(block.size()), block.data(),
+                    GL_STATIC_DRAW);
       gpu.gpu_bytes += block.size();
       auto attrib = [&](GLuint loc, GLint comps, std::size_t offset, bool present) {
         if (!present) {

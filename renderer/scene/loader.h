@@ -18,13 +18,13 @@ namespace terrell::scene {
 using FileSet = std::map<std::string, std::vector<std::uint8_t>>;
 
 struct LoadLimits {
-  std::size_t max_total_bytes = 512u << 20;     // sum of all files
+  std::size_t max_total_bytes = 512u << 20;  // sum of all files
   std::size_t max_nodes = 100000;
   std::size_t max_node_depth = 256;
   std::size_t max_primitives = 100000;
-  std::size_t max_vertices = 20000000;          // over all primitives
-  std::size_t max_triangles = 20000000;         // over all instances
-  int max_texture_dimension = 8192;             // width or height, checked before decoding
+  std::size_t max_vertices = 20000000;               // over all primitives
+  std::size_t max_triangles = 20000000;              // over all instances
+  int max_texture_dimension = 8192;                  // width or height, checked before decoding
   std::size_t max_decoded_texture_bytes = 1u << 30;  // over all images, RGBA8
 };
 

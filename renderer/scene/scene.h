@@ -55,8 +55,8 @@ struct TextureTransform {
 
 // A material's reference to a texture.
 struct TextureRef {
-  int texture = -1;   // index into Scene::textures; -1 = none
-  int texcoord = 0;   // which TEXCOORD_n set (0 or 1); texCoord override from the transform applied
+  int texture = -1;  // index into Scene::textures; -1 = none
+  int texcoord = 0;  // which TEXCOORD_n set (0 or 1); texCoord override from the transform applied
   TextureTransform transform;
   bool valid() const { return texture >= 0; }
 };
@@ -93,9 +93,9 @@ struct Primitive {
   std::vector<glm::vec4> tangents;   // xyz unit, w = handedness (empty: derived in the shader)
   std::vector<glm::vec2> texcoords0;
   std::vector<glm::vec2> texcoords1;
-  std::vector<glm::vec4> colors0;        // linear RGBA (RGB accessors get alpha 1)
-  std::vector<std::uint32_t> indices;    // empty = non-indexed draw; every index < positions.size()
-  int material = -1;                     // index into Scene::materials, -1 = glTF default material
+  std::vector<glm::vec4> colors0;      // linear RGBA (RGB accessors get alpha 1)
+  std::vector<std::uint32_t> indices;  // empty = non-indexed draw; every index < positions.size()
+  int material = -1;                   // index into Scene::materials, -1 = glTF default material
 };
 
 struct Mesh {
@@ -114,12 +114,12 @@ struct Instance {
 struct Light {
   enum class Type { directional, point, spot };
   Type type = Type::point;
-  glm::vec3 color{1.0f};               // linear RGB
-  float intensity = 1.0f;              // lux (directional) or candela (point, spot)
-  float range = 0.0f;                  // metres; 0 = infinite
-  float inner_cone_angle = 0.0f;       // radians
-  float outer_cone_angle = 0.7853982f;  // radians (pi/4)
-  glm::vec3 position{0.0f};            // world space
+  glm::vec3 color{1.0f};                   // linear RGB
+  float intensity = 1.0f;                  // lux (directional) or candela (point, spot)
+  float range = 0.0f;                      // metres; 0 = infinite
+  float inner_cone_angle = 0.0f;           // radians
+  float outer_cone_angle = 0.7853982f;     // radians (pi/4)
+  glm::vec3 position{0.0f};                // world space
   glm::vec3 direction{0.0f, 0.0f, -1.0f};  // world space, unit: the way the light points
 };
 
@@ -127,12 +127,12 @@ struct Light {
 struct Camera {
   std::string name;
   bool perspective = true;
-  float yfov = 0.8f;         // radians (perspective)
-  float aspect_ratio = 0.0f; // 0 = not given
+  float yfov = 0.8f;          // radians (perspective)
+  float aspect_ratio = 0.0f;  // 0 = not given
   float znear = 0.01f;
-  float zfar = 0.0f;         // 0 = infinite
-  float xmag = 1.0f, ymag = 1.0f;  // orthographic half-extents
-  glm::vec3 position{0.0f};         // world space
+  float zfar = 0.0f;                  // 0 = infinite
+  float xmag = 1.0f, ymag = 1.0f;     // orthographic half-extents
+  glm::vec3 position{0.0f};           // world space
   glm::vec4 orientation{0, 0, 0, 1};  // unit quaternion [x, y, z, w], camera-local -> world
   int node = -1;
 };
@@ -144,7 +144,11 @@ struct Bounds {
   glm::vec3 center() const { return 0.5f * (min + max); }
   float radius() const { return 0.5f * glm::length(max - min); }
   void extend(const glm::vec3& p) {
-    if (empty) { min = max = p; empty = false; return; }
+    if (empty) {
+      min = max = p;
+      empty = false;
+      return;
+    }
     min = glm::min(min, p);
     max = glm::max(max, p);
   }
@@ -158,7 +162,7 @@ struct SceneStats {
   std::size_t triangles = 0;  // triangles drawn over all instances
   std::size_t materials = 0;
   std::size_t textures = 0;
-  std::size_t bytes = 0;      // input bytes
+  std::size_t bytes = 0;  // input bytes
 };
 
 struct Scene {
@@ -169,11 +173,11 @@ struct Scene {
   std::vector<Material> materials;
   std::vector<Mesh> meshes;
   std::vector<Instance> instances;
-  std::vector<Light> lights;     // empty: the renderer uses its documented default rig
-  std::vector<Camera> cameras;   // in node order of the chosen scene
-  glm::vec3 background{0.0f};    // linear RGB of the sky where nothing is drawn
-  glm::vec3 ambient{0.0f};       // linear RGB irradiance added everywhere (default rig sets it)
-  Bounds bounds;                 // world-space bounds of all instances
+  std::vector<Light> lights;    // empty: the renderer uses its documented default rig
+  std::vector<Camera> cameras;  // in node order of the chosen scene
+  glm::vec3 background{0.0f};   // linear RGB of the sky where nothing is drawn
+  glm::vec3 ambient{0.0f};      // linear RGB irradiance added everywhere (default rig sets it)
+  Bounds bounds;                // world-space bounds of all instances
   SceneStats stats;
   std::vector<std::string> warnings;  // non-fatal problems found while loading
 };

@@ -29,7 +29,8 @@ Result<image::Image8> render_room(context::Backend backend) {
 }
 
 TEST(Backends, OsMesaMatchesEgl) {
-  if (!context::osmesa_available_in_build()) GTEST_SKIP() << "built without OSMesa (TERRELL_WITH_OSMESA=OFF)";
+  if (!context::osmesa_available_in_build())
+    GTEST_SKIP() << "built without OSMesa (TERRELL_WITH_OSMESA=OFF)";
   auto egl = render_room(context::Backend::egl);
   if (!egl) GTEST_SKIP() << "no EGL context: " << egl.error().message;
   auto osmesa = render_room(context::Backend::osmesa);
@@ -51,7 +52,8 @@ TEST(Backends, InfoNamesTheRenderer) {
   auto ctx = context::create_context({});
   if (!ctx) GTEST_SKIP() << "no EGL context: " << ctx.error().message;
   EXPECT_FALSE((*ctx)->info().renderer.empty());
-  EXPECT_NE((*ctx)->info().version.find("Compatibility"), std::string::npos) << (*ctx)->info().version;
+  EXPECT_NE((*ctx)->info().version.find("Compatibility"), std::string::npos)
+      << (*ctx)->info().version;
 }
 
 }  // namespace

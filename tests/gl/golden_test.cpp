@@ -63,7 +63,8 @@ scene::FileSet folder(const std::string& dir) {
   scene::FileSet files;
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     if (!e.is_regular_file()) continue;
-    if (auto bytes = read_file(e.path().string())) files[e.path().filename().string()] = std::move(*bytes);
+    if (auto bytes = read_file(e.path().string()))
+      files[e.path().filename().string()] = std::move(*bytes);
   }
   return files;
 }
@@ -90,7 +91,9 @@ class CorpusGoldenTest : public GoldenTest {
   }
 };
 
-TEST_F(CorpusGoldenTest, OrientationTest) { run("OrientationTest", "OrientationTest.gltf", "orientation_test"); }
+TEST_F(CorpusGoldenTest, OrientationTest) {
+  run("OrientationTest", "OrientationTest.gltf", "orientation_test");
+}
 TEST_F(CorpusGoldenTest, MetalRoughSpheres) {
   run("MetalRoughSpheresNoTextures", "MetalRoughSpheresNoTextures.glb", "metal_rough_spheres");
 }

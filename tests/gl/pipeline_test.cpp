@@ -62,11 +62,12 @@ image::Image8 downsample(const image::Image8& in, int k) {
         double sum = 0.0;
         for (int dy = 0; dy < k; ++dy) {
           for (int dx = 0; dx < k; ++dx) {
-            sum += static_cast<double>(image::srgb_to_linear(in.row(y * k + dy)[(x * k + dx) * 4 + c] / 255.0f));
+            sum += static_cast<double>(
+                image::srgb_to_linear(in.row(y * k + dy)[(x * k + dx) * 4 + c] / 255.0f));
           }
         }
-        out.row(y)[x * 4 + c] = static_cast<std::uint8_t>(
-            std::lround(255.0 * static_cast<double>(image::linear_to_srgb(static_cast<float>(sum / (k * k))))));
+        out.row(y)[x * 4 + c] = static_cast<std::uint8_t>(std::lround(
+            255.0 * static_cast<double>(image::linear_to_srgb(static_cast<float>(sum / (k * k))))));
       }
     }
   }
@@ -115,11 +116,13 @@ glm::dvec2 predicted_centroid(const physics::PerspectiveView& view, const glm::d
   double weight = 0.0;
   const double cos_alpha = std::cos(alpha);
   for (int y = static_cast<int>(around.y) - radius; y <= static_cast<int>(around.y) + radius; ++y) {
-    for (int x = static_cast<int>(around.x) - radius; x <= static_cast<int>(around.x) + radius; ++x) {
+    for (int x = static_cast<int>(around.x) - radius; x <= static_cast<int>(around.x) + radius;
+         ++x) {
       for (int sy = 0; sy < 8; ++sy) {
         for (int sx = 0; sx < 8; ++sx) {
           const glm::dvec2 p(x + (sx + 0.5) / 8.0, y + (sy + 0.5) / 8.0);
-          const glm::dvec3 rest = physics::aberrate_to_rest(physics::pixel_to_direction(view, p), beta);
+          const glm::dvec3 rest =
+              physics::aberrate_to_rest(physics::pixel_to_direction(view, p), beta);
           if (glm::dot(rest, n_rest) >= cos_alpha) {
             sum += p;
             weight += 1.0;
@@ -132,11 +135,13 @@ glm::dvec2 predicted_centroid(const physics::PerspectiveView& view, const glm::d
 }
 
 // Linear-intensity-weighted centroid of the frame in a square window.
-glm::dvec2 measured_centroid(const image::Image8& img, const glm::dvec2& around, int radius, double* mass) {
+glm::dvec2 measured_centroid(const image::Image8& img, const glm::dvec2& around, int radius,
+                             double* mass) {
   glm::dvec2 sum(0.0);
   double w = 0.0;
   for (int y = static_cast<int>(around.y) - radius; y <= static_cast<int>(around.y) + radius; ++y) {
-    for (int x = static_cast<int>(around.x) - radius; x <= static_cast<int>(around.x) + radius; ++x) {
+    for (int x = static_cast<int>(around.x) - radius; x <= static_cast<int>(around.x) + radius;
+         ++x) {
       if (x < 0 || y < 0 || x >= img.width || y >= img.height) continue;
       const double v = image::srgb_to_linear(img.row(y)[x * img.channels + 1] / 255.0f);
       sum += v * glm::dvec2(x + 0.5, y + 0.5);
@@ -189,22 +194,25 @@ TEST_P(MarkerTest, MarkersAppearWhereTheFormulaPutsThem) {
     const glm::dvec2 expect = predicted_centroid(pv, beta, dirs[i], alphas[i], targets[i], 14);
     double mass = 0.0;
     const glm::dvec2 got = measured_centroid(frame->srgb, expect, 14, &mass);
-    ASSERT_GT(mass, 5.0) << "marker " << i << " is missing near (" << expect.x << ", " << expect.y << ")";
+    ASSERT_GT(mass, 5.0) << "marker " << i << " is missing near (" << expect.x << ", " << expect.y
+                         << ")";
     const double err = glm::length(got - expect);
     worst = std::max(worst, err);
-    EXPECT_LE(err, 0.5) << c.name << " marker " << i << " expected (" << expect.x << ", " << expect.y
-                        << ") got (" << got.x << ", " << got.y << ")";
+    EXPECT_LE(err, 0.5) << c.name << " marker " << i << " expected (" << expect.x << ", "
+                        << expect.y << ") got (" << got.x << ", " << got.y << ")";
   }
   std::printf("[ markers %s ] worst centroid error %.3f px\n", c.name, worst);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    AlongAndAcross, MarkerTest,
-    ::testing::Values(MarkerCase{0.5, {0, 0, -1}, "along_0_5"}, MarkerCase{0.9, {0, 0, -1}, "along_0_9"},
-                      MarkerCase{0.99, {0, 0, -1}, "along_0_99"}, MarkerCase{0.5, {1, 0, 0}, "across_0_5"},
-                      MarkerCase{0.9, {1, 0, 0}, "across_0_9"}, MarkerCase{0.99, {1, 0, 0}, "across_0_99"},
-                      MarkerCase{0.9, {0, 0, 1}, "against_0_9"}),
-    [](const auto& param_info) { return std::string(param_info.param.name); });
+INSTANTIATE_TEST_SUITE_P(AlongAndAcross, MarkerTest,
+                         ::testing::Values(MarkerCase{0.5, {0, 0, -1}, "along_0_5"},
+                                           MarkerCase{0.9, {0, 0, -1}, "along_0_9"},
+                                           MarkerCase{0.99, {0, 0, -1}, "along_0_99"},
+                                           MarkerCase{0.5, {1, 0, 0}, "across_0_5"},
+                                           MarkerCase{0.9, {1, 0, 0}, "across_0_9"},
+                                           MarkerCase{0.99, {1, 0, 0}, "across_0_99"},
+                                           MarkerCase{0.9, {0, 0, 1}, "against_0_9"}),
+                         [](const auto& param_info) { return std::string(param_info.param.name); });
 
 TEST_F(PipelineTest, UniformSkyHasNoSeamsOrHoles) {
   const glm::vec3 sky(0.3f, 0.5f, 0.7f);
@@ -217,8 +225,9 @@ TEST_F(PipelineTest, UniformSkyHasNoSeamsOrHoles) {
       static_cast<std::uint8_t>(std::lround(image::linear_to_srgb(sky.b) * 255))};
   for (const glm::dvec3 beta : {glm::dvec3(0.0), glm::dvec3(0, 0, -0.9), glm::dvec3(0.6, 0.5, 0.3),
                                 glm::dvec3(0, -0.99, 0)}) {
-    for (const glm::dquat q : {glm::dquat(1, 0, 0, 0), glm::angleAxis(0.785, glm::normalize(glm::dvec3(1, 1, 0))),
-                               glm::angleAxis(3.0, glm::dvec3(0, 1, 0))}) {
+    for (const glm::dquat q :
+         {glm::dquat(1, 0, 0, 0), glm::angleAxis(0.785, glm::normalize(glm::dvec3(1, 1, 0))),
+          glm::angleAxis(3.0, glm::dvec3(0, 1, 0))}) {
       pipeline::View v = forward_view(256);
       v.velocity = beta;
       v.orientation = q;

@@ -62,11 +62,13 @@ scene::Scene make_sky_box(const glm::vec3& linear_color, float half) {
   scene::Primitive p;
   p.material = 0;
   for (int i = 0; i < 8; ++i) {
-    p.positions.emplace_back((i & 1) ? half : -half, (i & 2) ? half : -half, (i & 4) ? half : -half);
+    p.positions.emplace_back((i & 1) ? half : -half, (i & 2) ? half : -half,
+                             (i & 4) ? half : -half);
   }
   const std::uint32_t quads[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1},
                                      {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
-  for (const auto& q : quads) p.indices.insert(p.indices.end(), {q[0], q[1], q[2], q[0], q[2], q[3]});
+  for (const auto& q : quads)
+    p.indices.insert(p.indices.end(), {q[0], q[1], q[2], q[0], q[2], q[3]});
   scene::Mesh mesh;
   mesh.primitives.push_back(std::move(p));
   s.meshes.push_back(std::move(mesh));

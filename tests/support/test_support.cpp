@@ -10,7 +10,8 @@ namespace terrell::testing {
 namespace fs = std::filesystem;
 
 static std::string configured_scenes_dir() {
-  if (const char* env = std::getenv("TERRELL_SCENES_DIR"); env != nullptr && *env != '\0') return env;
+  if (const char* env = std::getenv("TERRELL_SCENES_DIR"); env != nullptr && *env != '\0')
+    return env;
   return TERRELL_DEFAULT_SCENES_DIR;
 }
 
@@ -38,7 +39,8 @@ std::string output_dir() {
 std::optional<std::vector<std::uint8_t>> read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::nullopt;
-  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in),
+                                   std::istreambuf_iterator<char>());
 }
 
 }  // namespace terrell::testing

@@ -17,12 +17,15 @@ int main(int argc, char** argv) {
     view.height = std::atoi(argv[2]);
     view.fov_y = glm::radians(std::atof(argv[3]));
   }
-  struct Dir { const char* name; glm::dvec3 axis; };
+  struct Dir {
+    const char* name;
+    glm::dvec3 axis;
+  };
   // The view looks along -Z; motion along it, across it (+X) and against it (+Z).
   const Dir dirs[] = {{"along", {0, 0, -1}}, {"across", {1, 0, 0}}, {"against", {0, 0, 1}}};
   const int tess[] = {16, 32, 48, 64, 96, 128, 192, 256};
-  std::printf("Interpolation error (max px) at %dx%d, fov_y %.0f deg\n\n| beta | motion |", view.width,
-              view.height, glm::degrees(view.fov_y));
+  std::printf("Interpolation error (max px) at %dx%d, fov_y %.0f deg\n\n| beta | motion |",
+              view.width, view.height, glm::degrees(view.fov_y));
   for (int n : tess) std::printf(" N=%d |", n);
   std::printf(" auto (cells per face) | auto triangles |");
   std::printf("\n|---|---|");
@@ -40,8 +43,8 @@ int main(int argc, char** argv) {
       const auto cells = plan_face_cells(b * d.axis, view);
       const SphereMesh adaptive = build_sphere_mesh(b * d.axis, cells);
       const auto e = measure_interpolation_error(adaptive, view, 4);
-      std::printf(" %.3f (%d %d %d %d %d %d) | %zu |", e.max_px, cells[0], cells[1], cells[2], cells[3],
-                  cells[4], cells[5], adaptive.indices.size() / 3);
+      std::printf(" %.3f (%d %d %d %d %d %d) | %zu |", e.max_px, cells[0], cells[1], cells[2],
+                  cells[3], cells[4], cells[5], adaptive.indices.size() / 3);
       std::printf("\n");
     }
   }

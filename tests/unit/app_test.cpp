@@ -44,8 +44,9 @@ class FakeReadiness final : public Readiness {
 
 class AppTest : public ::testing::Test {
  protected:
-  HttpResponse call(const std::string& method, const std::string& path, const std::string& body = {},
-                    const std::string& type = "application/json", const std::string& accept = {}) {
+  HttpResponse call(const std::string& method, const std::string& path,
+                    const std::string& body = {}, const std::string& type = "application/json",
+                    const std::string& accept = {}) {
     HttpRequest r;
     r.method = method;
     r.path = path;
@@ -74,7 +75,9 @@ class AppTest : public ::testing::Test {
 };
 
 TEST_F(AppTest, RenderPassesTheRequestAndSetsServerTiming) {
-  const auto r = call("POST", "/v1/render", R"({"observer": {"velocity": [0, 0, -0.5]}, "image": {"width": 64, "height": 32}})");
+  const auto r =
+      call("POST", "/v1/render",
+           R"({"observer": {"velocity": [0, 0, -0.5]}, "image": {"width": 64, "height": 32}})");
   ASSERT_EQ(r.status, 200) << r.body;
   EXPECT_EQ(header(r, "Content-Type"), "image/png");
   EXPECT_EQ(r.body.substr(1, 3), "PNG");
@@ -104,8 +107,11 @@ TEST_F(AppTest, StatusCodes) {
   EXPECT_EQ(problem(call("POST", "/v1/render", "{nope"))["status"], 400);
   EXPECT_EQ(call("POST", "/v1/render", R"({"image": {"width": 1.5}})").status, 400);
   EXPECT_EQ(call("POST", "/v1/render", R"({"observer": {"velocity": [1, 0, 0]}})").status, 422);
-  EXPECT_EQ(problem(call("POST", "/v1/render", R"({"observer": {"velocity": [1, 0, 0]}})"))["field"], "observer.velocity");
-  EXPECT_EQ(call("POST", "/v1/render", R"({"image": {"width": 100000, "height": 100000}})").status, 422);
+  EXPECT_EQ(
+      problem(call("POST", "/v1/render", R"({"observer": {"velocity": [1, 0, 0]}})"))["field"],
+      "observer.velocity");
+  EXPECT_EQ(call("POST", "/v1/render", R"({"image": {"width": 100000, "height": 100000}})").status,
+            422);
   EXPECT_EQ(call("POST", "/v1/render", "{}", "text/plain").status, 415);
   EXPECT_EQ(call("GET", "/v1/render").status, 405);
   EXPECT_EQ(header(call("GET", "/v1/render"), "Allow"), "POST");

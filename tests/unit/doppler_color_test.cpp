@@ -10,7 +10,9 @@
 namespace terrell::physics {
 namespace {
 
-glm::dvec2 uv_of_blackbody(double t) { return cie1960_uv(xyz_of([&](double l) { return planck(l, t); })); }
+glm::dvec2 uv_of_blackbody(double t) {
+  return cie1960_uv(xyz_of([&](double l) { return planck(l, t); }));
+}
 
 TEST(DopplerColor, PlanckMatchesKnownValues) {
   // Wien's displacement law: the peak of B_lambda at 5800 K is near 2.897771955e6 / 5800 nm.

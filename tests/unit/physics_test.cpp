@@ -115,8 +115,8 @@ TEST(Aberration, CirclesStayCircles) {
       std::vector<glm::dvec3> pts;
       for (int i = 0; i < 24; ++i) {
         const double phi = 2 * kPi * i / 24;
-        const glm::dvec3 d = std::cos(alpha) * axis +
-                             std::sin(alpha) * (std::cos(phi) * e1 + std::sin(phi) * e2);
+        const glm::dvec3 d =
+            std::cos(alpha) * axis + std::sin(alpha) * (std::cos(phi) * e1 + std::sin(phi) * e2);
         pts.push_back(aberrate_to_observer(d, beta));
       }
       const glm::dvec3 normal = glm::normalize(glm::cross(pts[8] - pts[0], pts[16] - pts[0]));
@@ -132,8 +132,8 @@ TEST(Doppler, WorkedNumbersAndBothForms) {
   for (double b : {0.3, 0.9, 0.99}) {
     EXPECT_NEAR(doppler_from_rest(glm::dvec3(1, 0, 0), glm::dvec3(0, 0, b)) / 1, lorentz_gamma(b),
                 1e-12);  // rest theta 90: D = gamma
-    EXPECT_NEAR(doppler_from_seen(glm::dvec3(1, 0, 0), glm::dvec3(0, 0, b)),
-                1.0 / lorentz_gamma(b), 1e-12);  // seen theta' 90: D = 1/gamma
+    EXPECT_NEAR(doppler_from_seen(glm::dvec3(1, 0, 0), glm::dvec3(0, 0, b)), 1.0 / lorentz_gamma(b),
+                1e-12);  // seen theta' 90: D = 1/gamma
     EXPECT_NEAR(std::pow(doppler_from_rest(glm::dvec3(0, 0, 1), glm::dvec3(0, 0, b)), 2),
                 (1 + b) / (1 - b), 1e-9);
   }
@@ -286,8 +286,10 @@ TEST(SphereMesh, PlanPutsCellsWhereTheErrorIs) {
   const auto uniform = plan_face_cells(glm::dvec3(0.0), view, 0.25);
   const auto fast = plan_face_cells(glm::dvec3(0.99, 0, 0), view, 0.25);
   // Looking across fast motion needs finer cells than at rest, and the plan meets its target.
-  EXPECT_GT(*std::max_element(fast.begin(), fast.end()), *std::max_element(uniform.begin(), uniform.end()));
-  const auto e = measure_interpolation_error(build_sphere_mesh(glm::dvec3(0.99, 0, 0), fast), view, 4);
+  EXPECT_GT(*std::max_element(fast.begin(), fast.end()),
+            *std::max_element(uniform.begin(), uniform.end()));
+  const auto e =
+      measure_interpolation_error(build_sphere_mesh(glm::dvec3(0.99, 0, 0), fast), view, 4);
   EXPECT_LT(e.max_px, 0.5);
 }
 
