@@ -165,6 +165,55 @@ std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const Perspe
   return sizes;
 }
 
+std::array<FaceFootprint, kFaceCount> plan_face_footprints(const glm::dvec3& beta,
+                                                          const PerspectiveView& view,
+                                                          double margin_px) {
+  std::array<FaceFootprint, kFaceCount> out{};
+  auto extend = [&out](int f, double u, double v) {
+    FaceFootprint& fp = out[static_cast<std::size_t>(f)];
+    if (!fp.seen) {
+      fp = FaceFootprint{true, u, v, u, v};
+      return;
+    }
+    fp.u0 = std::min(fp.u0, u);
+    fp.v0 = std::min(fp.v0, v);
+    fp.u1 = std::max(fp.u1, u);
+    fp.v1 = std::max(fp.v1, v);
+  };
+  const double x0 = -margin_px, y0 = -margin_px;
+  const double x1 = view.width + margin_px, y1 = view.height + margin_px;
+  // 1. Face probes that land inside the grown image (covers faces whose edges are seen).
+  for (int f = 0; f < kFaceCount; ++f) {
+    for (int j = 0; j <= kFootprintProbes; ++j) {
+      for (int i = 0; i <= kFootprintProbes; ++i) {
+        const double s = -1.0 + 2.0 * i / kFootprintProbes, t = -1.0 + 2.0 * j / kFootprintProbes;
+        const glm::dvec3 seen = aberrate_to_observer(face_direction_st(f, s, t), beta);
+        const auto p = project_to_pixel(view, seen);
+        if (!p || p->x < x0 || p->y < y0 || p->x > x1 || p->y > y1) continue;
+        extend(f, 0.5 * (s + 1.0), 0.5 * (t + 1.0));
+      }
+    }
+  }
+  // 2. The grown image's border, at most a pixel apart, mapped back to the rest frame.
+  auto border = [&](double x, double y) {
+    const glm::dvec3 rest = aberrate_to_rest(pixel_to_direction(view, glm::dvec2(x, y)), beta);
+    const FaceCoord c = direction_to_face(rest);
+    extend(c.face, c.u, c.v);
+  };
+  const int nx = static_cast<int>(std::ceil(x1 - x0)), ny = static_cast<int>(std::ceil(y1 - y0));
+  for (int i = 0; i <= nx; ++i) {
+    const double x = x0 + (x1 - x0) * i / nx;
+    border(x, y0);
+    border(x, y1);
+  }
+  for (int j = 0; j <= ny; ++j) {
+    const double y = y0 + (y1 - y0) * j / ny;
+    border(x0, y);
+    border(x1, y);
+  }
+  return out;
+}
+
 InterpolationError measure_interpolation_error(const SphereMesh& mesh, const PerspectiveView& view,
                                                int per_edge) {
   InterpolationError all;

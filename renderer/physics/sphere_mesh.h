@@ -61,6 +61,24 @@ std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const Perspe
                                            double texels_per_pixel = 1.0, int min_size = 32,
                                            int max_size = 4096);
 
+// The part of each rest-frame face that some output pixel looks at: the (u, v) bounding box of
+// the face texture that the observer's image rectangle, grown by `margin_px` on every side,
+// maps onto through the inverse aberration map. Found from the face probes of
+// plan_face_sizes (49 x 49 per face, those landing inside the grown image) and from samples
+// every pixel along the grown image's border (mapped to the rest frame): the map is a local
+// diffeomorphism, so a face region's extremes in u and v lie on the image border or on the
+// face's edges, which the two sample sets cover. The box is NOT padded: callers add at least
+// one probe cell (kFootprintProbeCell in u, v) and a texel for bilinear filtering.
+struct FaceFootprint {
+  bool seen = false;  // false: no output pixel (within margin_px) sees this face
+  double u0 = 0.0, v0 = 0.0, u1 = 0.0, v1 = 0.0;
+};
+inline constexpr int kFootprintProbes = 48;
+inline constexpr double kFootprintProbeCell = 1.0 / kFootprintProbes;  // in u and v
+std::array<FaceFootprint, kFaceCount> plan_face_footprints(const glm::dvec3& beta,
+                                                          const PerspectiveView& view,
+                                                          double margin_px = 2.0);
+
 struct InterpolationError {
   double max_px = 0.0;      // largest error over the samples that land in the image, pixels
   double mean_px = 0.0;

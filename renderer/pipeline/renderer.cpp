@@ -67,6 +67,28 @@ Status make_target(const gl::Api& gl, Target& t, int width, int height, GLenum f
 
 glm::mat4 to_mat4(const glm::dmat4& m) { return glm::mat4(m); }
 
+// Whether two views share everything the face plans depend on (not the position).
+bool same_plan_view(const View& a, const View& b) {
+  return a.orientation == b.orientation && a.velocity == b.velocity && a.fov_y == b.fov_y &&
+         a.width == b.width && a.height == b.height;
+}
+
+// A face footprint (u, v box) as a texel rectangle (x, y, width, height) of a size^2 face,
+// grown by one probe cell and one texel (bilinear filtering) on every side.
+glm::ivec4 footprint_rect(const physics::FaceFootprint& fp, int size) {
+  const double pad = physics::kFootprintProbeCell;
+  auto lo = [&](double u) {
+    return std::clamp(static_cast<int>(std::floor((u - pad) * size)) - 1, 0, size);
+  };
+  auto hi = [&](double u) {
+    return std::clamp(static_cast<int>(std::ceil((u + pad) * size)) + 1, 0, size);
+  };
+  const int x0 = lo(fp.u0), y0 = lo(fp.v0), x1 = hi(fp.u1), y1 = hi(fp.v1);
+  return glm::ivec4(x0, y0, x1 - x0, y1 - y0);
+}
+
+const void* buffer_offset(std::size_t bytes) { return reinterpret_cast<const void*>(bytes); }
+
 }  // namespace
 
 struct Renderer::State {
@@ -81,6 +103,21 @@ struct Renderer::State {
   std::array<int, physics::kFaceCount> planned_sizes{};
   bool sizes_valid = false;
   View sizes_view;  // the view planned_sizes were planned for
+  double sizes_quality = 0.0;  // and their texels per pixel
+  std::array<physics::FaceFootprint, physics::kFaceCount> footprints{};
+  bool footprints_valid = false;
+  View footprints_view;
+  // FaceTransfer::direct: a framebuffer the face textures are attached to, with a depth
+  // buffer as large as the largest face.
+  gl::Framebuffer direct_fbo;
+  gl::Renderbuffer direct_depth;
+  int direct_depth_size = 0;
+  // SphereArrays::buffers: the sphere's vertices (positions, then texcoords) and indices.
+  gl::Buffer sphere_vertices, sphere_indices;
+  bool sphere_buffers_valid = false;
+  // Read-back scratch, reused between frames.
+  std::vector<std::uint8_t> raw8;
+  std::vector<float> rawf;
   physics::SphereMesh sphere;
   bool sphere_valid = false;
   bool sphere_adaptive = false;
@@ -161,19 +198,53 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view, const Rend
     if (settings.face_size > 0) {
       sizes.fill(settings.face_size);
     } else {
-      const bool same = s.sizes_valid && s.sizes_view.orientation == view.orientation &&
-                        s.sizes_view.velocity == view.velocity && s.sizes_view.fov_y == view.fov_y &&
-                        s.sizes_view.width == view.width && s.sizes_view.height == view.height;
+      const bool same = s.sizes_valid && same_plan_view(s.sizes_view, view) &&
+                        s.sizes_quality == settings.face_texels_per_pixel;
       if (!same) {
-        s.planned_sizes = physics::plan_face_sizes(view.velocity, pv, 1.0, 32, limit);
+        if (!(settings.face_texels_per_pixel > 0.0 && settings.face_texels_per_pixel <= 16.0)) {
+          return make_error(ErrorCode::invalid_argument, "face_texels_per_pixel must be in (0, 16]",
+                            "render.face_texels_per_pixel");
+        }
+        s.planned_sizes =
+            physics::plan_face_sizes(view.velocity, pv, settings.face_texels_per_pixel, 32, limit);
         s.sizes_view = view;
+        s.sizes_quality = settings.face_texels_per_pixel;
         s.sizes_valid = true;
       }
       sizes = s.planned_sizes;
     }
     const int face = *std::max_element(sizes.begin(), sizes.end());
     frame.face_size = face;
-    if (auto st = make_target(gl, s.face_target, face, face, color_format); !st) return st.error();
+    frame.face_sizes = sizes;
+    const bool direct = settings.transfer == FaceTransfer::direct;
+    if (direct) {
+      if (!s.direct_fbo) s.direct_fbo = gl::make_framebuffer(gl);
+      if (!s.direct_depth || s.direct_depth_size < face) {
+        s.direct_depth = gl::make_renderbuffer(gl);
+        gl.BindRenderbuffer(GL_RENDERBUFFER, s.direct_depth.id());
+        gl.RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, face, face);
+        gl.BindRenderbuffer(GL_RENDERBUFFER, 0);
+        s.direct_depth_size = face;
+      }
+    } else if (auto st = make_target(gl, s.face_target, face, face, color_format); !st) {
+      return st.error();
+    }
+    // Which texels of each face some output pixel samples (cached with the view).
+    std::array<glm::ivec4, physics::kFaceCount> rects{};
+    if (settings.footprint) {
+      if (!s.footprints_valid || !same_plan_view(s.footprints_view, view)) {
+        s.footprints = physics::plan_face_footprints(view.velocity, pv);
+        s.footprints_view = view;
+        s.footprints_valid = true;
+      }
+      for (std::size_t f = 0; f < rects.size(); ++f) {
+        rects[f] = s.footprints[f].seen ? footprint_rect(s.footprints[f], sizes[f]) : glm::ivec4(0);
+      }
+    } else {
+      for (std::size_t f = 0; f < rects.size(); ++f) {
+        rects[f] = glm::ivec4(0, 0, sizes[f], sizes[f]);
+      }
+    }
     for (int f = 0; f < physics::kFaceCount; ++f) {
       const auto fi = static_cast<std::size_t>(f);
       if (s.face_textures[fi] && s.face_texture_sizes[fi] == sizes[fi] && s.face_texture_format == color_format) {
@@ -200,30 +271,54 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view, const Rend
     cam.projection = glm::perspective(glm::radians(90.0f), 1.0f, depth.x, depth.y);
     cam.eye = eye;
     for (int f = 0; f < physics::kFaceCount; ++f) {
+      const auto fi = static_cast<std::size_t>(f);
+      const glm::ivec4 rect = rects[fi];
+      if (rect.z <= 0 || rect.w <= 0) continue;  // no output pixel needs this face
+      ++frame.faces_rendered;
+      frame.texels_rendered += static_cast<long long>(rect.z) * rect.w;
       auto t0 = Clock::now();
-      const int size = sizes[static_cast<std::size_t>(f)];
-      gl.BindFramebuffer(GL_FRAMEBUFFER, s.face_target.fbo.id());
+      const int size = sizes[fi];
+      if (direct) {
+        gl.BindFramebuffer(GL_FRAMEBUFFER, s.direct_fbo.id());
+        gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D,
+                                s.face_textures[fi].id(), 0);
+        gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                                   s.direct_depth.id());
+        if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+          gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
+          return make_error(ErrorCode::gl, "face texture framebuffer is incomplete");
+        }
+      } else {
+        gl.BindFramebuffer(GL_FRAMEBUFFER, s.face_target.fbo.id());
+      }
       gl.Viewport(0, 0, size, size);
-      // glClear ignores the viewport: scissor it to the face (gl-notes.md).
+      // glClear ignores the viewport: scissor it to the face's needed rectangle (gl-notes.md).
       gl.Enable(GL_SCISSOR_TEST);
-      gl.Scissor(0, 0, size, size);
+      gl.Scissor(rect.x, rect.y, rect.z, rect.w);
       gl.ClearColor(sky.r, sky.g, sky.b, 1.0f);
       gl.ClearDepth(1.0);
       gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-      gl.Disable(GL_SCISSOR_TEST);
       cam.view = to_mat4(physics::face_view_matrix(f, view.position));
+      cam.scissor = rect;
       s.scene_pass.draw(gl, gpu, cam);
+      gl.Disable(GL_SCISSOR_TEST);
       gl.Finish();
       frame.timings.faces_render += ms_since(t0);
 
+      if (direct) continue;
       t0 = Clock::now();
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, s.face_target.fbo.id());
       gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
       gl.ActiveTexture(GL_TEXTURE0);
-      gl.BindTexture(GL_TEXTURE_2D, s.face_textures[static_cast<std::size_t>(f)].id());
-      gl.CopyTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, 0, 0, size, size);
+      gl.BindTexture(GL_TEXTURE_2D, s.face_textures[fi].id());
+      gl.CopyTexSubImage2D(GL_TEXTURE_2D, 0, rect.x, rect.y, rect.x, rect.y, rect.z, rect.w);
       gl.Finish();
       frame.timings.faces_transfer += ms_since(t0);
+    }
+    if (direct) {
+      gl.BindFramebuffer(GL_FRAMEBUFFER, s.direct_fbo.id());
+      gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, 0, 0);
+      gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
     }
 
     // 2. The sphere's texture coordinates, cached per velocity and tessellation.
@@ -244,6 +339,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view, const Rend
         s.sphere = physics::build_sphere_mesh(view.velocity, settings.tessellation);
       }
       s.sphere_valid = true;
+      s.sphere_buffers_valid = false;
       s.sphere_adaptive = adaptive;
       s.sphere_view = view;
     }
@@ -276,14 +372,51 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view, const Rend
     gl.TexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_REPLACE);
     gl.EnableClientState(GL_VERTEX_ARRAY);
     gl.EnableClientState(GL_TEXTURE_COORD_ARRAY);
-    gl.VertexPointer(3, GL_FLOAT, 0, s.sphere.positions.data());
-    gl.TexCoordPointer(2, GL_FLOAT, 0, s.sphere.texcoords.data());
-    for (int f = 0; f < physics::kFaceCount; ++f) {
-      const physics::IndexRange& r = s.sphere.faces[static_cast<std::size_t>(f)];
-      gl.BindTexture(GL_TEXTURE_2D, s.face_textures[static_cast<std::size_t>(f)].id());
-      gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.count), GL_UNSIGNED_INT,
-                      s.sphere.indices.data() + r.first);
+    const bool buffers = settings.sphere_arrays == SphereArrays::buffers;
+    const std::size_t position_bytes = s.sphere.positions.size() * sizeof(glm::vec3);
+    if (buffers) {
+      if (!s.sphere_buffers_valid) {
+        // Uploaded once per sphere rebuild; the buffer objects themselves live as long as the
+        // renderer.
+        if (!s.sphere_vertices) s.sphere_vertices = gl::make_buffer(gl);
+        if (!s.sphere_indices) s.sphere_indices = gl::make_buffer(gl);
+        const std::size_t texcoord_bytes = s.sphere.texcoords.size() * sizeof(glm::vec2);
+        gl.BindBuffer(GL_ARRAY_BUFFER, s.sphere_vertices.id());
+        gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(position_bytes + texcoord_bytes),
+                      nullptr, GL_STATIC_DRAW);
+        gl.BufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(position_bytes),
+                         s.sphere.positions.data());
+        gl.BufferSubData(GL_ARRAY_BUFFER, static_cast<GLintptr>(position_bytes),
+                         static_cast<GLsizeiptr>(texcoord_bytes), s.sphere.texcoords.data());
+        gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, s.sphere_indices.id());
+        gl.BufferData(GL_ELEMENT_ARRAY_BUFFER,
+                      static_cast<GLsizeiptr>(s.sphere.indices.size() * sizeof(std::uint32_t)),
+                      s.sphere.indices.data(), GL_STATIC_DRAW);
+        s.sphere_buffers_valid = true;
+      }
+      gl.BindBuffer(GL_ARRAY_BUFFER, s.sphere_vertices.id());
+      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, s.sphere_indices.id());
+      gl.VertexPointer(3, GL_FLOAT, 0, buffer_offset(0));
+      gl.TexCoordPointer(2, GL_FLOAT, 0, buffer_offset(position_bytes));
+    } else {
+      gl.VertexPointer(3, GL_FLOAT, 0, s.sphere.positions.data());
+      gl.TexCoordPointer(2, GL_FLOAT, 0, s.sphere.texcoords.data());
     }
+    for (int f = 0; f < physics::kFaceCount; ++f) {
+      const auto fi = static_cast<std::size_t>(f);
+      if (rects[fi].z <= 0 || rects[fi].w <= 0) continue;  // a face no pixel sees
+      const physics::IndexRange& r = s.sphere.faces[fi];
+      gl.BindTexture(GL_TEXTURE_2D, s.face_textures[fi].id());
+      if (buffers) {
+        gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.count), GL_UNSIGNED_INT,
+                        buffer_offset(r.first * sizeof(std::uint32_t)));
+      } else {
+        gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.count), GL_UNSIGNED_INT,
+                        s.sphere.indices.data() + r.first);
+      }
+    }
+    gl.BindBuffer(GL_ARRAY_BUFFER, 0);
+    gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
     gl.DisableClientState(GL_TEXTURE_COORD_ARRAY);
     gl.DisableClientState(GL_VERTEX_ARRAY);
     gl.Disable(GL_TEXTURE_2D);
@@ -303,7 +436,8 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view, const Rend
   gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
   const std::size_t w = static_cast<std::size_t>(view.width), h = static_cast<std::size_t>(view.height);
   if (settings.linear_float) {
-    std::vector<float> raw(w * h * 4);
+    std::vector<float>& raw = s.rawf;
+    raw.resize(w * h * 4);
     gl.ReadPixels(0, 0, view.width, view.height, GL_RGBA, GL_FLOAT, raw.data());
     frame.linear.width = view.width;
     frame.linear.height = view.height;
@@ -314,7 +448,8 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view, const Rend
                   w * 4 * sizeof(float));
     }
   } else {
-    std::vector<std::uint8_t> raw(w * h * 4);
+    std::vector<std::uint8_t>& raw = s.raw8;
+    raw.resize(w * h * 4);
     gl.ReadPixels(0, 0, view.width, view.height, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
     frame.srgb.width = view.width;
     frame.srgb.height = view.height;

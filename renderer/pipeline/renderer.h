@@ -29,6 +29,15 @@
 namespace terrell::pipeline {
 
 enum class Method { sphere, plain };
+
+// How each rendered face reaches its texture: `copy` renders into an off-screen back buffer and
+// copies it with glCopyTexSubImage2D (the paper's); `direct` attaches the face texture to the
+// framebuffer and renders into it (no copy).
+enum class FaceTransfer { copy, direct };
+// Where the sphere's vertices come from when it is drawn: `client` arrays handed over each
+// frame (the paper's OpenGL 1.1 path); `buffers`, vertex and index buffers uploaded once per
+// sphere rebuild (the same fixed-function draw, sourcing from GL buffer objects).
+enum class SphereArrays { client, buffers };
 Result<Method> parse_method(const std::string& name);
 const char* to_string(Method method);
 
@@ -47,6 +56,15 @@ struct RenderSettings {
   int face_size = 0;     // texels per edge of every face; 0 = per face from the 1/D rule
   int tessellation = 0;  // sphere grid cells per face edge, all faces; 0 = adaptive per face
   bool linear_float = false;  // true: linear half-float targets and an ImageF (for EXR)
+  // Render (and copy) only the rectangle of each face that some output pixel samples, from
+  // physics::plan_face_footprints plus a probe cell and a texel of margin; faces no output
+  // pixel sees are neither rendered nor drawn. Off: all six faces whole (the paper's).
+  bool footprint = true;
+  FaceTransfer transfer = FaceTransfer::copy;
+  SphereArrays sphere_arrays = SphereArrays::buffers;
+  // Face resolution for the 1/D rule (face_size = 0): texels per output pixel where the face
+  // is most magnified; 1 keeps every output pixel its own texel, 0.5 halves each face's edge.
+  double face_texels_per_pixel = 1.0;
   // Colour of output pixels the sphere does not cover (there should be none; tests use a
   // sentinel to find holes). Linear RGBA.
   glm::vec4 uncovered_color{0.0f, 0.0f, 0.0f, 1.0f};
@@ -78,6 +96,11 @@ struct Frame {
   StageTimings timings;
   int face_size = 0;     // the largest face's edge, texels
   int tessellation = 0;  // the largest cell count of any face
+  // Method sphere: each face's edge in texels, how many faces were rendered and how many
+  // texels (rectangles, summed) were rendered and transferred.
+  std::array<int, 6> face_sizes{};
+  int faces_rendered = 0;
+  long long texels_rendered = 0;
 };
 
 class Renderer {

@@ -290,7 +290,12 @@ void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& 
   gl.DepthFunc(GL_LESS);
   gl.DepthMask(GL_TRUE);
   gl.Disable(GL_BLEND);
-  gl.Disable(GL_SCISSOR_TEST);
+  if (camera.scissor.z > 0) {
+    gl.Enable(GL_SCISSOR_TEST);
+    gl.Scissor(camera.scissor.x, camera.scissor.y, camera.scissor.z, camera.scissor.w);
+  } else {
+    gl.Disable(GL_SCISSOR_TEST);
+  }
   gl.FrontFace(GL_CCW);
   gl.CullFace(GL_BACK);
   gl.PointSize(3.0f);

@@ -26,6 +26,8 @@ struct SceneCamera {
   glm::mat4 view{1.0f};        // world -> eye
   glm::mat4 projection{1.0f};  // eye -> clip
   glm::vec3 eye{0.0f};         // world position (rest frame) for specular shading
+  // Scissor rectangle (x, y, width, height) in the bound framebuffer; width 0 = none.
+  glm::ivec4 scissor{0, 0, 0, 0};
 };
 
 class ScenePass {

@@ -280,6 +280,54 @@ TEST_F(PipelineTest, SameRequestSameBytes) {
   EXPECT_EQ(a->bytes, b->bytes);
 }
 
+// The performance paths change where texels come from, not what they are: rendering only each
+// face's footprint (and skipping unseen faces), rendering straight into the face textures and
+// drawing the sphere from buffer objects must give the pixels of the paper's path (all six
+// faces whole, glCopyTexSubImage2D, client arrays), for slow and fast motion in every
+// direction, with a sentinel colour that would show any hole.
+TEST_F(PipelineTest, FastPathsMatchThePapersPath) {
+  const scene::Scene room = scene::make_box_room();
+  auto gpu = pipeline::upload_scene(gl(), room);
+  ASSERT_TRUE(gpu);
+  pipeline::View v = forward_view(256);
+  v.position = glm::dvec3(room.cameras[0].position);
+  pipeline::RenderSettings paper;
+  paper.footprint = false;
+  paper.transfer = pipeline::FaceTransfer::copy;
+  paper.sphere_arrays = pipeline::SphereArrays::client;
+  paper.uncovered_color = glm::vec4(1.0f, 0.0f, 1.0f, 1.0f);
+  pipeline::RenderSettings fast = paper;
+  fast.footprint = true;
+  fast.sphere_arrays = pipeline::SphereArrays::buffers;
+  pipeline::RenderSettings direct = fast;
+  direct.transfer = pipeline::FaceTransfer::direct;
+  int index = 0;
+  for (double beta : {0.0, 0.5, 0.9, 0.99}) {
+    for (double angle : {0.0, 1.5707963267948966, 3.141592653589793, 0.7}) {
+      v.velocity = glm::dvec3(0.0, 0.0, -beta);
+      const double tilt = angle == 0.7 ? 0.4 : 0.0;
+      v.orientation = glm::angleAxis(angle, glm::normalize(glm::dvec3(0.0, 1.0, tilt)));
+      auto reference = renderer_->render(*gpu, v, paper);
+      ASSERT_TRUE(reference) << reference.error().message;
+      for (const auto& settings : {fast, direct}) {
+        auto frame = renderer_->render(*gpu, v, settings);
+        ASSERT_TRUE(frame) << frame.error().message;
+        const auto cmp = image::compare(frame->srgb, reference->srgb, 0);
+        const bool is_direct = settings.transfer == pipeline::FaceTransfer::direct;
+        EXPECT_EQ(cmp.max_abs_diff, 0) << "beta " << beta << ", view angle " << angle << ", direct "
+                                       << is_direct << ": " << cmp.fraction_over
+                                       << " of pixels differ";
+        EXPECT_LE(frame->texels_rendered, reference->texels_rendered);
+        if (cmp.max_abs_diff != 0) {
+          save_for_review(frame->srgb, "fast_path_" + std::to_string(index) + "_fast");
+          save_for_review(reference->srgb, "fast_path_" + std::to_string(index) + "_paper");
+        }
+      }
+      ++index;
+    }
+  }
+}
+
 TEST_F(PipelineTest, NoGlObjectsLeak) {
   const long before = gl::live_objects();
   {
