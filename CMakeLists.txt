@@ -13,6 +13,7 @@ endif()
 option(TERRELL_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(TERRELL_WITH_OSMESA "Build the OSMesa context backend (Mesa removed OSMesa in 25.1)" ON)
 option(TERRELL_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(TERRELL_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; everything gets ASan+UBSan)" OFF)
 
 # Warnings for our own targets only; call terrell_warnings(<target>) in each folder.
 function(terrell_warnings target)
@@ -46,6 +47,16 @@ if(TERRELL_WITH_OSMESA)
   endif()
 endif()
 
+if(TERRELL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TERRELL_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang)")
+  endif()
+  # Coverage for libFuzzer and the sanitizers on every target; main() comes from the fuzz targets.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(renderer)
 add_subdirectory(api)
 add_subdirectory(service)
@@ -53,4 +64,7 @@ add_subdirectory(service)
 if(TERRELL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(TERRELL_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

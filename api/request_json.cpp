@@ -150,6 +150,12 @@ class DomBuilder final : public nlohmann::json_sax<json> {
 
 // Parses `text` into a document; every failure is a malformed body.
 Result<json> parse_document(const std::string& text, std::size_t max_depth) {
+  // nlohmann's lexer takes a NUL byte for the end of input, so "{}\0garbage" would parse as
+  // "{}". JSON allows no raw NUL anywhere (in strings it must be escaped as \u0000).
+  if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
+    return make_error(ErrorCode::invalid_argument,
+                      "body is not valid JSON: a NUL byte at offset " + std::to_string(nul));
+  }
   DomBuilder builder(max_depth == 0 ? 1 : max_depth);
   bool ok = false;
   try {

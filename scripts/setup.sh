@@ -4,8 +4,8 @@
 set -euo pipefail
 
 packages=(
-  # toolchain
-  g++ cmake ninja-build pkg-config
+  # toolchain (clang + its runtime only for the libFuzzer targets, scripts/fuzz.sh)
+  g++ cmake ninja-build pkg-config clang libclang-rt-14-dev
   # headless OpenGL: EGL + Mesa llvmpipe, and OSMesa (optional backend, removed in Mesa 25.1)
   libegl-dev libgl-dev libopengl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libosmesa6-dev
   # libraries

@@ -12,6 +12,7 @@
 #include "api/openapi.h"
 #include "api/problem.h"
 #include "api/request_json.h"
+#include "renderer/gl/objects.h"
 
 namespace terrell::service {
 
@@ -20,7 +21,8 @@ namespace {
 using json = nlohmann::ordered_json;
 
 std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return s;
 }
 
@@ -40,22 +42,6 @@ HttpResponse json_response(int status, const json& body) {
   return r;
 }
 
-std::string base64(const std::vector<std::uint8_t>& in) {
-  static const char* const kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((in.size() + 2) / 3 * 4);
-  for (std::size_t i = 0; i < in.size(); i += 3) {
-    const std::uint32_t n = (static_cast<std::uint32_t>(in[i]) << 16) |
-                            (i + 1 < in.size() ? static_cast<std::uint32_t>(in[i + 1]) << 8 : 0u) |
-                            (i + 2 < in.size() ? static_cast<std::uint32_t>(in[i + 2]) : 0u);
-    out += kAlphabet[(n >> 18) & 63];
-    out += kAlphabet[(n >> 12) & 63];
-    out += i + 1 < in.size() ? kAlphabet[(n >> 6) & 63] : '=';
-    out += i + 2 < in.size() ? kAlphabet[n & 63] : '=';
-  }
-  return out;
-}
-
 json timings_object(const pipeline::StageTimings& t, double queue_ms, double scene_load_ms) {
   json j;
   j["faces_render"] = t.faces_render;
@@ -72,9 +58,10 @@ json timings_object(const pipeline::StageTimings& t, double queue_ms, double sce
 std::string server_timing(const pipeline::StageTimings& t, double queue_ms, double scene_load_ms) {
   std::ostringstream s;
   s.precision(3);
-  s << std::fixed << "faces_render;dur=" << t.faces_render << ", faces_transfer;dur=" << t.faces_transfer
-    << ", sphere;dur=" << t.sphere << ", readback;dur=" << t.readback << ", encode;dur=" << t.encode
-    << ", total;dur=" << t.total << ", queue;dur=" << queue_ms << ", scene_load;dur=" << scene_load_ms;
+  s << std::fixed << "faces_render;dur=" << t.faces_render
+    << ", faces_transfer;dur=" << t.faces_transfer << ", sphere;dur=" << t.sphere
+    << ", readback;dur=" << t.readback << ", encode;dur=" << t.encode << ", total;dur=" << t.total
+    << ", queue;dur=" << queue_ms << ", scene_load;dur=" << scene_load_ms;
   return s.str();
 }
 
@@ -102,7 +89,8 @@ std::vector<std::string> segments(const std::string& path) {
   while (i < path.size()) {
     while (i < path.size() && path[i] == '/') ++i;
     const std::size_t j = path.find('/', i);
-    if (i < path.size()) out.push_back(path.substr(i, j == std::string::npos ? std::string::npos : j - i));
+    if (i < path.size())
+      out.push_back(path.substr(i, j == std::string::npos ? std::string::npos : j - i));
     if (j == std::string::npos) break;
     i = j;
   }
@@ -114,7 +102,8 @@ HttpResponse method_not_allowed(const std::string& allow) {
   r.status = 405;
   r.set("Content-Type", "application/problem+json");
   r.set("Allow", allow);
-  r.body = api::to_json(api::make_problem(405, "Method Not Allowed", "this resource allows " + allow));
+  r.body =
+      api::to_json(api::make_problem(405, "Method Not Allowed", "this resource allows " + allow));
   return r;
 }
 
@@ -130,10 +119,15 @@ HttpResponse problem_response(const Error& error, bool malformed) {
   return r;
 }
 
-App::App(const ServiceConfig& config, FrameRenderer& renderer, Readiness& readiness, SceneStore& scenes,
-         BatchManager* batches, Metrics& metrics, std::string batches_error)
-    : config_(config), renderer_(renderer), readiness_(readiness), scenes_(scenes), batches_(batches),
-      metrics_(metrics), batches_error_(std::move(batches_error)) {}
+App::App(const ServiceConfig& config, FrameRenderer& renderer, Readiness& readiness,
+         SceneStore& scenes, BatchManager* batches, Metrics& metrics, std::string batches_error)
+    : config_(config),
+      renderer_(renderer),
+      readiness_(readiness),
+      scenes_(scenes),
+      batches_(batches),
+      metrics_(metrics),
+      batches_error_(std::move(batches_error)) {}
 
 HttpResponse App::handle(const HttpRequest& request) {
   std::string route_name = "unmatched";
@@ -141,7 +135,8 @@ HttpResponse App::handle(const HttpRequest& request) {
   try {
     r = route(request, &route_name);
   } catch (const std::exception& e) {
-    r = problem_response(make_error(ErrorCode::internal, std::string("internal error: ") + e.what()));
+    r = problem_response(
+        make_error(ErrorCode::internal, std::string("internal error: ") + e.what()));
   } catch (...) {
     r = problem_response(make_error(ErrorCode::internal, "internal error"));
   }
@@ -179,7 +174,9 @@ HttpResponse App::route(const HttpRequest& req, std::string* name) {
     metrics_.set_queue_depth(readiness_.queue_depth());
     metrics_.set_busy_workers(readiness_.busy_workers());
     metrics_.set_scene_cache_bytes(static_cast<double>(scenes_.bytes()));
-    if (batches_ != nullptr) metrics_.set_batches_pending(static_cast<double>(batches_->batches_pending()));
+    if (batches_ != nullptr)
+      metrics_.set_batches_pending(static_cast<double>(batches_->batches_pending()));
+    metrics_.set_gl_objects(static_cast<double>(gl::live_objects()));
     HttpResponse r;
     r.set("Content-Type", "text/plain; version=0.0.4");
     r.body = metrics_.text();
@@ -267,9 +264,12 @@ HttpResponse App::info() {
   l["request_timeout_ms"] = config_.request_timeout_ms;
   l["queue_capacity"] = config_.queue_capacity;
   const scene::LoadLimits& s = config_.scene_limits;
-  l["scene"] = {{"max_total_bytes", s.max_total_bytes},   {"max_nodes", s.max_nodes},
-                {"max_node_depth", s.max_node_depth},     {"max_primitives", s.max_primitives},
-                {"max_vertices", s.max_vertices},         {"max_triangles", s.max_triangles},
+  l["scene"] = {{"max_total_bytes", s.max_total_bytes},
+                {"max_nodes", s.max_nodes},
+                {"max_node_depth", s.max_node_depth},
+                {"max_primitives", s.max_primitives},
+                {"max_vertices", s.max_vertices},
+                {"max_triangles", s.max_triangles},
                 {"max_texture_dimension", s.max_texture_dimension},
                 {"max_decoded_texture_bytes", s.max_decoded_texture_bytes}};
   j["limits"] = l;
@@ -285,9 +285,11 @@ Result<Body> parse_body(const HttpRequest& req, const api::JsonLimits& limits, b
                         FromJson from_json, FromParts from_parts) {
   const std::string type = media_type(req.header("content-type"));
   // curl -d sends application/x-www-form-urlencoded: accept it when the body is a JSON object.
-  const bool json_like = type.empty() || type == "application/json" ||
-                         (type == "application/x-www-form-urlencoded" && !req.body.empty() && req.body[0] == '{');
-  if (json_like) return from_json(req.body.empty() ? std::string("{}") : req.body, limits, malformed);
+  const bool json_like =
+      type.empty() || type == "application/json" ||
+      (type == "application/x-www-form-urlencoded" && !req.body.empty() && req.body[0] == '{');
+  if (json_like)
+    return from_json(req.body.empty() ? std::string("{}") : req.body, limits, malformed);
   if (type == "multipart/form-data") {
     auto parts = api::parse_multipart(req.header("content-type"), req.body);
     if (!parts) {
@@ -296,9 +298,10 @@ Result<Body> parse_body(const HttpRequest& req, const api::JsonLimits& limits, b
     }
     return from_parts(*parts, limits, malformed);
   }
-  return make_error(ErrorCode::unsupported_media,
-                    "Content-Type '" + type + "' is not supported; use application/json or multipart/form-data",
-                    "Content-Type");
+  return make_error(
+      ErrorCode::unsupported_media,
+      "Content-Type '" + type + "' is not supported; use application/json or multipart/form-data",
+      "Content-Type");
 }
 
 }  // namespace
@@ -309,7 +312,8 @@ HttpResponse App::post_render(const HttpRequest& req) {
   auto body = parse_body<api::RenderBody>(req, config_.json, &malformed, api::parse_render_json,
                                           api::render_body_from_parts);
   if (!body) return problem_response(body.error(), malformed);
-  if (auto st = api::validate(body->request, config_.limits); !st) return problem_response(st.error());
+  if (auto st = api::validate(body->request, config_.limits); !st)
+    return problem_response(st.error());
   const auto t_scene = Clock::now();
   RenderTask task;
   auto s = scenes_.load(body->scene, &task.scene_key);
@@ -333,14 +337,15 @@ HttpResponse App::post_render(const HttpRequest& req) {
     j["height"] = out.view.height;
     j["timings"] = timings_object(out.timings, result->queue_ms, scene_load_ms);
     j["view"] = {{"position", {out.view.position.x, out.view.position.y, out.view.position.z}},
-                 {"orientation", {out.view.orientation.x, out.view.orientation.y, out.view.orientation.z,
-                                  out.view.orientation.w}},
+                 {"orientation",
+                  {out.view.orientation.x, out.view.orientation.y, out.view.orientation.z,
+                   out.view.orientation.w}},
                  {"velocity", {out.view.velocity.x, out.view.velocity.y, out.view.velocity.z}},
                  {"fov_y", out.view.fov_y * 180.0 / 3.14159265358979323846}};
     j["face_size"] = out.face_size;
     j["tessellation"] = out.tessellation;
     j["scene"] = task.scene_key;
-    j["image_base64"] = base64(out.bytes);
+    j["image_base64"] = api::encode_base64(out.bytes);
     r.set("Content-Type", "application/json");
     r.body = j.dump();
     return r;
@@ -362,8 +367,9 @@ HttpResponse App::post_scene(const HttpRequest& req) {
     spec = api::scene_from_parts(*parts);
   } else {
     return problem_response(make_error(ErrorCode::unsupported_media,
-                                       "Content-Type '" + type + "' is not supported; use application/json or "
-                                       "multipart/form-data",
+                                       "Content-Type '" + type +
+                                           "' is not supported; use application/json or "
+                                           "multipart/form-data",
                                        "Content-Type"));
   }
   if (!spec) return problem_response(spec.error(), malformed);
@@ -381,7 +387,8 @@ HttpResponse App::get_scene(const std::string& id) {
 }
 
 HttpResponse App::delete_scene(const std::string& id) {
-  if (!scenes_.erase(id)) return problem_response(make_error(ErrorCode::not_found, "no scene with id '" + id + "'"));
+  if (!scenes_.erase(id))
+    return problem_response(make_error(ErrorCode::not_found, "no scene with id '" + id + "'"));
   HttpResponse r;
   r.status = 204;
   return r;
@@ -389,7 +396,8 @@ HttpResponse App::delete_scene(const std::string& id) {
 
 HttpResponse App::post_batch(const HttpRequest& req) {
   if (batches_ == nullptr) {
-    return problem_response(make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
+    return problem_response(
+        make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
   }
   bool malformed = false;
   auto body = parse_body<api::BatchBody>(req, config_.json, &malformed, api::parse_batch_json,
@@ -421,7 +429,9 @@ HttpResponse App::post_batch(const HttpRequest& req) {
 }
 
 HttpResponse App::get_batch(const std::string& id) {
-  if (batches_ == nullptr) return problem_response(make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
+  if (batches_ == nullptr)
+    return problem_response(
+        make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
   auto st = batches_->status(id);
   if (!st) return problem_response(st.error());
   json j;
@@ -437,7 +447,9 @@ HttpResponse App::get_batch(const std::string& id) {
 }
 
 HttpResponse App::delete_batch(const std::string& id) {
-  if (batches_ == nullptr) return problem_response(make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
+  if (batches_ == nullptr)
+    return problem_response(
+        make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
   if (auto st = batches_->cancel(id); !st) return problem_response(st.error());
   HttpResponse r;
   r.status = 204;
@@ -445,9 +457,13 @@ HttpResponse App::delete_batch(const std::string& id) {
 }
 
 HttpResponse App::get_batch_frame(const std::string& id, const std::string& n) {
-  if (batches_ == nullptr) return problem_response(make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
-  if (n.empty() || n.size() > 9 || !std::all_of(n.begin(), n.end(), [](unsigned char c) { return std::isdigit(c) != 0; })) {
-    return problem_response(make_error(ErrorCode::not_found, "frame '" + n + "' is not a frame number"));
+  if (batches_ == nullptr)
+    return problem_response(
+        make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
+  if (n.empty() || n.size() > 9 ||
+      !std::all_of(n.begin(), n.end(), [](unsigned char c) { return std::isdigit(c) != 0; })) {
+    return problem_response(
+        make_error(ErrorCode::not_found, "frame '" + n + "' is not a frame number"));
   }
   std::string type;
   auto bytes = batches_->frame(id, static_cast<std::size_t>(std::stoul(n)), &type);
@@ -459,7 +475,9 @@ HttpResponse App::get_batch_frame(const std::string& id, const std::string& n) {
 }
 
 HttpResponse App::get_batch_archive(const std::string& id) {
-  if (batches_ == nullptr) return problem_response(make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
+  if (batches_ == nullptr)
+    return problem_response(
+        make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
   auto path = batches_->archive(id);
   if (!path) return problem_response(path.error());
   HttpResponse r;

@@ -4,13 +4,13 @@
 #include <civetweb.h>
 
 #include <cctype>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <exception>
 #include <fstream>
 #include <mutex>
 #include <thread>
-#include <chrono>
 #include <vector>
 
 namespace terrell::service {
@@ -93,19 +93,30 @@ HttpServer::~HttpServer() { stop(); }
 
 Status HttpServer::start() {
   std::call_once(g_init, [] { mg_init_library(0); });
-  const std::string ports = (options_.host.find(':') != std::string::npos ? "[" + options_.host + "]" : options_.host) +
-                            ":" + std::to_string(options_.port);
+  const std::string ports =
+      (options_.host.find(':') != std::string::npos ? "[" + options_.host + "]" : options_.host) +
+      ":" + std::to_string(options_.port);
   const std::string threads = std::to_string(options_.threads);
   const std::string timeout = std::to_string(options_.request_timeout_ms);
   // No document_root: civetweb never serves files.
-  const char* opts[] = {"listening_ports", ports.c_str(), "num_threads", threads.c_str(),
-                        "request_timeout_ms", timeout.c_str(), "enable_keep_alive", "no",
-                        "max_request_size", "65536", nullptr};
+  const char* opts[] = {"listening_ports",
+                        ports.c_str(),
+                        "num_threads",
+                        threads.c_str(),
+                        "request_timeout_ms",
+                        timeout.c_str(),
+                        "enable_keep_alive",
+                        "no",
+                        "max_request_size",
+                        "65536",
+                        nullptr};
   mg_callbacks callbacks;
   std::memset(&callbacks, 0, sizeof callbacks);
   ctx_ = mg_start(&callbacks, this, opts);
   if (ctx_ == nullptr) {
-    return make_error(ErrorCode::io, "cannot listen on " + ports + " (port in use or address not available)", "port");
+    return make_error(ErrorCode::io,
+                      "cannot listen on " + ports + " (port in use or address not available)",
+                      "port");
   }
   mg_set_request_handler(ctx_, "/", &trampoline, this);
   mg_server_port sp[4];
@@ -132,7 +143,8 @@ void HttpServer::stop() {
 
 int HttpServer::serve(mg_connection* conn) {
   if (draining_) {  // answered at once, so not counted as in flight
-    HttpResponse r = problem_response(make_error(ErrorCode::unavailable, "the service is shutting down"));
+    HttpResponse r =
+        problem_response(make_error(ErrorCode::unavailable, "the service is shutting down"));
     r.set("Retry-After", "1");
     send(conn, r, false);
     return r.status;
@@ -176,18 +188,21 @@ int HttpServer::serve(mg_connection* conn) {
     req.body.append(buf.data(), static_cast<std::size_t>(n));
   }
   if (declared > 0 && !over && req.body.size() < static_cast<std::size_t>(declared)) {
-    HttpResponse r = problem_response(make_error(ErrorCode::invalid_argument,
-                                                 "the request body ended after " + std::to_string(req.body.size()) +
-                                                     " of " + std::to_string(declared) + " bytes",
-                                                 "body"),
-                                      true);
+    HttpResponse r = problem_response(
+        make_error(ErrorCode::invalid_argument,
+                   "the request body ended after " + std::to_string(req.body.size()) + " of " +
+                       std::to_string(declared) + " bytes",
+                   "body"),
+        true);
     send(conn, app_.handle_rejected(req, r), false);
     return r.status;
   }
   if (over) {
-    HttpResponse r = problem_response(make_error(
-        ErrorCode::too_large, "the request body is over the limit of " + std::to_string(options_.max_body_bytes) + " bytes",
-        "body"));
+    HttpResponse r =
+        problem_response(make_error(ErrorCode::too_large,
+                                    "the request body is over the limit of " +
+                                        std::to_string(options_.max_body_bytes) + " bytes",
+                                    "body"));
     send(conn, app_.handle_rejected(req, r), false);
     return r.status;
   }

@@ -13,10 +13,14 @@ namespace terrell::service {
 
 struct Metrics::Impl {
   std::shared_ptr<prometheus::Registry> registry = std::make_shared<prometheus::Registry>();
-  prometheus::Family<prometheus::Counter>& requests =
-      prometheus::BuildCounter().Name("terrell_http_requests_total").Help("HTTP requests by route and status").Register(*registry);
-  prometheus::Family<prometheus::Histogram>& stages =
-      prometheus::BuildHistogram().Name("terrell_render_stage_seconds").Help("Render time by stage, seconds").Register(*registry);
+  prometheus::Family<prometheus::Counter>& requests = prometheus::BuildCounter()
+                                                          .Name("terrell_http_requests_total")
+                                                          .Help("HTTP requests by route and status")
+                                                          .Register(*registry);
+  prometheus::Family<prometheus::Histogram>& stages = prometheus::BuildHistogram()
+                                                          .Name("terrell_render_stage_seconds")
+                                                          .Help("Render time by stage, seconds")
+                                                          .Register(*registry);
   prometheus::Gauge& queue_depth = prometheus::BuildGauge()
                                        .Name("terrell_render_queue_depth")
                                        .Help("Render tasks waiting for a worker")
@@ -37,32 +41,46 @@ struct Metrics::Impl {
                                    .Help("Batches not yet done")
                                    .Register(*registry)
                                    .Add({});
+  prometheus::Gauge& gl_objects =
+      prometheus::BuildGauge()
+          .Name("terrell_gl_objects")
+          .Help("Live GL objects (textures, buffers, ...) over every worker")
+          .Register(*registry)
+          .Add({});
 };
 
 namespace {
-const prometheus::Histogram::BucketBoundaries kBuckets = {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
-                                                          0.1,   0.25,   0.5,   1.0,  2.5,   5.0, 10.0};
+const prometheus::Histogram::BucketBoundaries kBuckets = {
+    0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0};
 }
 
 Metrics::Metrics() : impl_(std::make_unique<Impl>()) {}
 Metrics::~Metrics() = default;
 
 void Metrics::count_request(const std::string& method, const std::string& route, int status) {
-  impl_->requests.Add({{"method", method}, {"route", route}, {"status", std::to_string(status)}}).Increment();
+  impl_->requests.Add({{"method", method}, {"route", route}, {"status", std::to_string(status)}})
+      .Increment();
 }
 
-void Metrics::observe_render(const pipeline::StageTimings& t, double queue_ms, double scene_load_ms) {
-  const std::pair<const char*, double> stages[] = {
-      {"faces_render", t.faces_render}, {"faces_transfer", t.faces_transfer}, {"sphere", t.sphere},
-      {"readback", t.readback},         {"encode", t.encode},                 {"total", t.total},
-      {"queue", queue_ms},              {"scene_load", scene_load_ms}};
-  for (const auto& [name, ms] : stages) impl_->stages.Add({{"stage", name}}, kBuckets).Observe(ms / 1000.0);
+void Metrics::observe_render(const pipeline::StageTimings& t, double queue_ms,
+                             double scene_load_ms) {
+  const std::pair<const char*, double> stages[] = {{"faces_render", t.faces_render},
+                                                   {"faces_transfer", t.faces_transfer},
+                                                   {"sphere", t.sphere},
+                                                   {"readback", t.readback},
+                                                   {"encode", t.encode},
+                                                   {"total", t.total},
+                                                   {"queue", queue_ms},
+                                                   {"scene_load", scene_load_ms}};
+  for (const auto& [name, ms] : stages)
+    impl_->stages.Add({{"stage", name}}, kBuckets).Observe(ms / 1000.0);
 }
 
 void Metrics::set_queue_depth(double v) { impl_->queue_depth.Set(v); }
 void Metrics::set_busy_workers(double v) { impl_->busy.Set(v); }
 void Metrics::set_scene_cache_bytes(double v) { impl_->scene_bytes.Set(v); }
 void Metrics::set_batches_pending(double v) { impl_->batches.Set(v); }
+void Metrics::set_gl_objects(double v) { impl_->gl_objects.Set(v); }
 
 std::string Metrics::text() const {
   std::ostringstream out;

@@ -22,7 +22,8 @@ class Metrics {
   void set_busy_workers(double v);
   void set_scene_cache_bytes(double v);
   void set_batches_pending(double v);
-  std::string text() const;  // Prometheus text exposition format 0.0.4
+  void set_gl_objects(double v);  // live GL objects over every worker (leak checks)
+  std::string text() const;       // Prometheus text exposition format 0.0.4
 
  private:
   struct Impl;

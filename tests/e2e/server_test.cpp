@@ -7,9 +7,9 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
-#include <set>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -51,8 +51,10 @@ std::string temp_dir(const std::string& name) {
   return d;
 }
 
-std::vector<std::string> server_args(const std::string& data_dir, std::vector<std::string> extra = {}) {
-  std::vector<std::string> a = {"--host", "127.0.0.1", "--port", "0", "--workers", "2", "--data-dir", data_dir};
+std::vector<std::string> server_args(const std::string& data_dir,
+                                     std::vector<std::string> extra = {}) {
+  std::vector<std::string> a = {"--host",    "127.0.0.1", "--port",     "0",
+                                "--workers", "2",         "--data-dir", data_dir};
   a.insert(a.end(), extra.begin(), extra.end());
   return a;
 }
@@ -63,7 +65,8 @@ void expect_golden(const HttpResult& r, const std::string& name) {
   ASSERT_EQ(r.header("content-type"), "image/png");
   auto img = image::decode8(std::vector<std::uint8_t>(r.body.begin(), r.body.end()));
   ASSERT_TRUE(img) << img.error().message;
-  const auto st = image::check_golden(*img, golden_dir() + "/" + name + ".png", output_dir() + "/e2e_" + name);
+  const auto st =
+      image::check_golden(*img, golden_dir() + "/" + name + ".png", output_dir() + "/e2e_" + name);
   EXPECT_TRUE(st) << st.error().message;
 }
 
@@ -95,7 +98,8 @@ class ServerTest : public ::testing::Test {
   void SetUp() override {
     if (!server_->ok()) {
       const char* req = std::getenv("TERRELL_REQUIRE_GL");
-      if (req != nullptr && std::string(req) == "1") FAIL() << "server did not become ready:\n" << server_->log();
+      if (req != nullptr && std::string(req) == "1")
+        FAIL() << "server did not become ready:\n" << server_->log();
       GTEST_SKIP() << "server did not become ready (no GL context?):\n" << server_->log();
     }
   }
@@ -138,15 +142,19 @@ TEST_F(ServerTest, EmptyBodyRendersTheBoxRoomLikeTheReadme) {
   ASSERT_EQ(r.status, 200) << r.body;
   EXPECT_EQ(r.header("content-type"), "image/png");
   const std::string timing = r.header("server-timing");
-  for (const char* stage : {"faces_render", "faces_transfer", "sphere", "readback", "encode", "total", "queue", "scene_load"}) {
+  for (const char* stage : {"faces_render", "faces_transfer", "sphere", "readback", "encode",
+                            "total", "queue", "scene_load"}) {
     EXPECT_NE(timing.find(std::string(stage) + ";dur="), std::string::npos) << timing;
   }
 }
 
 TEST_F(ServerTest, BoxRoomMatchesTheGoldens) {
-  for (const auto& [beta, tag] : std::vector<std::pair<double, std::string>>{{0.0, "0"}, {0.9, "0_9"}, {0.99, "0_99"}}) {
-    const json body = {{"observer", {{"velocity", {0.0, 0.0, -beta}}}}, {"image", {{"width", 256}, {"height", 256}}}};
-    expect_golden(http_request(port(), "POST", "/v1/render", body.dump(), kJson), "box_room_beta_" + tag);
+  for (const auto& [beta, tag] :
+       std::vector<std::pair<double, std::string>>{{0.0, "0"}, {0.9, "0_9"}, {0.99, "0_99"}}) {
+    const json body = {{"observer", {{"velocity", {0.0, 0.0, -beta}}}},
+                       {"image", {{"width", 256}, {"height", 256}}}};
+    expect_golden(http_request(port(), "POST", "/v1/render", body.dump(), kJson),
+                  "box_room_beta_" + tag);
   }
 }
 
@@ -174,17 +182,20 @@ TEST_F(CorpusServerTest, SharedScenesInBothBodyFormsMatchTheGoldens) {
   const json request = {{"observer", {{"velocity", {0.0, -0.9 * 0.35 / n, -0.9 / n}}}},
                         {"image", {{"width", 256}, {"height", 256}}}};
   // A .glb as JSON (base64) and as multipart.
-  const CorpusScene glb{"MetalRoughSpheresNoTextures", "MetalRoughSpheresNoTextures.glb", "metal_rough_spheres_beta_0_9"};
+  const CorpusScene glb{"MetalRoughSpheresNoTextures", "MetalRoughSpheresNoTextures.glb",
+                        "metal_rough_spheres_beta_0_9"};
   const auto glb_files = files(glb);
   json with_scene = request;
   const std::string& glb_bytes = glb_files.at(glb.file);
-  with_scene["scene"] = {{"glb_base64", base64(std::vector<std::uint8_t>(glb_bytes.begin(), glb_bytes.end()))}};
+  with_scene["scene"] = {
+      {"glb_base64", base64(std::vector<std::uint8_t>(glb_bytes.begin(), glb_bytes.end()))}};
   expect_golden(http_request(port(), "POST", "/v1/render", with_scene.dump(), kJson), glb.golden);
   std::string type;
   std::string body = multipart_body({{"request", "", "application/json", request.dump()},
                                      {"scene", glb.file, "model/gltf-binary", glb_bytes}},
                                     &type);
-  expect_golden(http_request(port(), "POST", "/v1/render", body, {{"Content-Type", type}}), glb.golden);
+  expect_golden(http_request(port(), "POST", "/v1/render", body, {{"Content-Type", type}}),
+                glb.golden);
   // A .gltf with its .bin as multipart.
   const CorpusScene gltf{"OrientationTest", "OrientationTest.gltf", "orientation_test_beta_0_9"};
   std::vector<FormPart> parts = {{"request", "", "application/json", request.dump()}};
@@ -194,7 +205,8 @@ TEST_F(CorpusServerTest, SharedScenesInBothBodyFormsMatchTheGoldens) {
     }
   }
   body = multipart_body(parts, &type);
-  expect_golden(http_request(port(), "POST", "/v1/render", body, {{"Content-Type", type}}), gltf.golden);
+  expect_golden(http_request(port(), "POST", "/v1/render", body, {{"Content-Type", type}}),
+                gltf.golden);
 }
 
 TEST_F(CorpusServerTest, InlineGltfWithDataUris) {
@@ -217,14 +229,20 @@ TEST_F(ServerTest, ScenesAreContentAddressed) {
     std::memcpy(b.data(), pos, sizeof pos);
     return base64(b);
   }();
-  const json gltf = {{"asset", {{"version", "2.0"}}},
-                     {"buffers", {{{"byteLength", 36}, {"uri", "data:application/octet-stream;base64," + bytes}}}},
-                     {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
-                     {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
-                                     {"min", {0, 0, 0}}, {"max", {1, 1, 0}}}}},
-                     {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
-                     {"nodes", {{{"mesh", 0}}}},
-                     {"scenes", {{{"nodes", {0}}}}}};
+  const json gltf = {
+      {"asset", {{"version", "2.0"}}},
+      {"buffers", {{{"byteLength", 36}, {"uri", "data:application/octet-stream;base64," + bytes}}}},
+      {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
+      {"accessors",
+       {{{"bufferView", 0},
+         {"componentType", 5126},
+         {"count", 3},
+         {"type", "VEC3"},
+         {"min", {0, 0, 0}},
+         {"max", {1, 1, 0}}}}},
+      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
+      {"nodes", {{{"mesh", 0}}}},
+      {"scenes", {{{"nodes", {0}}}}}};
   const json up = {{"gltf", gltf}};
   const auto a = http_request(port(), "POST", "/v1/scenes", up.dump(), kJson);
   ASSERT_TRUE(a.status == 201 || a.status == 200) << a.body;
@@ -253,7 +271,8 @@ TEST_F(ServerTest, AcceptJsonGivesTimingsAndBase64) {
   const json j = json::parse(r.body);
   EXPECT_EQ(j["format"], "exr");
   EXPECT_EQ(j["width"], 64);
-  for (const char* k : {"faces_render", "faces_transfer", "sphere", "readback", "encode", "total", "queue", "scene_load"}) {
+  for (const char* k : {"faces_render", "faces_transfer", "sphere", "readback", "encode", "total",
+                        "queue", "scene_load"}) {
     EXPECT_TRUE(j["timings"].contains(k)) << k;
   }
   EXPECT_GT(j["image_base64"].get<std::string>().size(), 100u);
@@ -261,23 +280,35 @@ TEST_F(ServerTest, AcceptJsonGivesTimingsAndBase64) {
 
 TEST_F(ServerTest, EveryErrorIsProblemJson) {
   expect_problem(http_request(port(), "POST", "/v1/render", "{\"observer\": ", kJson), 400);
-  expect_problem(http_request(port(), "POST", "/v1/render", R"({"image": {"width": "big"}})", kJson), 400, "image.width");
+  expect_problem(
+      http_request(port(), "POST", "/v1/render", R"({"image": {"width": "big"}})", kJson), 400,
+      "image.width");
   expect_problem(http_request(port(), "GET", "/v1/nothing-here"), 404);
   expect_problem(http_request(port(), "GET", "/v1/batches/b-0123456789abcdef"), 404);
   expect_problem(http_request(port(), "GET", "/v1/render"), 405);
   EXPECT_EQ(http_request(port(), "GET", "/v1/render").header("allow"), "POST");
-  expect_problem(http_request(port(), "POST", "/v1/render", "x", {{"Content-Type", "text/plain"}}), 415);
-  expect_problem(http_request(port(), "POST", "/v1/render", R"({"observer": {"velocity": [0, 0, 1.0]}})", kJson), 422,
-                 "observer.velocity");
-  expect_problem(http_request(port(), "POST", "/v1/render", R"({"image": {"width": 0}})", kJson), 422, "image.width");
-  expect_problem(http_request(port(), "POST", "/v1/render", R"({"scene": {"gltf": {"asset": {"version": "2.0"}, "buffers": [{"byteLength": 4, "uri": "/etc/passwd"}]}}})", kJson), 422);
+  expect_problem(http_request(port(), "POST", "/v1/render", "x", {{"Content-Type", "text/plain"}}),
+                 415);
+  expect_problem(http_request(port(), "POST", "/v1/render",
+                              R"({"observer": {"velocity": [0, 0, 1.0]}})", kJson),
+                 422, "observer.velocity");
+  expect_problem(http_request(port(), "POST", "/v1/render", R"({"image": {"width": 0}})", kJson),
+                 422, "image.width");
+  expect_problem(
+      http_request(
+          port(), "POST", "/v1/render",
+          R"({"scene": {"gltf": {"asset": {"version": "2.0"}, "buffers": [{"byteLength": 4, "uri": "/etc/passwd"}]}}})",
+          kJson),
+      422);
 }
 
 TEST_F(ServerTest, BodyOverTheLimitIs413) {
   const std::string data = temp_dir("small");
-  ServerProcess small(TERRELL_BINARY, server_args(data, {"--max-body-bytes", "2048", "--workers", "1"}));
+  ServerProcess small(TERRELL_BINARY,
+                      server_args(data, {"--max-body-bytes", "2048", "--workers", "1"}));
   ASSERT_TRUE(small.ok()) << small.log();
-  expect_problem(http_request(small.port(), "POST", "/v1/render", std::string(4096, ' '), kJson), 413);
+  expect_problem(http_request(small.port(), "POST", "/v1/render", std::string(4096, ' '), kJson),
+                 413);
   EXPECT_EQ(small.terminate(), 0);
 }
 
@@ -285,7 +316,8 @@ TEST_F(ServerTest, OverloadAnswers503WithRetryAfter) {
   const std::string data = temp_dir("overload");
   ServerProcess tiny(TERRELL_BINARY, server_args(data, {"--workers", "1", "--queue", "1"}));
   ASSERT_TRUE(tiny.ok()) << tiny.log();
-  const json heavy = {{"image", {{"width", 1024}, {"height", 1024}}}, {"observer", {{"velocity", {0, 0, -0.9}}}}};
+  const json heavy = {{"image", {{"width", 1024}, {"height", 1024}}},
+                      {"observer", {{"velocity", {0, 0, -0.9}}}}};
   std::atomic<int> ok{0}, overloaded{0}, other{0};
   std::vector<std::thread> clients;
   for (int i = 0; i < 6; ++i) {
@@ -314,14 +346,17 @@ TEST_F(ServerTest, EightClientsAtOnceGetCorrectFrames) {
   for (int i = 0; i < 8; ++i) {
     clients.emplace_back([&, i] {
       const double beta = i % 2 == 0 ? 0.9 : 0.0;
-      const json body = {{"observer", {{"velocity", {0.0, 0.0, -beta}}}}, {"image", {{"width", 256}, {"height", 256}}}};
-      results[static_cast<std::size_t>(i)] = http_request(port(), "POST", "/v1/render", body.dump(), kJson, 120000);
+      const json body = {{"observer", {{"velocity", {0.0, 0.0, -beta}}}},
+                         {"image", {{"width", 256}, {"height", 256}}}};
+      results[static_cast<std::size_t>(i)] =
+          http_request(port(), "POST", "/v1/render", body.dump(), kJson, 120000);
     });
   }
   for (auto& t : clients) t.join();
   for (int i = 0; i < 8; ++i) {
     SCOPED_TRACE(i);
-    expect_golden(results[static_cast<std::size_t>(i)], i % 2 == 0 ? "box_room_beta_0_9" : "box_room_beta_0");
+    expect_golden(results[static_cast<std::size_t>(i)],
+                  i % 2 == 0 ? "box_room_beta_0_9" : "box_room_beta_0");
   }
 }
 
@@ -366,7 +401,9 @@ json path_batch(int frames) {
            {{"frames", frames},
             {"keyframes",
              {{{"position", {0, 1.6, 2.5}}, {"orientation", {0, 0, 0, 1}}, {"velocity", {0, 0, 0}}},
-              {{"position", {0, 1.6, -8}}, {"look_at", {0, 1.6, -20}}, {"velocity", {0, 0, -0.95}}}}}}}};
+              {{"position", {0, 1.6, -8}},
+               {"look_at", {0, 1.6, -20}},
+               {"velocity", {0, 0, -0.95}}}}}}}};
 }
 
 TEST_F(ServerTest, BatchAlongAPathRunsToDoneWithEveryFrameInTheArchive) {
@@ -412,10 +449,12 @@ TEST_F(ServerTest, BatchInterruptedBySigtermResumesAfterRestart) {
   ServerProcess second(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
   ASSERT_TRUE(second.ok()) << second.log();
   const json before = json::parse(http_request(second.port(), "GET", "/v1/batches/" + id).body);
-  EXPECT_LT(before["frames_done"].get<int>(), 40) << "the batch finished before SIGTERM: make it longer";
+  EXPECT_LT(before["frames_done"].get<int>(), 40)
+      << "the batch finished before SIGTERM: make it longer";
   const json st = wait_batch(second.port(), id, "done", 600);
   ASSERT_EQ(st["state"], "done") << st.dump();
-  const auto names = tar_members(http_request(second.port(), "GET", "/v1/batches/" + id + "/archive").body);
+  const auto names =
+      tar_members(http_request(second.port(), "GET", "/v1/batches/" + id + "/archive").body);
   std::set<std::string> unique(names.begin(), names.end());
   EXPECT_EQ(unique.size(), names.size()) << "a member appears twice";
   int frames = 0;
@@ -429,7 +468,8 @@ TEST_F(ServerTest, SigtermDrainsARenderInFlight) {
   ASSERT_TRUE(s.ok()) << s.log();
   HttpResult r;
   std::thread client([&] {
-    const json heavy = {{"image", {{"width", 1024}, {"height", 1024}}}, {"observer", {{"velocity", {0, 0, -0.9}}}}};
+    const json heavy = {{"image", {{"width", 1024}, {"height", 1024}}},
+                        {"observer", {{"velocity", {0, 0, -0.9}}}}};
     r = http_request(s.port(), "POST", "/v1/render", heavy.dump(), kJson);
   });
   std::this_thread::sleep_for(std::chrono::milliseconds(300));

@@ -28,8 +28,9 @@ using Clock = std::chrono::steady_clock;
 
 }  // namespace
 
-HttpResult http_request(int port, const std::string& method, const std::string& path, const std::string& body,
-                        const std::map<std::string, std::string>& headers, int timeout_ms) {
+HttpResult http_request(int port, const std::string& method, const std::string& path,
+                        const std::string& body, const std::map<std::string, std::string>& headers,
+                        int timeout_ms) {
   HttpResult result;
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
   if (fd < 0) return result;
@@ -62,7 +63,8 @@ HttpResult http_request(int port, const std::string& method, const std::string& 
   char buf[65536];
   const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
   for (;;) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
     if (left <= 0) break;
     pollfd p{fd, POLLIN, 0};
     if (::poll(&p, 1, static_cast<int>(left)) <= 0) break;
@@ -105,7 +107,8 @@ std::string multipart_body(const std::vector<FormPart>& parts, std::string* cont
   return out;
 }
 
-ServerProcess::ServerProcess(const std::string& binary, const std::vector<std::string>& args, int ready_timeout_ms) {
+ServerProcess::ServerProcess(const std::string& binary, const std::vector<std::string>& args,
+                             int ready_timeout_ms, bool require_ready) {
   int out[2];
   if (::pipe(out) != 0) return;
   pid_ = ::fork();
@@ -143,6 +146,10 @@ ServerProcess::ServerProcess(const std::string& binary, const std::vector<std::s
     }
   }
   if (port == 0) return;
+  if (!require_ready) {
+    port_ = port;
+    return;
+  }
   while (Clock::now() < deadline) {
     if (http_request(port, "GET", "/readyz", {}, {}, 2000).status == 200) {
       port_ = port;

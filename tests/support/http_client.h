@@ -22,7 +22,8 @@ struct HttpResult {
 // Sends one request to 127.0.0.1:port and reads the response until the server closes.
 HttpResult http_request(int port, const std::string& method, const std::string& path,
                         const std::string& body = {},
-                        const std::map<std::string, std::string>& headers = {}, int timeout_ms = 60000);
+                        const std::map<std::string, std::string>& headers = {},
+                        int timeout_ms = 60000);
 
 // Builds a multipart/form-data body; returns the Content-Type to send with it.
 struct FormPart {
@@ -38,10 +39,13 @@ class ServerProcess {
  public:
   // Starts the binary with the args (after "serve"), waits for its "listening on" line and
   // for GET /readyz to answer 200. Check ok() afterwards.
-  ServerProcess(const std::string& binary, const std::vector<std::string>& args, int ready_timeout_ms = 60000);
+  // With require_ready false, ok() once it listens (for services that start not ready).
+  ServerProcess(const std::string& binary, const std::vector<std::string>& args,
+                int ready_timeout_ms = 60000, bool require_ready = true);
   ~ServerProcess();  // SIGTERM and wait
   bool ok() const { return port_ > 0; }
   int port() const { return port_; }
+  int pid() const { return pid_; }
   const std::string& log() const { return log_; }
   // SIGTERM, wait; returns the exit status (or -1).
   int terminate(int timeout_ms = 60000);

@@ -654,5 +654,19 @@ TEST(OpenApi, Embedded) {
   EXPECT_EQ(openapi_yaml(), kOpenApiYaml);
 }
 
+TEST(RequestJson, NulByteIsMalformedNotEndOfInput) {
+  // Found by tests/e2e/reliability_test.cpp: nlohmann's lexer stops at NUL, so the trailing
+  // bytes after it were ignored and the body rendered.
+  for (const std::string& body : {std::string("{}\0garbage", 10), std::string("{\"observer\": {}}\0", 17),
+                                 std::string("\0", 1)}) {
+    bool malformed = false;
+    EXPECT_FALSE(parse_render_json(body, {}, &malformed));
+    EXPECT_TRUE(malformed);
+    malformed = false;
+    EXPECT_FALSE(parse_batch_json(body, {}, &malformed));
+    EXPECT_TRUE(malformed);
+  }
+}
+
 }  // namespace
 }  // namespace terrell::api
