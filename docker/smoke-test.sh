@@ -22,7 +22,7 @@ cleanup() {
   set +e
   if [ ${#engine[@]} -gt 0 ]; then
     "${engine[@]}" rm -f terrell-smoke >/dev/null 2>&1
-    "${engine[@]}" rmi -f "$image" >/dev/null 2>&1
+    "${engine[@]}" rmi -f "$image" localhost/terrell:smoke-nvidia localhost/terrell-lb:smoke >/dev/null 2>&1
     if [ "${engine[0]}" = podman ]; then
       "${engine[@]}" system reset --force >/dev/null 2>&1
       rm -rf "$work"
@@ -106,6 +106,23 @@ cached=$(( $(date +%s) - t0 ))
 size=$("${engine[@]}" image inspect "$image" --format '{{.Size}}')
 say "image built: cold ${cold} s, cached ${cached} s, size $(( size / 1000000 )) MB"
 
+# The NVIDIA variant and the load balancer build too (they cannot be run usefully here: no GPU,
+# no compose engine). The variant must carry libglvnd's vendor file for the driver's EGL.
+fmt=()
+[ "${engine[0]}" = podman ] && fmt=(--format docker --pull=never)
+t0=$(date +%s)
+"${engine[@]}" build "${fmt[@]}" --network host --target nvidia -t localhost/terrell:smoke-nvidia -f docker/Dockerfile . \
+  > "$work.build3.log" 2>&1 || { tail -30 "$work.build3.log"; exit 1; }
+vendor=$("${engine[@]}" run --rm --network none --entrypoint cat localhost/terrell:smoke-nvidia /usr/share/glvnd/egl_vendor.d/10_nvidia.json)
+echo "$vendor" | grep -q libEGL_nvidia.so.0 || { say "the nvidia image lacks its EGL vendor file"; exit 1; }
+caps=$("${engine[@]}" image inspect localhost/terrell:smoke-nvidia --format '{{range .Config.Env}}{{println .}}{{end}}' | grep NVIDIA_DRIVER_CAPABILITIES)
+say "nvidia target built in $(( $(date +%s) - t0 )) s: 10_nvidia.json present, $caps"
+"${engine[@]}" build "${fmt[@]}" --network host -t localhost/terrell-lb:smoke -f docker/nginx/Dockerfile . \
+  > "$work.build4.log" 2>&1 || { tail -30 "$work.build4.log"; exit 1; }
+"${engine[@]}" run --rm --network none --add-host terrell:127.0.0.1 localhost/terrell-lb:smoke nginx -t \
+  > "$work.nginx.log" 2>&1 || { cat "$work.nginx.log"; say "nginx -t failed"; exit 1; }
+say "nginx load balancer image built; nginx -t accepts docker/nginx/nginx.conf"
+
 "${engine[@]}" run -d --name terrell-smoke -p "127.0.0.1:${port}:8080" "$image" >/dev/null
 ready=""
 for _ in $(seq 1 120); do
@@ -148,5 +165,5 @@ code=$("${engine[@]}" inspect terrell-smoke --format '{{.State.ExitCode}}')
 say "stopped with SIGTERM in $(( $(date +%s) - t0 )) s, exit code $code"
 "${engine[@]}" logs terrell-smoke 2>&1 | tail -3
 [ "$code" = 0 ] || { say "the service did not exit 0 on SIGTERM"; exit 1; }
-rm -rf "$out" "$work.build.log" "$work.build2.log"
+rm -rf "$out" "$work".build*.log "$work.nginx.log"
 say "passed"
