@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/render_job.h"
+#include "api/timings_json.h"
 #include "api/request_json.h"
 #include "renderer/context/context.h"
 #include "renderer/scene/box_room.h"
@@ -207,16 +208,6 @@ struct FrameTimings {
 
 ojson timings_object(const pipeline::StageTimings& t) { return ojson::parse(api::timings_json(t)); }
 
-pipeline::StageTimings timings_from(const nlohmann::json& j) {
-  pipeline::StageTimings t;
-  t.faces_render = j.value("faces_render", 0.0);
-  t.faces_transfer = j.value("faces_transfer", 0.0);
-  t.sphere = j.value("sphere", 0.0);
-  t.readback = j.value("readback", 0.0);
-  t.encode = j.value("encode", 0.0);
-  t.total = j.value("total", 0.0);
-  return t;
-}
 
 // The shard's timings file: every frame of this shard that has them (a restarted shard keeps
 // those of the frames it rendered before), plus totals.
@@ -255,7 +246,7 @@ std::map<std::size_t, FrameTimings> read_timings(const fs::path& path) {
     const auto j = nlohmann::json::parse(*text);
     for (const auto& f : j.at("frames")) {
       FrameTimings t;
-      t.timings = timings_from(f.at("timings"));
+      t.timings = api::timings_from_json(f.at("timings"));
       t.wall_ms = f.value("wall_ms", 0.0);
       out[f.at("frame").get<std::size_t>()] = t;
     }

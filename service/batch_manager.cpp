@@ -34,6 +34,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/render_job.h"
+#include "api/timings_json.h"
 
 namespace terrell::service {
 
@@ -294,16 +295,6 @@ ojson timings_to_json(const pipeline::StageTimings& t) {
   return ojson::parse(api::timings_json(t));
 }
 
-pipeline::StageTimings timings_from_json(const json& j) {
-  pipeline::StageTimings t;
-  t.faces_render = j.value("faces_render", 0.0);
-  t.faces_transfer = j.value("faces_transfer", 0.0);
-  t.sphere = j.value("sphere", 0.0);
-  t.readback = j.value("readback", 0.0);
-  t.encode = j.value("encode", 0.0);
-  t.total = j.value("total", 0.0);
-  return t;
-}
 
 void add(pipeline::StageTimings& sum, const pipeline::StageTimings& t) {
   sum.faces_render += t.faces_render;
@@ -548,7 +539,7 @@ struct BatchManager::Impl {
       if (auto text = read_text(dir / "frames" / frame_json_name(n))) {
         try {
           const json j = json::parse(*text);
-          f.timings = timings_from_json(j.at("timings"));
+          f.timings = api::timings_from_json(j.at("timings"));
           f.queue_ms = j.value("queue_ms", 0.0);
         } catch (const std::exception&) {
           // Timings are informative; a damaged file leaves them at zero.
