@@ -20,8 +20,8 @@
 #include <nlohmann/json.hpp>
 
 #include "api/render_job.h"
-#include "api/timings_json.h"
 #include "api/request_json.h"
+#include "api/timings_json.h"
 #include "renderer/context/context.h"
 #include "renderer/scene/box_room.h"
 #include "renderer/scene/loader.h"
@@ -207,7 +207,6 @@ struct FrameTimings {
 };
 
 ojson timings_object(const pipeline::StageTimings& t) { return ojson::parse(api::timings_json(t)); }
-
 
 // The shard's timings file: every frame of this shard that has them (a restarted shard keeps
 // those of the frames it rendered before), plus totals.

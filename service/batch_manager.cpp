@@ -295,7 +295,6 @@ ojson timings_to_json(const pipeline::StageTimings& t) {
   return ojson::parse(api::timings_json(t));
 }
 
-
 void add(pipeline::StageTimings& sum, const pipeline::StageTimings& t) {
   sum.faces_render += t.faces_render;
   sum.faces_transfer += t.faces_transfer;
