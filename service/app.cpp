@@ -11,6 +11,7 @@
 
 #include "api/openapi.h"
 #include "api/problem.h"
+#include "api/render_job.h"
 #include "api/request_json.h"
 #include "renderer/gl/objects.h"
 
@@ -42,14 +43,9 @@ HttpResponse json_response(int status, const json& body) {
   return r;
 }
 
+// The stages as api::timings_json writes them, plus the service's own two.
 json timings_object(const pipeline::StageTimings& t, double queue_ms, double scene_load_ms) {
-  json j;
-  j["faces_render"] = t.faces_render;
-  j["faces_transfer"] = t.faces_transfer;
-  j["sphere"] = t.sphere;
-  j["readback"] = t.readback;
-  j["encode"] = t.encode;
-  j["total"] = t.total;
+  json j = json::parse(api::timings_json(t));
   j["queue"] = queue_ms;
   j["scene_load"] = scene_load_ms;
   return j;
