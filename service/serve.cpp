@@ -106,8 +106,8 @@ int run_serve(int argc, char** argv, int first) {
   std::printf("terrell serve: %s received, draining %ld request(s) in flight\n",
               sig == SIGTERM ? "SIGTERM" : "SIGINT", server.in_flight());
   std::fflush(stdout);
+  if (batches) batches->stop();  // after the frame in progress; the rest resumes on restart
   server.drain(config->request_timeout_ms + 5000);  // the renders in flight finish and are sent
-  if (batches) batches->stop();
   pool.stop();
   std::printf("terrell serve: stopped\n");
   return 0;

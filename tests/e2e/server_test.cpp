@@ -434,7 +434,7 @@ TEST_F(ServerTest, BatchInterruptedBySigtermResumesAfterRestart) {
   {
     ServerProcess first(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
     ASSERT_TRUE(first.ok()) << first.log();
-    json big = path_batch(40);
+    json big = path_batch(120);
     big["image"] = {{"width", 192}, {"height", 192}};
     const auto created = http_request(first.port(), "POST", "/v1/batches", big.dump(), kJson);
     ASSERT_EQ(created.status, 202) << created.body;
@@ -449,7 +449,7 @@ TEST_F(ServerTest, BatchInterruptedBySigtermResumesAfterRestart) {
   ServerProcess second(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
   ASSERT_TRUE(second.ok()) << second.log();
   const json before = json::parse(http_request(second.port(), "GET", "/v1/batches/" + id).body);
-  EXPECT_LT(before["frames_done"].get<int>(), 40)
+  EXPECT_LT(before["frames_done"].get<int>(), 120)
       << "the batch finished before SIGTERM: make it longer";
   const json st = wait_batch(second.port(), id, "done", 600);
   ASSERT_EQ(st["state"], "done") << st.dump();
@@ -459,7 +459,7 @@ TEST_F(ServerTest, BatchInterruptedBySigtermResumesAfterRestart) {
   EXPECT_EQ(unique.size(), names.size()) << "a member appears twice";
   int frames = 0;
   for (const auto& n : names) frames += n.find("frame_") == 0 ? 1 : 0;
-  EXPECT_EQ(frames, 40);
+  EXPECT_EQ(frames, 120);
 }
 
 TEST_F(ServerTest, SigtermDrainsARenderInFlight) {
