@@ -3,7 +3,8 @@
 
 Loads the scene with trimesh, places the camera with Terrell's default rule (outside the
 bounds, from +Z and a little above, far enough that the bounding sphere fits the vertical field
-of view, looking at the centre; api/render_request.cpp resolve_view), lights it with Terrell's
+of view, looking at the centre; api/render_request.cpp resolve_view) with Terrell's near and far
+planes (scene_pass.cpp depth_range_for), lights it with Terrell's
 default rig (scene_pass.h: directional 2.5 lux along (-0.4, -0.8, -0.45), 0.8 lux along
 (0.6, -0.3, 0.75), ambient 0.25), renders N frames and writes a PNG each frame.
 
@@ -50,6 +51,15 @@ def default_pose(tm_scene, fov_y_deg):
     return position, centre
 
 
+def depth_range(tm_scene, eye):
+    """Terrell's depth_range_for() (renderer/pipeline/scene_pass.cpp): the near and far planes
+    follow the scene's bounds, so millimetre-sized scenes are not clipped by a fixed near."""
+    lo, hi = tm_scene.bounds
+    centre, radius = 0.5 * (lo + hi), 0.5 * float(np.linalg.norm(hi - lo))
+    far = (float(np.linalg.norm(centre - eye)) + radius) * 1.01 + 1e-3
+    return max(far * 2.5e-4, 1e-5), far
+
+
 def look_at_matrix(eye, target, up=(0.0, 1.0, 0.0)):
     """Camera -> world, camera looking along -Z with +Y up (glTF and pyrender convention)."""
     f = normalize(np.asarray(target) - np.asarray(eye))
@@ -83,7 +93,9 @@ def cmd_render(args):
     position, centre = default_pose(tm_scene, args.fov_y)
     scene = pyrender.Scene.from_trimesh_scene(tm_scene, bg_color=[0.0, 0.0, 0.0, 1.0],
                                               ambient_light=[0.25, 0.25, 0.25])
-    camera = pyrender.PerspectiveCamera(yfov=math.radians(args.fov_y), aspectRatio=1.0)
+    znear, zfar = depth_range(tm_scene, position)
+    camera = pyrender.PerspectiveCamera(yfov=math.radians(args.fov_y), aspectRatio=1.0,
+                                        znear=znear, zfar=zfar)
     scene.add(camera, pose=look_at_matrix(position, centre))
     scene.add(pyrender.DirectionalLight(color=np.ones(3), intensity=2.5),
               pose=light_pose([-0.4, -0.8, -0.45]))
