@@ -87,9 +87,10 @@ for backend in $backends; do
       peer=$(PYOPENGL_PLATFORM=$backend "$py" "$frame_py" render "$file" --fov-y 90 --size "$size" \
                --frames "$((frames + 1))" --png-level "$png_level" --out "$out/${name}_${backend}_pyrender.png")
       echo "pyrender_peer: $name $backend round $r: terrell β=$beta $(field "$rel" total) ms, terrell plain $(field "$plain" total) ms, pyrender $(field "$peer" total) ms" >&2
-      printf '%s %s rel %s %s\n' "$name" "$backend" "$(field "$rel" total)" "$(field "$rel" encode)" >> "$results"
-      printf '%s %s plain %s %s\n' "$name" "$backend" "$(field "$plain" total)" "$(field "$plain" encode)" >> "$results"
-      printf '%s %s pyrender %s %s %s\n' "$name" "$backend" "$(field "$peer" total)" "$(field "$peer" encode)" "$(field "$peer" write)" >> "$results"
+      stages() { python3 -c "import json,sys; t=json.loads(sys.argv[1]); print(*(t[k] for k in ('total','encode','faces_render','faces_transfer','sphere','readback')))" "$1"; }
+      echo "$name $backend rel $(stages "$rel")" >> "$results"
+      echo "$name $backend plain $(stages "$plain")" >> "$results"
+      echo "$name $backend pyrender $(field "$peer" total) $(field "$peer" encode) $(field "$peer" render) 0 0 0 $(field "$peer" write)" >> "$results"
     done
     if [ "$backend" = egl ]; then gl=$(python3 -c "import json,sys; g=json.loads(sys.argv[1])['gl']; print(g['renderer'], '/', g['version'])" "$peer"); fi
   done
@@ -97,8 +98,8 @@ done
 
 echo "pyrender_peer: done, load average $(cut -d' ' -f1-3 /proc/loadavg); frames in $out" >&2
 echo
-echo "| scene | size | backend | renderer | median ms/frame incl. PNG | of which PNG | pyrender / this |"
-echo "|---|---|---|---|---|---|---|"
+echo "| scene | size | backend | renderer | median ms/frame incl. PNG | of which PNG | stages (ms) | pyrender / this |"
+echo "|---|---|---|---|---|---|---|---|"
 for backend in $backends; do
   for s in $scenes; do
     name=$(basename "${s%.*}")
@@ -111,14 +112,19 @@ for backend in $backends; do
         plain) label="Terrell, plain (--method plain)";;
         pyrender) label="pyrender $("$py" -c 'import pyrender; print(pyrender.__version__)' 2>/dev/null), plain (4x MSAA, colour+depth readback)";;
       esac
-      python3 -c "import sys; t, e, p = map(float, sys.argv[1:4]); print(f'| {sys.argv[4]} | {sys.argv[5]}² | {sys.argv[6]} | {sys.argv[7]} | {t:.1f} | {e:.1f} | {p/t:.2f} |')" \
-        "$(m $kind 4)" "$(m $kind 5)" "$peer" "$name" "$size" "$backend" "$label"
+      if [ $kind = pyrender ]; then
+        st="render $(printf '%.1f' "$(m $kind 6)")"
+      else
+        st=$(printf 'faces_render %.1f, faces_transfer %.1f, sphere %.1f, readback %.1f' "$(m $kind 6)" "$(m $kind 7)" "$(m $kind 8)" "$(m $kind 9)")
+      fi
+      python3 -c "import sys; t, e, p = map(float, sys.argv[1:4]); print(f'| {sys.argv[4]} | {sys.argv[5]}² | {sys.argv[6]} | {sys.argv[7]} | {t:.1f} | {e:.1f} | {sys.argv[8]} | {p/t:.2f} |')" \
+        "$(m $kind 4)" "$(m $kind 5)" "$peer" "$name" "$size" "$backend" "$label" "$st"
     done
   done
 done
 echo
 echo "Medians over $rounds rounds of the median of $frames frames (first frame of each run dropped). Goal: pyrender / Terrell relativistic ≥ 2."
-write=$(awk '$3 == "pyrender" {print $6}' "$results" | median)
+write=$(awk '$3 == "pyrender" {print $10}' "$results" | median)
 echo "pyrender also wrote each PNG to disk: median $(printf '%.1f' "$write") ms a frame, not in its total (Terrell's CLI writes once, untimed)."
 [ -n "${gl:-}" ] && echo "GL (pyrender, EGL): $gl"
 exit 0
