@@ -158,7 +158,7 @@ struct Decoded {
 // most 4 channels. `out` receives width * height * channels values.
 template <class T>
 Result<Decoded> decode_to(const std::vector<std::uint8_t>& bytes, OIIO::TypeDesc type,
-                          std::vector<T>& out) {
+                          std::vector<T>& out, long long max_pixels = 0) {
   if (bytes.empty()) return make_error(ErrorCode::invalid_argument, "image data is empty");
   OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
   OIIO::Filesystem::IOProxy* proxy_ptr = &proxy;
@@ -208,6 +208,12 @@ Result<Decoded> decode_to(const std::vector<std::uint8_t>& bytes, OIIO::TypeDesc
                       "decoded image size " + std::to_string(spec.width) + "x" +
                           std::to_string(spec.height) + " exceeds the limit of " +
                           std::to_string(kMaxDimension) + " per side");
+  }
+  if (max_pixels > 0 && static_cast<long long>(spec.width) * spec.height > max_pixels) {
+    return make_error(ErrorCode::limit_exceeded,
+                      "decoded image size " + std::to_string(spec.width) + "x" +
+                          std::to_string(spec.height) + " exceeds the limit of " +
+                          std::to_string(max_pixels) + " pixels");
   }
   Decoded d;
   d.width = spec.width;
@@ -302,7 +308,7 @@ Result<std::vector<std::uint8_t>> encode_png(const Image8& image, const PngOptio
 Result<std::vector<std::uint8_t>> encode_exr(const ImageF& image, const ExrOptions& options) {
   try {
     if (Status s =
-            check_buffer(image.width, image.height, image.channels, image.pixels.size(), 1, 4);
+            check_buffer(image.width, image.height, image.channels, image.pixels.size(), 1, 5);
         !s) {
       return s.error();
     }
@@ -314,7 +320,19 @@ Result<std::vector<std::uint8_t>> encode_exr(const ImageF& image, const ExrOptio
                         "unknown OpenEXR compression '" + options.compression + "'", "compression");
     }
     // Always RGB or RGBA: grey is replicated, a second grey channel is alpha, a missing alpha
-    // is 1.
+    // is 1. Five channels are RGBA and the extra channel named options.extra_channel.
+    if (image.channels == 5) {
+      const OIIO::TypeDesc type = options.half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT;
+      OIIO::ImageSpec spec(image.width, image.height, 5, type);
+      spec.channelnames = {"R", "G", "B", "A", options.extra_channel};
+      spec.alpha_channel = 3;
+      // The extra channel keeps full float precision (a ratio such as D needs more than half).
+      spec.channelformats = {type, type, type, type, OIIO::TypeDesc::FLOAT};
+      spec.attribute("compression", options.compression);
+      spec.attribute("oiio:ColorSpace", "linear");
+      return encode_to_memory("openexr", "terrell-memory.exr", spec, OIIO::TypeDesc::FLOAT,
+                              image.pixels.data());
+    }
     const int out_channels = options.alpha ? 4 : 3;
     const std::size_t n = pixel_count(image.width, image.height);
     const auto in_c = static_cast<std::size_t>(image.channels);
@@ -381,10 +399,10 @@ Result<Image8> decode8(const std::vector<std::uint8_t>& bytes) {
   }
 }
 
-Result<ImageF> decodef(const std::vector<std::uint8_t>& bytes) {
+Result<ImageF> decodef(const std::vector<std::uint8_t>& bytes, long long max_pixels) {
   try {
     ImageF image;
-    Result<Decoded> d = decode_to(bytes, OIIO::TypeDesc::FLOAT, image.pixels);
+    Result<Decoded> d = decode_to(bytes, OIIO::TypeDesc::FLOAT, image.pixels, max_pixels);
     if (!d) return d.error();
     image.width = d->width;
     image.height = d->height;

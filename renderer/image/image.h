@@ -24,7 +24,8 @@ struct Image8 {
   }
 };
 
-// Float image, linear colour (what EXR stores). channels is 1..4 (3 = RGB, 4 = RGBA).
+// Float image, linear colour (what EXR stores). channels is 1..5 (3 = RGB, 4 = RGBA, 5 = RGBA + one
+// named extra channel).
 struct ImageF {
   int width = 0;
   int height = 0;
@@ -42,6 +43,7 @@ struct ExrOptions {
   std::string compression =
       "zip";           // OpenEXR compression: none, rle, zip, zips, piz, pxr24, b44, dwaa
   bool alpha = false;  // write RGBA instead of RGB
+  std::string extra_channel = "D";  // the name of a fifth channel (ImageF::channels == 5)
 };
 
 Result<std::vector<std::uint8_t>> encode_png(const Image8& image, const PngOptions& options = {});
@@ -49,7 +51,8 @@ Result<std::vector<std::uint8_t>> encode_exr(const ImageF& image, const ExrOptio
 
 // Decodes any format OpenImageIO reads (PNG, EXR, JPEG, ...) from memory.
 Result<Image8> decode8(const std::vector<std::uint8_t>& bytes);  // converted to 8 bit
-Result<ImageF> decodef(const std::vector<std::uint8_t>& bytes);  // as float, no colour conversion
+// As float, no colour conversion; max_pixels > 0 refuses larger images before decoding.
+Result<ImageF> decodef(const std::vector<std::uint8_t>& bytes, long long max_pixels = 0);
 
 Result<Image8> read8(const std::string& path);
 Status write_file(const std::string& path, const std::vector<std::uint8_t>& bytes);

@@ -49,13 +49,15 @@ SphereMesh build_sphere_mesh(const glm::dvec3& beta, const std::array<int, kFace
     auto add_vertex = [&](double s, double t) {
       const glm::dvec3 rest = face_direction_st(f, s, t);
       mesh.positions.emplace_back(aberrate_to_observer(rest, beta));
-      mesh.texcoords.emplace_back(static_cast<float>(0.5 * (s + 1.0)), static_cast<float>(0.5 * (t + 1.0)));
+      mesh.texcoords.emplace_back(static_cast<float>(0.5 * (s + 1.0)),
+                                  static_cast<float>(0.5 * (t + 1.0)));
       return static_cast<std::uint32_t>(mesh.positions.size() - 1);
     };
     std::vector<double> grid(static_cast<std::size_t>(n) + 1);
     for (int i = 0; i <= n; ++i) grid[static_cast<std::size_t>(i)] = grid_coordinate(i, n);
     for (int j = 0; j <= n; ++j) {
-      for (int i = 0; i <= n; ++i) add_vertex(grid[static_cast<std::size_t>(i)], grid[static_cast<std::size_t>(j)]);
+      for (int i = 0; i <= n; ++i)
+        add_vertex(grid[static_cast<std::size_t>(i)], grid[static_cast<std::size_t>(j)]);
     }
     // Extra vertices on each boundary edge where the neighbour is finer: for edge e and cell k
     // along it, the neighbour's grid points strictly between the cell's two corners.
@@ -70,7 +72,8 @@ SphereMesh build_sphere_mesh(const glm::dvec3& beta, const std::array<int, kFace
       for (int k = 0; k < n; ++k) {
         for (int q = 1; q < finer[e]; ++q) {
           const double along = grid_coordinate(k * finer[e] + q, m);
-          extra[e][static_cast<std::size_t>(k)].push_back(e < 2 ? add_vertex(fixed, along) : add_vertex(along, fixed));
+          extra[e][static_cast<std::size_t>(k)].push_back(e < 2 ? add_vertex(fixed, along)
+                                                                : add_vertex(along, fixed));
         }
       }
     }
@@ -79,7 +82,8 @@ SphereMesh build_sphere_mesh(const glm::dvec3& beta, const std::array<int, kFace
     std::vector<std::uint32_t> poly;
     for (int j = 0; j < n; ++j) {
       for (int i = 0; i < n; ++i) {
-        const std::uint32_t a = base + static_cast<std::uint32_t>(j) * row + static_cast<std::uint32_t>(i);
+        const std::uint32_t a =
+            base + static_cast<std::uint32_t>(j) * row + static_cast<std::uint32_t>(i);
         const std::uint32_t b = a + 1, c = a + row, d = a + row + 1;
         const bool bottom = j == 0 && finer[2] > 1, right = i == n - 1 && finer[1] > 1;
         const bool top = j == n - 1 && finer[3] > 1, left = i == 0 && finer[0] > 1;
@@ -114,7 +118,7 @@ SphereMesh build_sphere_mesh(const glm::dvec3& beta, const std::array<int, kFace
 }
 
 std::array<int, kFaceCount> plan_face_cells(const glm::dvec3& beta, const PerspectiveView& view,
-                                           double target_px, int min_cells, int max_cells) {
+                                            double target_px, int min_cells, int max_cells) {
   constexpr int kProbe = 16;
   const SphereMesh probe = build_sphere_mesh(beta, kProbe);
   std::array<int, kFaceCount> cells{};
@@ -131,7 +135,7 @@ std::array<int, kFaceCount> plan_face_cells(const glm::dvec3& beta, const Perspe
 }
 
 std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const PerspectiveView& view,
-                                           double texels_per_pixel, int min_size, int max_size) {
+                                            double texels_per_pixel, int min_size, int max_size) {
   // Probes on a grid that includes the face's edges: a face seen over any area has its edge
   // cross the image, so some edge probe lands inside. Only probes strictly inside the image
   // (0.5 px in) count, so a face touching the image only along its border is not "seen".
@@ -144,14 +148,17 @@ std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const Perspe
     for (int j = 0; j <= kProbe; ++j) {
       for (int i = 0; i <= kProbe; ++i) {
         const double s = -1.0 + 2.0 * i / kProbe, t = -1.0 + 2.0 * j / kProbe;
-        const auto p = project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s, t), beta));
+        const auto p =
+            project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s, t), beta));
         if (!p || p->x < kInset || p->y < kInset || p->x > view.width - kInset ||
             p->y > view.height - kInset) {
           continue;
         }
         const double ds = s < 0 ? kStep : -kStep, dt = t < 0 ? kStep : -kStep;
-        const auto ps = project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s + ds, t), beta));
-        const auto pt = project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s, t + dt), beta));
+        const auto ps =
+            project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s + ds, t), beta));
+        const auto pt =
+            project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s, t + dt), beta));
         if (ps) worst = std::max(worst, glm::length(*ps - *p) / kStep);
         if (pt) worst = std::max(worst, glm::length(*pt - *p) / kStep);
       }
@@ -165,9 +172,36 @@ std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const Perspe
   return sizes;
 }
 
+std::array<int, kFaceCount> plan_sky_face_sizes(const glm::dvec3& beta, double pixels_per_radian,
+                                                double texels_per_pixel, int min_size,
+                                                int max_size) {
+  constexpr int kProbe = 16;
+  constexpr double kStep = 1e-4;
+  std::array<int, kFaceCount> sizes{};
+  for (int f = 0; f < kFaceCount; ++f) {
+    double worst = 0.0;  // output pixels per unit of face coordinate
+    for (int j = 0; j <= kProbe; ++j) {
+      for (int i = 0; i <= kProbe; ++i) {
+        const double s = -1.0 + 2.0 * i / kProbe, t = -1.0 + 2.0 * j / kProbe;
+        const glm::dvec3 n = face_direction_st(f, s, t);
+        const double ds = s < 0 ? kStep : -kStep, dt = t < 0 ? kStep : -kStep;
+        const double rate = std::max(angle_between(n, face_direction_st(f, s + ds, t)),
+                                     angle_between(n, face_direction_st(f, s, t + dt))) /
+                            kStep;
+        worst = std::max(worst, pixels_per_radian / doppler_from_rest(n, beta) * rate);
+      }
+    }
+    const double want = 2.0 * worst * texels_per_pixel * (1.0 - 1e-6);
+    int size = min_size;
+    while (size < want && size < max_size) size *= 2;
+    sizes[static_cast<std::size_t>(f)] = size;
+  }
+  return sizes;
+}
+
 std::array<FaceFootprint, kFaceCount> plan_face_footprints(const glm::dvec3& beta,
-                                                          const PerspectiveView& view,
-                                                          double margin_px) {
+                                                           const PerspectiveView& view,
+                                                           double margin_px) {
   std::array<FaceFootprint, kFaceCount> out{};
   auto extend = [&out](int f, double u, double v) {
     FaceFootprint& fp = out[static_cast<std::size_t>(f)];

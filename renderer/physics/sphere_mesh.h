@@ -25,11 +25,11 @@ struct IndexRange {
 
 struct SphereMesh {
   glm::dvec3 beta{0.0};
-  int tessellation = 0;              // grid cells per face edge (the largest, when adaptive)
+  int tessellation = 0;  // grid cells per face edge (the largest, when adaptive)
   std::array<int, kFaceCount> face_cells{};  // grid cells per edge of each face
-  std::vector<glm::vec3> positions;  // unit observer-frame directions, world axes
-  std::vector<glm::vec2> texcoords;  // (u, v) in the face texture
-  std::vector<std::uint32_t> indices;  // triangles, counter-clockwise seen from the centre
+  std::vector<glm::vec3> positions;          // unit observer-frame directions, world axes
+  std::vector<glm::vec2> texcoords;          // (u, v) in the face texture
+  std::vector<std::uint32_t> indices;        // triangles, counter-clockwise seen from the centre
   std::array<IndexRange, kFaceCount> faces;  // which indices belong to which face texture
 };
 
@@ -46,8 +46,8 @@ SphereMesh build_sphere_mesh(const glm::dvec3& beta, const std::array<int, kFace
 // two that brings it under `target_px` (error falls as 1/N^2), within [min_cells, max_cells];
 // min_cells below the probe resolution (16) would extrapolate downward, which is not safe.
 std::array<int, kFaceCount> plan_face_cells(const glm::dvec3& beta, const PerspectiveView& view,
-                                           double target_px = 0.25, int min_cells = 16,
-                                           int max_cells = 512);
+                                            double target_px = 0.25, int min_cells = 16,
+                                            int max_cells = 512);
 
 // Grid coordinate s_i in [-1, 1] of line i of n (equi-angular: tan of evenly spaced angles),
 // exactly odd-symmetric: grid_coordinate(n - i, n) == -grid_coordinate(i, n).
@@ -58,8 +58,16 @@ double grid_coordinate(int i, int n);
 // wherever the face is seen, found from the Jacobian d(pixel)/d(face coordinate) at probe
 // points; faces not seen get min_size.
 std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const PerspectiveView& view,
-                                           double texels_per_pixel = 1.0, int min_size = 32,
-                                           int max_size = 4096);
+                                            double texels_per_pixel = 1.0, int min_size = 32,
+                                            int max_size = 4096);
+
+// The 1/D rule for an output that shows the whole sky (equirect, fisheye): per face, the power
+// of two S at which one texel covers at most `texels_per_pixel`^-1 output pixels, for an output
+// of `pixels_per_radian` everywhere (its largest density), using that the observer sees a
+// rest-frame angle shrunk by D (physics.md, "Texture resolution the faces need").
+std::array<int, kFaceCount> plan_sky_face_sizes(const glm::dvec3& beta, double pixels_per_radian,
+                                                double texels_per_pixel = 1.0, int min_size = 32,
+                                                int max_size = 4096);
 
 // The part of each rest-frame face that some output pixel looks at: the (u, v) bounding box of
 // the face texture that the observer's image rectangle, grown by `margin_px` on every side,
@@ -76,11 +84,11 @@ struct FaceFootprint {
 inline constexpr int kFootprintProbes = 48;
 inline constexpr double kFootprintProbeCell = 1.0 / kFootprintProbes;  // in u and v
 std::array<FaceFootprint, kFaceCount> plan_face_footprints(const glm::dvec3& beta,
-                                                          const PerspectiveView& view,
-                                                          double margin_px = 2.0);
+                                                           const PerspectiveView& view,
+                                                           double margin_px = 2.0);
 
 struct InterpolationError {
-  double max_px = 0.0;      // largest error over the samples that land in the image, pixels
+  double max_px = 0.0;  // largest error over the samples that land in the image, pixels
   double mean_px = 0.0;
   std::size_t samples = 0;  // samples that landed in the image
 };

@@ -8,13 +8,23 @@
 //      change;
 //   3. the sphere is drawn from its centre with the observer's orientation and field of view,
 //      with OpenGL 1.1-style calls only (fixed-function texturing, client vertex arrays).
-// Method `plain` draws the scene once with the observer's camera and no relativity: the
-// reference for beta = 0 and the baseline for the relativistic overhead.
+// Method `cubemap` draws the same sphere with the rest-frame direction itself as a cube-map
+// texture coordinate (the hardware picks the face per fragment). Method `exact` computes each
+// pixel's rest-frame direction in a fragment shader and samples the mipmapped cube map (no
+// tessellation at all: the reference). Method `polygon` aberrates the scene's own vertices and
+// draws the mesh directly (the baseline the paper argues against; its straight edges and
+// unsubdivided triangles are its artifacts). Method `plain` draws the scene once with the
+// observer's camera and no relativity: the reference for beta = 0 and the baseline for the
+// relativistic overhead.
+// Effects (Doppler colour, searchlight), exposure and tone mapping and the panoramic
+// projections run in the sky pass (sky_pass.h) on linear half-float images.
 // One Renderer per context; it keeps its render targets and sphere between frames.
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <memory>
+#include <vector>
 
 #include <glm/glm.hpp>
 #include <glm/gtc/quaternion.hpp>
@@ -22,13 +32,15 @@
 #include "renderer/context/context.h"
 #include "renderer/core/result.h"
 #include "renderer/image/image.h"
+#include "renderer/physics/projection.h"
 #include "renderer/physics/sphere_mesh.h"
 #include "renderer/pipeline/gpu_scene.h"
 #include "renderer/pipeline/scene_pass.h"
+#include "renderer/pipeline/sky_pass.h"
 
 namespace terrell::pipeline {
 
-enum class Method { sphere, plain };
+enum class Method { sphere, cubemap, exact, polygon, plain };
 
 // How each rendered face reaches its texture: `copy` renders into an off-screen back buffer and
 // copies it with glCopyTexSubImage2D (the paper's); `direct` attaches the face texture to the
@@ -48,13 +60,32 @@ struct View {
   glm::dvec3 velocity{0.0};                    // beta, world axes, |beta| < 1
   int width = 512;
   int height = 512;
-  double fov_y = 1.5707963267948966;           // radians
+  double fov_y = 1.5707963267948966;  // radians (fisheye: the angle across the height)
+  physics::Projection projection = physics::Projection::perspective;
+};
+
+struct Effects {
+  bool doppler = false;      // colour shift (physics/doppler_color.h)
+  bool searchlight = false;  // radiance times D^4
+};
+
+// What the sky shows where the scene has no geometry, in the scene's rest frame.
+struct Background {
+  enum class Kind { scene, color, environment, stars };
+  Kind kind = Kind::scene;  // scene: the scene's own background colour
+  glm::vec3 color{0.0f};    // color: linear RGB
+  // environment: an equirectangular image (linear RGBA, longitude across, the image centre
+  // toward world -Z, +Y up), uploaded once per distinct image.
+  std::shared_ptr<const image::ImageF> environment;
+  int star_count = 4000;  // stars
+  std::uint64_t star_seed = 1;
+  float star_brightness = 1.0f;
 };
 
 struct RenderSettings {
   Method method = Method::sphere;
-  int face_size = 0;     // texels per edge of every face; 0 = per face from the 1/D rule
-  int tessellation = 0;  // sphere grid cells per face edge, all faces; 0 = adaptive per face
+  int face_size = 0;          // texels per edge of every face; 0 = per face from the 1/D rule
+  int tessellation = 0;       // sphere grid cells per face edge, all faces; 0 = adaptive per face
   bool linear_float = false;  // true: linear half-float targets and an ImageF (for EXR)
   // Render (and copy) only the rectangle of each face that some output pixel samples, from
   // physics::plan_face_footprints plus a probe cell and a texel of margin; faces no output
@@ -65,6 +96,12 @@ struct RenderSettings {
   // Face resolution for the 1/D rule (face_size = 0): texels per output pixel where the face
   // is most magnified; 1 keeps every output pixel its own texel, 0.5 halves each face's edge.
   double face_texels_per_pixel = 1.0;
+  Effects effects;
+  double illuminant_k = 6500.0;      // Doppler: the blackbody temperature the scene is lit by
+  double exposure_ev = 0.0;          // 8-bit output only: radiance times 2^EV before tone mapping
+  Tonemap tonemap = Tonemap::clamp;  // 8-bit output only; float output stays linear
+  bool doppler_channel = false;      // float output: Frame::doppler holds D per pixel
+  Background background;
   // Colour of output pixels the sphere does not cover (there should be none; tests use a
   // sentinel to find holes). Linear RGBA.
   glm::vec4 uncovered_color{0.0f, 0.0f, 0.0f, 1.0f};
@@ -75,7 +112,6 @@ struct RenderSettings {
 inline constexpr double kTessellationTargetPx = 0.25;
 inline constexpr int kMaxAdaptiveCells = 512;
 inline constexpr int kMaxFaceSize = 4096;
-
 
 // Per-stage wall-clock times of one frame in milliseconds, each stage closed by glFinish so
 // that GL work is charged to the stage that issued it (the paper's Table 1 portions).
@@ -101,6 +137,9 @@ struct Frame {
   std::array<int, 6> face_sizes{};
   int faces_rendered = 0;
   long long texels_rendered = 0;
+  // RenderSettings::doppler_channel: the Doppler factor D of each pixel's viewing direction,
+  // rows top to bottom (0 where the projection shows no sky).
+  std::vector<float> doppler;
 };
 
 class Renderer {

@@ -25,6 +25,8 @@ layout(location = 5) in vec4 a_color;
 uniform mat4 u_model;
 uniform mat3 u_normal_matrix;
 uniform mat4 u_view_proj;
+uniform vec3 u_eye;
+uniform vec3 u_aberration_beta;  // method polygon: each vertex moved to where it is seen
 out vec3 v_world;
 out vec3 v_normal;
 out vec4 v_tangent;
@@ -39,6 +41,19 @@ void main() {
   v_uv0 = a_uv0;
   v_uv1 = a_uv1;
   v_color = a_color;
+  vec3 beta = u_aberration_beta;
+  float b = length(beta);
+  if (b > 0.0) {
+    // physics/relativity.cpp's aberrate_to_observer on the direction to the vertex; its
+    // distance (and so the depth order along each ray) is kept. Shading stays with v_world.
+    vec3 d = world.xyz - u_eye;
+    float r = length(d);
+    vec3 n = d / max(r, 1e-30);
+    vec3 e = beta / b;
+    float np = dot(n, e);
+    float g = inversesqrt(1.0 - b * b);
+    world = vec4(u_eye + r * normalize(g * (np + b) * e + (n - np * e)), 1.0);
+  }
   gl_Position = u_view_proj * world;
 }
 )";
@@ -166,8 +181,8 @@ void main() {
 }  // namespace
 
 struct ScenePass::Locations {
-  GLint model, normal_matrix, view_proj, eye, base_color, metallic, roughness, emissive,
-      normal_scale, occlusion_strength, alpha_mode, alpha_cutoff, unlit, has_normals,
+  GLint model, normal_matrix, view_proj, eye, aberration_beta, base_color, metallic, roughness,
+      emissive, normal_scale, occlusion_strength, alpha_mode, alpha_cutoff, unlit, has_normals,
       has_tangents, has_colors, light_count, ambient;
   GLint tex[kTextureSlots], tex_on[kTextureSlots], tex_set[kTextureSlots], tex_xform[kTextureSlots];
   GLint light_type, light_pos, light_dir, light_color, light_range, light_cone;
@@ -185,6 +200,7 @@ Result<ScenePass> ScenePass::create(const gl::Api& gl) {
   loc->normal_matrix = u("u_normal_matrix");
   loc->view_proj = u("u_view_proj");
   loc->eye = u("u_eye");
+  loc->aberration_beta = u("u_aberration_beta");
   loc->base_color = u("u_base_color");
   loc->metallic = u("u_metallic");
   loc->roughness = u("u_roughness");
@@ -247,8 +263,8 @@ struct LightBlock {
 
 LightBlock gather_lights(const scene::Scene& s) {
   LightBlock b;
-  auto add = [&](int type, glm::vec3 pos, glm::vec3 dir, glm::vec3 color, float range,
-                 float outer, float inner) {
+  auto add = [&](int type, glm::vec3 pos, glm::vec3 dir, glm::vec3 color, float range, float outer,
+                 float inner) {
     if (b.count >= kMaxLights) return;
     const int i = b.count++;
     b.type[i] = type;
@@ -262,8 +278,8 @@ LightBlock gather_lights(const scene::Scene& s) {
     b.cone[i * 2 + 1] = std::cos(inner);
   };
   if (s.lights.empty()) {
-    add(0, {}, glm::normalize(glm::vec3(-0.4f, -0.8f, -0.45f)), glm::vec3(DefaultRig::kKeyIntensity),
-        0, 0, 0);
+    add(0, {}, glm::normalize(glm::vec3(-0.4f, -0.8f, -0.45f)),
+        glm::vec3(DefaultRig::kKeyIntensity), 0, 0, 0);
     add(0, {}, glm::normalize(glm::vec3(0.6f, -0.3f, 0.75f)), glm::vec3(DefaultRig::kFillIntensity),
         0, 0, 0);
     b.ambient = glm::vec3(DefaultRig::kAmbient) + s.ambient;
@@ -271,8 +287,8 @@ LightBlock gather_lights(const scene::Scene& s) {
   }
   for (const auto& l : s.lights) {
     const int type = l.type == scene::Light::Type::directional ? 0
-                     : l.type == scene::Light::Type::point    ? 1
-                                                              : 2;
+                     : l.type == scene::Light::Type::point     ? 1
+                                                               : 2;
     add(type, l.position, glm::normalize(l.direction), l.color * l.intensity, l.range,
         l.outer_cone_angle, l.inner_cone_angle);
   }
@@ -304,6 +320,7 @@ void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& 
   const glm::mat4 view_proj = camera.projection * camera.view;
   gl.UniformMatrix4fv(L.view_proj, 1, GL_FALSE, glm::value_ptr(view_proj));
   gl.Uniform3fv(L.eye, 1, glm::value_ptr(camera.eye));
+  gl.Uniform3fv(L.aberration_beta, 1, glm::value_ptr(camera.aberration_beta));
 
   const LightBlock lights = gather_lights(s);
   gl.Uniform1i(L.light_count, lights.count);
@@ -329,9 +346,10 @@ void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& 
   for (const scene::Instance& inst : s.instances) {
     if (inst.mesh < 0 || static_cast<std::size_t>(inst.mesh) >= gpu.meshes.size()) continue;
     for (const GpuPrimitive& p : gpu.meshes[static_cast<std::size_t>(inst.mesh)].primitives) {
-      const scene::Material* m = (p.material >= 0 && static_cast<std::size_t>(p.material) < s.materials.size())
-                                     ? &s.materials[static_cast<std::size_t>(p.material)]
-                                     : &kDefaultMaterial;
+      const scene::Material* m =
+          (p.material >= 0 && static_cast<std::size_t>(p.material) < s.materials.size())
+              ? &s.materials[static_cast<std::size_t>(p.material)]
+              : &kDefaultMaterial;
       const float d = glm::length(glm::vec3(inst.world[3]) - camera.eye);
       (m->alpha_mode == scene::AlphaMode::blend ? blended : opaque).push_back({&inst, &p, m, d});
     }
@@ -385,7 +403,10 @@ void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& 
       // A mirroring world matrix flips the winding of front faces.
       const bool mirrored = glm::determinant(glm::mat3(model)) < 0.0f;
       gl.FrontFace(mirrored ? GL_CW : GL_CCW);
-      if (m.double_sided) gl.Disable(GL_CULL_FACE); else gl.Enable(GL_CULL_FACE);
+      if (m.double_sided)
+        gl.Disable(GL_CULL_FACE);
+      else
+        gl.Enable(GL_CULL_FACE);
       gl.BindVertexArray(it.prim->vao.id());
       if (!it.prim->has_colors) gl.VertexAttrib4f(5, 1, 1, 1, 1);
       if (it.prim->indexed) {

@@ -26,6 +26,9 @@ struct SceneCamera {
   glm::mat4 view{1.0f};        // world -> eye
   glm::mat4 projection{1.0f};  // eye -> clip
   glm::vec3 eye{0.0f};         // world position (rest frame) for specular shading
+  // Method polygon: the observer's velocity (beta, world axes); each vertex is drawn at its
+  // aberrated direction from `eye` (view and projection are then the observer's). 0 = none.
+  glm::vec3 aberration_beta{0.0f};
   // Scissor rectangle (x, y, width, height) in the bound framebuffer; width 0 = none.
   glm::ivec4 scissor{0, 0, 0, 0};
 };
