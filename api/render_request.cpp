@@ -70,8 +70,54 @@ Status validate(const RenderRequest& r, const Limits& limits) {
                           std::to_string(limits.max_image_pixels) + " pixels",
                       "image.width");
   }
-  if (im.fov_y && !(std::isfinite(*im.fov_y) && *im.fov_y > 0.0 && *im.fov_y < 179.0)) {
+  if (im.projection == physics::Projection::fisheye) {
+    if (im.fov_y && !(std::isfinite(*im.fov_y) && *im.fov_y > 0.0 && *im.fov_y <= 360.0)) {
+      return bad("image.fov_y", "must be in (0, 360] degrees for a fisheye");
+    }
+  } else if (im.fov_y && !(std::isfinite(*im.fov_y) && *im.fov_y > 0.0 && *im.fov_y < 179.0)) {
     return bad("image.fov_y", "must be in (0, 179) degrees");
+  }
+  if (im.projection == physics::Projection::equirect && im.width != 2 * im.height) {
+    return bad("image.width", "must be twice image.height for an equirect image (got " +
+                                  std::to_string(im.width) + "x" + std::to_string(im.height) + ")");
+  }
+  if (!(std::isfinite(im.exposure) && std::abs(im.exposure) <= 64.0)) {
+    return bad("image.exposure", "must be in [-64, 64] EV");
+  }
+  if (im.doppler_channel && im.format != ImageFormat::exr) {
+    return bad("image.doppler_channel", "needs image.format \"exr\"");
+  }
+  if (!(std::isfinite(r.render.illuminant_k) && r.render.illuminant_k >= 1000.0 &&
+        r.render.illuminant_k <= 40000.0)) {
+    return bad("render.illuminant_k", "must be in [1000, 40000] K");
+  }
+  if (r.render.method == pipeline::Method::plain &&
+      (r.render.effects.doppler || r.render.effects.searchlight)) {
+    return bad("render.effects", "need a relativistic method (the plain method has no motion)");
+  }
+  const BackgroundRequest& bg = r.background;
+  using Kind = pipeline::Background::Kind;
+  if (bg.kind == Kind::color &&
+      !(finite(bg.color) && bg.color.r >= 0.0 && bg.color.g >= 0.0 && bg.color.b >= 0.0)) {
+    return bad("scene.background.color", "must be finite and non-negative (linear RGB)");
+  }
+  if (bg.kind == Kind::stars) {
+    if (bg.star_count < 0 || bg.star_count > limits.max_stars) {
+      return make_error(
+          ErrorCode::limit_exceeded,
+          "scene.background.stars.count must be in [0, " + std::to_string(limits.max_stars) + "]",
+          "scene.background.stars.count");
+    }
+    if (!(std::isfinite(bg.star_brightness) && bg.star_brightness >= 0.0 &&
+          bg.star_brightness <= 1e6)) {
+      return bad("scene.background.stars.brightness", "must be in [0, 1e6]");
+    }
+  }
+  if (bg.kind == Kind::environment && (!bg.environment || bg.environment->empty())) {
+    return bad("scene.background.environment",
+               bg.environment_file.empty()
+                   ? "is empty"
+                   : "names '" + bg.environment_file + "', which is not among the uploaded files");
   }
   if (r.render.face_size != 0 &&
       (r.render.face_size < 16 || r.render.face_size > limits.max_face_size)) {
@@ -94,7 +140,9 @@ Result<pipeline::View> resolve_view(const RenderRequest& r, const scene::Scene& 
   v.height = r.image.height;
   v.velocity = r.observer.velocity;
   const scene::Camera* cam = scene.cameras.empty() ? nullptr : &scene.cameras.front();
-  const double default_fov = (cam != nullptr && cam->perspective && !r.observer.position)
+  v.projection = r.image.projection;
+  const double default_fov = r.image.projection == physics::Projection::fisheye ? 180.0
+                             : (cam != nullptr && cam->perspective && !r.observer.position)
                                  ? glm::degrees(static_cast<double>(cam->yfov))
                                  : 90.0;
   v.fov_y = glm::radians(r.image.fov_y.value_or(default_fov));

@@ -3,8 +3,11 @@
 // into a fully specified pipeline::View. No civetweb, no GL.
 #pragma once
 
+#include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -33,18 +36,38 @@ struct ImageRequest {
   std::optional<double>
       fov_y;  // degrees; default: the scene camera's when its pose is used, else 90
   ImageFormat format = ImageFormat::png;
+  physics::Projection projection = physics::Projection::perspective;
+  double exposure = 0.0;                                 // EV; PNG only
+  pipeline::Tonemap tonemap = pipeline::Tonemap::clamp;  // PNG only
+  bool doppler_channel = false;                          // EXR only: a fifth channel "D"
 };
 
 struct RenderOptions {
   pipeline::Method method = pipeline::Method::sphere;
   int face_size = 0;     // 0 = automatic
   int tessellation = 0;  // 0 = default
+  pipeline::Effects effects;
+  double illuminant_k = 6500.0;
+};
+
+// scene.background: what the sky shows behind the scene (its rest frame).
+struct BackgroundRequest {
+  pipeline::Background::Kind kind = pipeline::Background::Kind::scene;
+  glm::dvec3 color{0.0};  // linear RGB
+  // environment: the encoded equirectangular image (PNG, EXR, ... as image::decode reads),
+  // from environment_base64 or from the uploaded file named `environment_file`.
+  std::shared_ptr<const std::vector<std::uint8_t>> environment;
+  std::string environment_file;
+  int star_count = 4000;
+  std::uint64_t star_seed = 1;
+  double star_brightness = 1.0;
 };
 
 struct RenderRequest {
   ObserverRequest observer;
   ImageRequest image;
   RenderOptions render;
+  BackgroundRequest background;
 };
 
 struct Limits {
@@ -52,6 +75,8 @@ struct Limits {
   long long max_image_pixels = 4096LL * 4096LL;
   int max_face_size = pipeline::kMaxFaceSize;
   int max_tessellation = 512;
+  long long max_environment_pixels = 8192LL * 4096LL;
+  int max_stars = 1000000;
 };
 
 // Checks every field; the error names the field ("image.width", "observer.velocity").

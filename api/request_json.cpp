@@ -239,6 +239,12 @@ class Reader {
     return wrong(path, "must be an integer (got " + type_of(j) + ")");
   }
 
+  Status boolean(const json& j, const std::string& path, bool* out) {
+    if (!j.is_boolean()) return wrong(path, "must be true or false (got " + type_of(j) + ")");
+    *out = j.get<bool>();
+    return {};
+  }
+
   Status string(const json& j, const std::string& path, std::string* out) {
     if (!j.is_string()) return wrong(path, "must be a string (got " + type_of(j) + ")");
     *out = j.get<std::string>();
@@ -314,7 +320,12 @@ Status read_observer(Reader& rd, const json& j, const std::string& path, Observe
 }
 
 Status read_image(Reader& rd, const json& j, const std::string& path, ImageRequest* im) {
-  if (auto st = rd.members(j, path, {"width", "height", "fov_y", "format"}); !st) return st;
+  if (auto st = rd.members(j, path,
+                           {"width", "height", "fov_y", "format", "projection", "exposure",
+                            "tonemap", "doppler_channel"});
+      !st) {
+    return st;
+  }
   if (j.contains("width")) {
     if (auto st = rd.integer(j["width"], member_path(path, "width"), &im->width); !st) return st;
   }
@@ -334,18 +345,64 @@ Status read_image(Reader& rd, const json& j, const std::string& path, ImageReque
     if (!format) return Reader::invalid(field, "must be \"png\" or \"exr\" (got \"" + name + "\")");
     im->format = *format;
   }
+  if (j.contains("projection")) {
+    const std::string field = member_path(path, "projection");
+    std::string name;
+    if (auto st = rd.string(j["projection"], field, &name); !st) return st;
+    auto projection = physics::parse_projection(name);
+    if (!projection) {
+      return Reader::invalid(
+          field, "must be \"perspective\", \"equirect\" or \"fisheye\" (got \"" + name + "\")");
+    }
+    im->projection = *projection;
+    // An equirect image is 2:1: a given width alone sets the height.
+    if (im->projection == physics::Projection::equirect && !j.contains("height")) {
+      im->height = j.contains("width") ? std::max(1, im->width / 2) : 512;
+      if (!j.contains("width")) im->width = 1024;
+    }
+  }
+  if (j.contains("exposure")) {
+    if (auto st = rd.number(j["exposure"], member_path(path, "exposure"), &im->exposure); !st) {
+      return st;
+    }
+  }
+  if (j.contains("tonemap")) {
+    const std::string field = member_path(path, "tonemap");
+    std::string name;
+    if (auto st = rd.string(j["tonemap"], field, &name); !st) return st;
+    auto tonemap = pipeline::parse_tonemap(name);
+    if (!tonemap) {
+      return Reader::invalid(field,
+                             "must be \"clamp\", \"reinhard\" or \"aces\" (got \"" + name + "\")");
+    }
+    im->tonemap = *tonemap;
+  }
+  if (j.contains("doppler_channel")) {
+    if (auto st = rd.boolean(j["doppler_channel"], member_path(path, "doppler_channel"),
+                             &im->doppler_channel);
+        !st) {
+      return st;
+    }
+  }
   return {};
 }
 
 Status read_render(Reader& rd, const json& j, const std::string& path, RenderOptions* r) {
-  if (auto st = rd.members(j, path, {"method", "face_size", "tessellation"}); !st) return st;
+  if (auto st =
+          rd.members(j, path, {"method", "face_size", "tessellation", "effects", "illuminant_k"});
+      !st) {
+    return st;
+  }
   if (j.contains("method")) {
     const std::string field = member_path(path, "method");
     std::string name;
     if (auto st = rd.string(j["method"], field, &name); !st) return st;
     auto method = pipeline::parse_method(name);
     if (!method) {
-      return Reader::invalid(field, "must be \"sphere\" or \"plain\" (got \"" + name + "\")");
+      return Reader::invalid(field,
+                             "must be \"sphere\", \"cubemap\", \"exact\", \"polygon\" or "
+                             "\"plain\" (got \"" +
+                                 name + "\")");
     }
     r->method = *method;
   }
@@ -361,6 +418,98 @@ Status read_render(Reader& rd, const json& j, const std::string& path, RenderOpt
       return st;
     }
   }
+  if (j.contains("effects")) {
+    const std::string field = member_path(path, "effects");
+    const json& e = j["effects"];
+    if (auto st = rd.members(e, field, {"doppler", "searchlight"}); !st) return st;
+    if (e.contains("doppler")) {
+      if (auto st = rd.boolean(e["doppler"], member_path(field, "doppler"), &r->effects.doppler);
+          !st) {
+        return st;
+      }
+    }
+    if (e.contains("searchlight")) {
+      if (auto st = rd.boolean(e["searchlight"], member_path(field, "searchlight"),
+                               &r->effects.searchlight);
+          !st) {
+        return st;
+      }
+    }
+  }
+  if (j.contains("illuminant_k")) {
+    if (auto st = rd.number(j["illuminant_k"], member_path(path, "illuminant_k"), &r->illuminant_k);
+        !st) {
+      return st;
+    }
+  }
+  return {};
+}
+
+std::size_t base64_decoded_size(const std::string& text);
+
+// scene.background: exactly one of {"color": [r, g, b]}, {"environment": "<uploaded file>"},
+// {"environment_base64": "..."}, {"stars": {"count"?, "seed"?, "brightness"?}}.
+Status read_background(Reader& rd, const json& j, const std::string& path, const JsonLimits& limits,
+                       BackgroundRequest* bg) {
+  if (auto st = rd.members(j, path, {"color", "environment", "environment_base64", "stars"}); !st) {
+    return st;
+  }
+  if (j.size() != 1) {
+    return rd.wrong(path,
+                    "must have exactly one of \"color\", \"environment\", "
+                    "\"environment_base64\" and \"stars\"");
+  }
+  using Kind = pipeline::Background::Kind;
+  if (j.contains("color")) {
+    bg->kind = Kind::color;
+    return rd.vector<3>(j["color"], member_path(path, "color"), &bg->color);
+  }
+  if (j.contains("environment")) {
+    bg->kind = Kind::environment;
+    const std::string field = member_path(path, "environment");
+    if (auto st = rd.string(j["environment"], field, &bg->environment_file); !st) return st;
+    if (bg->environment_file.empty()) return Reader::invalid(field, "must name an uploaded file");
+    return {};
+  }
+  if (j.contains("environment_base64")) {
+    bg->kind = Kind::environment;
+    const std::string field = member_path(path, "environment_base64");
+    const json& value = j["environment_base64"];
+    if (!value.is_string()) return rd.wrong(field, "must be a base64 string");
+    const auto& text = value.get_ref<const std::string&>();
+    if (base64_decoded_size(text) > limits.max_scene_bytes) {
+      return make_error(
+          ErrorCode::too_large,
+          field + " decodes to more than " + std::to_string(limits.max_scene_bytes) + " bytes",
+          field);
+    }
+    auto bytes = decode_base64(text);
+    if (!bytes) return rd.wrong(field, bytes.error().message);
+    bg->environment = std::make_shared<const std::vector<std::uint8_t>>(std::move(*bytes));
+    return {};
+  }
+  bg->kind = Kind::stars;
+  const std::string field = member_path(path, "stars");
+  const json& stars = j["stars"];
+  if (auto st = rd.members(stars, field, {"count", "seed", "brightness"}); !st) return st;
+  if (stars.contains("count")) {
+    if (auto st = rd.integer(stars["count"], member_path(field, "count"), &bg->star_count); !st) {
+      return st;
+    }
+  }
+  if (stars.contains("seed")) {
+    int seed = 0;
+    if (auto st = rd.integer(stars["seed"], member_path(field, "seed"), &seed); !st) return st;
+    if (seed < 0) return Reader::invalid(member_path(field, "seed"), "must be non-negative");
+    bg->star_seed = static_cast<std::uint64_t>(seed);
+  }
+  if (stars.contains("brightness")) {
+    if (auto st =
+            rd.number(stars["brightness"], member_path(field, "brightness"), &bg->star_brightness);
+        !st) {
+      return st;
+    }
+  }
   return {};
 }
 
@@ -372,9 +521,21 @@ std::size_t base64_decoded_size(const std::string& text) {
 }
 
 // {"id"} (when allowed) | {"glb_base64"} | {"gltf"}: exactly one.
+// With `background` (render and batch bodies), "background" may sit beside the source, or
+// alone (the built-in scene with that background).
 Status read_scene(Reader& rd, const json& j, const std::string& path, const JsonLimits& limits,
-                  bool allow_id, SceneSpec* spec) {
-  if (allow_id) {
+                  bool allow_id, SceneSpec* spec, BackgroundRequest* background = nullptr) {
+  if (background != nullptr) {
+    if (auto st = rd.members(j, path, {"id", "glb_base64", "gltf", "background"}); !st) return st;
+    if (j.contains("background")) {
+      if (auto st = read_background(rd, j["background"], member_path(path, "background"), limits,
+                                    background);
+          !st) {
+        return st;
+      }
+      if (j.size() == 1) return {};
+    }
+  } else if (allow_id) {
     if (auto st = rd.members(j, path, {"id", "glb_base64", "gltf"}); !st) return st;
   } else {
     if (auto st = rd.members(j, path, {"glb_base64", "gltf"}); !st) return st;
@@ -446,24 +607,41 @@ Status read_scene(Reader& rd, const json& j, const std::string& path, const Json
   return {};
 }
 
-Status forbid_scene(Reader& rd, const json& root) {
-  if (root.is_object() && root.contains("scene")) {
-    return rd.wrong("scene",
-                    "is not allowed in a multipart request part: send the scene's files as parts "
-                    "with filenames");
+// A multipart request part's "scene" may hold only "background"; the scene itself comes as
+// parts with filenames.
+Status forbid_scene(Reader& rd, const json& root, const JsonLimits& limits,
+                    BackgroundRequest* background) {
+  if (!root.is_object() || !root.contains("scene")) return {};
+  const json& j = root["scene"];
+  if (auto st = rd.object(j, "scene"); !st) return st;
+  for (const auto& item : j.items()) {
+    if (item.key() != "background") {
+      return rd.wrong("scene." + item.key(),
+                      "is not allowed in a multipart request part: send the scene's files as "
+                      "parts with filenames (\"scene\" may hold only \"background\")");
+    }
   }
-  return {};
+  if (!j.contains("background")) {
+    return rd.wrong("scene",
+                    "in a multipart request part may hold only \"background\"; send the scene's "
+                    "files as parts with filenames");
+  }
+  return read_background(rd, j["background"], "scene.background", limits, background);
 }
 
 Status read_render_body(Reader& rd, const json& root, const JsonLimits& limits, bool allow_scene,
                         RenderBody* out) {
   if (!allow_scene) {
-    if (auto st = forbid_scene(rd, root); !st) return st;
+    if (auto st = forbid_scene(rd, root, limits, &out->request.background); !st) return st;
   }
   if (!root.is_object()) return rd.wrong("", "the request body must be a JSON object");
   if (auto st = rd.members(root, "", {"scene", "observer", "image", "render"}); !st) return st;
-  if (root.contains("scene")) {
-    if (auto st = read_scene(rd, root["scene"], "scene", limits, true, &out->scene); !st) return st;
+  if (allow_scene && root.contains("scene")) {
+    if (auto st = read_scene(rd, root["scene"], "scene", limits, true, &out->scene,
+                             &out->request.background);
+        !st) {
+      return st;
+    }
   }
   if (root.contains("observer")) {
     if (auto st = read_observer(rd, root["observer"], "observer", &out->request.observer); !st) {
@@ -533,17 +711,21 @@ Status read_keyframe(Reader& rd, const json& j, const std::string& path, Keyfram
 
 Status read_batch_body(Reader& rd, const json& root, const JsonLimits& limits, bool allow_scene,
                        BatchBody* out) {
+  // Shared settings; a listed frame's own "image"/"render" members override them.
+  RenderRequest shared;
   if (!allow_scene) {
-    if (auto st = forbid_scene(rd, root); !st) return st;
+    if (auto st = forbid_scene(rd, root, limits, &shared.background); !st) return st;
   }
   if (!root.is_object()) return rd.wrong("", "the batch body must be a JSON object");
   if (auto st = rd.members(root, "", {"scene", "image", "render", "frames", "path"}); !st)
     return st;
-  if (root.contains("scene")) {
-    if (auto st = read_scene(rd, root["scene"], "scene", limits, true, &out->scene); !st) return st;
+  if (allow_scene && root.contains("scene")) {
+    if (auto st =
+            read_scene(rd, root["scene"], "scene", limits, true, &out->scene, &shared.background);
+        !st) {
+      return st;
+    }
   }
-  // Shared settings; a listed frame's own "image"/"render" members override them.
-  RenderRequest shared;
   if (root.contains("image")) {
     if (auto st = read_image(rd, root["image"], "image", &shared.image); !st) return st;
   }
@@ -720,6 +902,22 @@ Status split_parts(const std::vector<Part>& parts, bool allow_request, std::size
 
 std::string text_of(const Part& p) { return std::string(p.bytes.begin(), p.bytes.end()); }
 
+// scene.background.environment names an uploaded file: its bytes, shared by every request.
+void attach_environment(const scene::FileSet& files, std::vector<RenderRequest*> requests) {
+  std::shared_ptr<const std::vector<std::uint8_t>> bytes;
+  for (RenderRequest* r : requests) {
+    BackgroundRequest& bg = r->background;
+    if (bg.kind != pipeline::Background::Kind::environment || bg.environment ||
+        bg.environment_file.empty()) {
+      continue;
+    }
+    const auto it = files.find(bg.environment_file);
+    if (it == files.end()) continue;  // validate() names the missing file
+    if (!bytes) bytes = std::make_shared<const std::vector<std::uint8_t>>(it->second);
+    bg.environment = bytes;
+  }
+}
+
 }  // namespace
 
 // -------------------------------------------------------------------------------------------------
@@ -792,6 +990,7 @@ Result<RenderBody> render_body_from_parts(const std::vector<Part>& parts, const 
     set_flag(malformed, false);
   }
   out.scene = std::move(split.scene);
+  attach_environment(out.scene.files, {&out.request});
   return out;
 }
 
@@ -820,6 +1019,9 @@ Result<BatchBody> batch_body_from_parts(const std::vector<Part>& parts, const Js
   }
   set_flag(malformed, false);
   out.scene = std::move(split.scene);
+  std::vector<RenderRequest*> requests;
+  for (RenderRequest& r : out.frames) requests.push_back(&r);
+  attach_environment(out.scene.files, requests);
   out.source_json = text;
   return out;
 }

@@ -56,6 +56,8 @@ const char* to_string(BatchState state) {
 namespace {
 
 constexpr int kSpecVersion = 1;
+// A batch's environment background image (scene.background.environment), stored once.
+constexpr const char* kEnvironmentFile = "environment.bin";
 constexpr std::size_t kMaxIdLength = 64;
 
 std::string errno_text(int e) { return std::error_code(e, std::generic_category()).message(); }
@@ -238,10 +240,28 @@ ojson request_to_json(const api::RenderRequest& r) {
                  {"height", r.image.height},
                  {"format", api::to_string(r.image.format)}};
   if (r.image.fov_y) image["fov_y"] = *r.image.fov_y;
-  ojson render = {{"method", pipeline::to_string(r.render.method)},
-                  {"face_size", r.render.face_size},
-                  {"tessellation", r.render.tessellation}};
-  return {{"observer", observer}, {"image", image}, {"render", render}};
+  image["projection"] = physics::to_string(r.image.projection);
+  image["exposure"] = r.image.exposure;
+  image["tonemap"] = pipeline::to_string(r.image.tonemap);
+  image["doppler_channel"] = r.image.doppler_channel;
+  ojson render = {
+      {"method", pipeline::to_string(r.render.method)}, {"face_size", r.render.face_size},
+      {"tessellation", r.render.tessellation},          {"doppler", r.render.effects.doppler},
+      {"searchlight", r.render.effects.searchlight},    {"illuminant_k", r.render.illuminant_k}};
+  using Kind = pipeline::Background::Kind;
+  const api::BackgroundRequest& bg = r.background;
+  ojson background = ojson::object();
+  switch (bg.kind) {
+    case Kind::color: background["color"] = vec_json(bg.color); break;
+    // The image's bytes are stored once per batch (kEnvironmentFile).
+    case Kind::environment: background["environment"] = kEnvironmentFile; break;
+    case Kind::stars:
+      background["stars"] = {
+          {"count", bg.star_count}, {"seed", bg.star_seed}, {"brightness", bg.star_brightness}};
+      break;
+    case Kind::scene: break;
+  }
+  return {{"observer", observer}, {"image", image}, {"render", render}, {"background", background}};
 }
 
 // Throws (nlohmann or std::runtime_error) on a malformed spec; the caller catches.
@@ -267,6 +287,49 @@ api::RenderRequest request_from_json(const J& j) {
   r.render.method = *method;
   r.render.face_size = rd.at("face_size").template get<int>();
   r.render.tessellation = rd.at("tessellation").template get<int>();
+  // Members added with issue 5; batches stored before them lack them (the defaults).
+  if (im.contains("projection")) {
+    auto p = physics::parse_projection(im.at("projection").template get<std::string>());
+    if (!p) throw std::runtime_error(p.error().message);
+    r.image.projection = *p;
+  }
+  if (im.contains("exposure")) r.image.exposure = im.at("exposure").template get<double>();
+  if (im.contains("tonemap")) {
+    const std::string name = im.at("tonemap").template get<std::string>();
+    auto t = pipeline::parse_tonemap(name);
+    if (!t) throw std::runtime_error(t.error().message);
+    r.image.tonemap = *t;
+  }
+  if (im.contains("doppler_channel")) {
+    r.image.doppler_channel = im.at("doppler_channel").template get<bool>();
+  }
+  if (rd.contains("doppler")) r.render.effects.doppler = rd.at("doppler").template get<bool>();
+  if (rd.contains("searchlight")) {
+    r.render.effects.searchlight = rd.at("searchlight").template get<bool>();
+  }
+  if (rd.contains("illuminant_k")) {
+    r.render.illuminant_k = rd.at("illuminant_k").template get<double>();
+  }
+  if (j.contains("background")) {
+    using Kind = pipeline::Background::Kind;
+    const J& bg = j.at("background");
+    if (bg.contains("color")) {
+      r.background.kind = Kind::color;
+      r.background.color = vec3_from(bg.at("color"));
+    } else if (bg.contains("environment")) {
+      r.background.kind = Kind::environment;
+      r.background.environment_file = bg.at("environment").template get<std::string>();
+      if (r.background.environment_file != kEnvironmentFile) {
+        throw std::runtime_error("unknown environment file in spec");
+      }
+    } else if (bg.contains("stars")) {
+      const J& st = bg.at("stars");
+      r.background.kind = Kind::stars;
+      r.background.star_count = st.at("count").template get<int>();
+      r.background.star_seed = st.at("seed").template get<std::uint64_t>();
+      r.background.star_brightness = st.at("brightness").template get<double>();
+    }
+  }
   return r;
 }
 
@@ -459,9 +522,19 @@ std::shared_ptr<Batch> batch_from_spec(const std::string& id, const fs::path& di
   if (frames.size() != spec.at("frames_total").template get<std::size_t>()) {
     throw std::runtime_error("frames_total does not match the frames");
   }
+  std::shared_ptr<const std::vector<std::uint8_t>> environment;
   for (const auto& f : frames) {
     b->requests.push_back(request_from_json(f));
     b->formats.push_back(b->requests.back().image.format);
+    api::BackgroundRequest& bg = b->requests.back().background;
+    if (bg.kind == pipeline::Background::Kind::environment) {
+      if (!environment) {
+        auto text = read_text(dir / kEnvironmentFile);
+        if (!text) throw std::runtime_error(text.error().message);
+        environment = std::make_shared<const std::vector<std::uint8_t>>(text->begin(), text->end());
+      }
+      bg.environment = environment;
+    }
   }
   b->frames.resize(b->requests.size());
   return b;
@@ -713,6 +786,16 @@ struct BatchManager::Impl {
     }
     if (auto st = write_file(tmp / "request.json", body.source_json, true); !st) {
       return fail(st.error());
+    }
+    for (const api::RenderRequest& r : body.frames) {
+      if (r.background.kind == pipeline::Background::Kind::environment &&
+          r.background.environment) {
+        const auto& bytes = *r.background.environment;
+        if (auto st = write_file(tmp / kEnvironmentFile, bytes.data(), bytes.size(), true); !st) {
+          return fail(st.error());
+        }
+        break;  // every frame of a batch shares the one background
+      }
     }
     ojson files = ojson::array();
     if (scene.kind == api::SceneSpec::Kind::files) {

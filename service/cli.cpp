@@ -9,10 +9,13 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <sstream>
 #include <string>
@@ -34,7 +37,10 @@ namespace {
 const char* const kUsage = R"(usage:
   terrell render [--scene FILE [--gltf-scene N]] [--position x,y,z] [--orientation x,y,z,w | --look-at x,y,z [--up x,y,z]]
                  [--velocity bx,by,bz] [--width W] [--height H] [--fov-y DEG] [--format png|exr]
-                 [--method sphere|plain] [--face-size N] [--tessellation N]
+                 [--method sphere|cubemap|exact|polygon|plain] [--face-size N] [--tessellation N]
+                 [--doppler] [--searchlight] [--illuminant-k K] [--projection perspective|equirect|fisheye]
+                 [--exposure EV] [--tonemap clamp|reinhard|aces] [--doppler-channel]
+                 [--background color:r,g,b | stars[:count[:seed[:brightness]]] | env:FILE]
                  [--backend egl|osmesa] [--egl-device N] [--out FILE] [--timings] [--repeat N]
   terrell info [--backend egl|osmesa] [--egl-device N]
   terrell serve [--port P] [--host H] [--workers N] [--data-dir DIR] [--backend egl|osmesa]
@@ -50,7 +56,8 @@ With no --scene, the built-in box room is rendered; with no --velocity too, it i
 beta = 0.9 toward its far wall (velocity 0,0,-0.9). Output defaults to frame.png / frame.exr.
 --timings prints the per-stage times (ms) as one JSON object on stdout; with --repeat N the
 frame is rendered N times and the times are the medians over frames 2..N (the first frame
-compiles shaders).
+compiles shaders). --doppler-channel adds the Doppler factor D as a fifth EXR channel.
+An equirect image without --height is 2:1 (--width 1024 by default).
 )";
 
 struct CliError {
@@ -282,13 +289,72 @@ int cmd_info(int argc, char** argv) {
   return 0;
 }
 
+// A whole local file (the CLI's user names it; the service never reads paths from requests).
+Result<std::vector<std::uint8_t>> read_file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return make_error(ErrorCode::io, std::strerror(errno));
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                  std::istreambuf_iterator<char>());
+  if (in.bad()) return make_error(ErrorCode::io, "read error");
+  return bytes;
+}
+
+// --background color:r,g,b | stars[:count[:seed[:brightness]]] | env:FILE
+Result<api::BackgroundRequest> parse_background(const std::string& text) {
+  api::BackgroundRequest bg;
+  using Kind = pipeline::Background::Kind;
+  auto bad = [&](const std::string& why) {
+    return make_error(ErrorCode::invalid_argument,
+                      "--background: " + why +
+                          " (expected color:r,g,b | stars[:count[:seed[:brightness]]] | env:FILE)",
+                      "background");
+  };
+  if (text.rfind("color:", 0) == 0) {
+    auto v = parse_numbers("background", text.substr(6), 3);
+    if (!v) return bad("colour needs three numbers");
+    bg.kind = Kind::color;
+    bg.color = glm::dvec3((*v)[0], (*v)[1], (*v)[2]);
+    return bg;
+  }
+  if (text.rfind("env:", 0) == 0) {
+    const std::string path = text.substr(4);
+    auto bytes = read_file_bytes(path);
+    if (!bytes) return bad("cannot read '" + path + "': " + bytes.error().message);
+    bg.kind = Kind::environment;
+    bg.environment_file = path;
+    bg.environment = std::make_shared<const std::vector<std::uint8_t>>(std::move(*bytes));
+    return bg;
+  }
+  if (text == "stars" || text.rfind("stars:", 0) == 0) {
+    bg.kind = Kind::stars;
+    std::stringstream ss(text.size() > 6 ? text.substr(6) : "");
+    std::string item;
+    for (int i = 0; std::getline(ss, item, ':'); ++i) {
+      char* end = nullptr;
+      const double v = std::strtod(item.c_str(), &end);
+      if (item.empty() || *end != '\0' || !std::isfinite(v))
+        return bad("'" + item + "' is not a number");
+      if (i == 0) bg.star_count = static_cast<int>(std::clamp(v, -1.0, 2e9));
+      if (i == 1) {
+        if (v < 0.0 || v != std::floor(v)) return bad("the seed must be a non-negative integer");
+        bg.star_seed = static_cast<std::uint64_t>(v);
+      }
+      if (i == 2) bg.star_brightness = v;
+      if (i > 2) return bad("too many star parameters");
+    }
+    return bg;
+  }
+  return bad("unknown background '" + text + "'");
+}
+
 int cmd_render(int argc, char** argv, int first) {
-  auto parsed =
-      parse_options(argc, argv, first,
-                    {"scene", "position", "orientation", "look-at", "up", "velocity", "width",
-                     "height", "fov-y", "format", "method", "face-size", "tessellation", "backend",
-                     "egl-device", "out", "repeat", "gltf-scene"},
-                    {"timings"});
+  auto parsed = parse_options(
+      argc, argv, first,
+      {"scene",        "position",   "orientation", "look-at", "up",        "velocity",
+       "width",        "height",     "fov-y",       "format",  "method",    "face-size",
+       "tessellation", "backend",    "egl-device",  "out",     "repeat",    "gltf-scene",
+       "illuminant-k", "projection", "exposure",    "tonemap", "background"},
+      {"timings", "doppler", "searchlight", "doppler-channel"});
   if (!parsed) return fail(parsed.error());
   const auto& o = *parsed;
   api::RenderRequest req;
@@ -336,6 +402,40 @@ int cmd_render(int argc, char** argv, int first) {
     if (!m) return fail(Error{m.error().code, "--method: " + m.error().message, "method"});
     req.render.method = *m;
   }
+  auto number = [&](const char* name, double& dst) -> Status {
+    if (auto it = o.find(name); it != o.end()) {
+      auto v = parse_numbers(name, it->second, 1);
+      if (!v) return v.error();
+      dst = (*v)[0];
+    }
+    return {};
+  };
+  for (auto st :
+       {number("illuminant-k", req.render.illuminant_k), number("exposure", req.image.exposure)}) {
+    if (!st) return fail(st.error());
+  }
+  req.render.effects.doppler = o.count("doppler") != 0;
+  req.render.effects.searchlight = o.count("searchlight") != 0;
+  req.image.doppler_channel = o.count("doppler-channel") != 0;
+  if (auto it = o.find("projection"); it != o.end()) {
+    auto p = physics::parse_projection(it->second);
+    if (!p) return fail(Error{p.error().code, "--projection: " + p.error().message, "projection"});
+    req.image.projection = *p;
+    if (*p == physics::Projection::equirect && !o.count("height")) {
+      if (!o.count("width")) req.image.width = 1024;
+      req.image.height = std::max(1, req.image.width / 2);
+    }
+  }
+  if (auto it = o.find("tonemap"); it != o.end()) {
+    auto t = pipeline::parse_tonemap(it->second);
+    if (!t) return fail(Error{t.error().code, "--tonemap: " + t.error().message, "tonemap"});
+    req.image.tonemap = *t;
+  }
+  if (auto it = o.find("background"); it != o.end()) {
+    auto bg = parse_background(it->second);
+    if (!bg) return fail(bg.error());
+    req.background = std::move(*bg);
+  }
   const bool builtin = o.find("scene") == o.end();
   // The demo default: the box room at beta = 0.9 toward its far wall.
   req.observer.velocity = velocity.value_or(builtin ? glm::dvec3(0.0, 0.0, -0.9) : glm::dvec3(0.0));
@@ -352,7 +452,15 @@ int cmd_render(int argc, char** argv, int first) {
         {"image.height", "--height"},
         {"image.fov_y", "--fov-y"},
         {"render.face_size", "--face-size"},
-        {"render.tessellation", "--tessellation"}};
+        {"render.tessellation", "--tessellation"},
+        {"render.illuminant_k", "--illuminant-k"},
+        {"render.effects", "--doppler/--searchlight"},
+        {"image.exposure", "--exposure"},
+        {"image.doppler_channel", "--doppler-channel"},
+        {"scene.background.color", "--background"},
+        {"scene.background.stars.count", "--background"},
+        {"scene.background.stars.brightness", "--background"},
+        {"scene.background.environment", "--background"}};
     if (auto it = kOption.find(e.field); it != kOption.end())
       e.message = it->second + ": " + e.message;
     return fail(e);

@@ -657,8 +657,8 @@ TEST(OpenApi, Embedded) {
 TEST(RequestJson, NulByteIsMalformedNotEndOfInput) {
   // Found by tests/e2e/reliability_test.cpp: nlohmann's lexer stops at NUL, so the trailing
   // bytes after it were ignored and the body rendered.
-  for (const std::string& body : {std::string("{}\0garbage", 10), std::string("{\"observer\": {}}\0", 17),
-                                 std::string("\0", 1)}) {
+  for (const std::string& body : {std::string("{}\0garbage", 10),
+                                  std::string("{\"observer\": {}}\0", 17), std::string("\0", 1)}) {
     bool malformed = false;
     EXPECT_FALSE(parse_render_json(body, {}, &malformed));
     EXPECT_TRUE(malformed);
@@ -666,6 +666,101 @@ TEST(RequestJson, NulByteIsMalformedNotEndOfInput) {
     EXPECT_FALSE(parse_batch_json(body, {}, &malformed));
     EXPECT_TRUE(malformed);
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Issue 5's fields: methods, effects, projections, tone mapping, backgrounds.
+
+TEST(RenderJson, EffectsProjectionsAndBackgrounds) {
+  bool malformed = true;
+  auto r = parse_render_json(R"({
+    "scene": {"background": {"stars": {"count": 1234, "seed": 9, "brightness": 2.5}}},
+    "image": {"projection": "equirect", "width": 800, "exposure": -1.5, "tonemap": "aces",
+              "format": "exr", "doppler_channel": true},
+    "render": {"method": "exact", "effects": {"doppler": true, "searchlight": true},
+               "illuminant_k": 5000}
+  })",
+                             {}, &malformed);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_FALSE(malformed);
+  EXPECT_EQ(r->scene.kind, SceneSpec::Kind::builtin) << "a background alone keeps the box room";
+  const RenderRequest& q = r->request;
+  EXPECT_EQ(q.image.projection, physics::Projection::equirect);
+  EXPECT_EQ(q.image.width, 800);
+  EXPECT_EQ(q.image.height, 400) << "equirect without a height is 2:1";
+  EXPECT_DOUBLE_EQ(q.image.exposure, -1.5);
+  EXPECT_EQ(q.image.tonemap, pipeline::Tonemap::aces);
+  EXPECT_TRUE(q.image.doppler_channel);
+  EXPECT_EQ(q.render.method, pipeline::Method::exact);
+  EXPECT_TRUE(q.render.effects.doppler);
+  EXPECT_TRUE(q.render.effects.searchlight);
+  EXPECT_DOUBLE_EQ(q.render.illuminant_k, 5000.0);
+  EXPECT_EQ(q.background.kind, pipeline::Background::Kind::stars);
+  EXPECT_EQ(q.background.star_count, 1234);
+  EXPECT_EQ(q.background.star_seed, 9u);
+  EXPECT_DOUBLE_EQ(q.background.star_brightness, 2.5);
+  EXPECT_TRUE(validate(q));
+
+  for (const char* m : {"sphere", "cubemap", "exact", "polygon", "plain"}) {
+    auto p = parse_render_json(std::string(R"({"render": {"method": ")") + m + "\"}}", {}, nullptr);
+    ASSERT_TRUE(p) << m;
+    EXPECT_STREQ(pipeline::to_string(p->request.render.method), m);
+  }
+  auto c =
+      parse_render_json(R"({"scene": {"background": {"color": [0.1, 0.2, 0.3]}}})", {}, nullptr);
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->request.background.kind, pipeline::Background::Kind::color);
+  EXPECT_EQ(c->request.background.color, glm::dvec3(0.1, 0.2, 0.3));
+  auto e = parse_render_json(R"({"scene": {"background": {"environment_base64": "AAEC"}}})", {},
+                             nullptr);
+  ASSERT_TRUE(e);
+  ASSERT_TRUE(e->request.background.environment);
+  EXPECT_EQ(*e->request.background.environment, (std::vector<std::uint8_t>{0, 1, 2}));
+}
+
+TEST(RenderJson, EffectAndProjectionErrors) {
+  // Wrong types and unknown members: 400.
+  EXPECT_PARSE_ERROR(render(R"({"render": {"effects": {"doppler": 1}}})"),
+                     ErrorCode::invalid_argument, "render.effects.doppler", true);
+  EXPECT_PARSE_ERROR(render(R"({"render": {"effects": {"redshift": true}}})"),
+                     ErrorCode::invalid_argument, "render.effects.redshift", true);
+  EXPECT_PARSE_ERROR(render(R"({"scene": {"background": {"color": [1, 2]}}})"),
+                     ErrorCode::invalid_argument, "scene.background.color", true);
+  EXPECT_PARSE_ERROR(render(R"({"scene": {"background": {"color": [1, 2, 3], "stars": {}}}})"),
+                     ErrorCode::invalid_argument, "scene.background", true);
+  EXPECT_PARSE_ERROR(render(R"({"scene": {"background": {"environment_base64": "!!"}}})"),
+                     ErrorCode::invalid_argument, "scene.background.environment_base64", true);
+  // Right types, values we cannot honour: 422.
+  EXPECT_PARSE_ERROR(render(R"({"image": {"projection": "mercator"}})"),
+                     ErrorCode::invalid_argument, "image.projection", false);
+  EXPECT_PARSE_ERROR(render(R"({"image": {"tonemap": "filmic"}})"), ErrorCode::invalid_argument,
+                     "image.tonemap", false);
+  auto invalid = [](const std::string& body) {
+    auto r = parse_render_json(body, {}, nullptr);
+    EXPECT_TRUE(r) << body;
+    if (!r) return std::string("(parse error)");
+    const Status st = validate(r->request);
+    EXPECT_FALSE(st) << body;
+    return st ? std::string() : st.error().field;
+  };
+  EXPECT_EQ(invalid(R"({"image": {"projection": "equirect", "width": 100, "height": 100}})"),
+            "image.width");
+  EXPECT_EQ(invalid(R"({"image": {"exposure": 100}})"), "image.exposure");
+  EXPECT_EQ(invalid(R"({"image": {"doppler_channel": true}})"), "image.doppler_channel");
+  EXPECT_EQ(invalid(R"({"render": {"illuminant_k": 10}})"), "render.illuminant_k");
+  EXPECT_EQ(invalid(R"({"render": {"method": "plain", "effects": {"doppler": true}}})"),
+            "render.effects");
+  EXPECT_EQ(invalid(R"({"scene": {"background": {"color": [-1, 0, 0]}}})"),
+            "scene.background.color");
+  EXPECT_EQ(invalid(R"({"scene": {"background": {"stars": {"count": 100000000}}}})"),
+            "scene.background.stars.count");
+  EXPECT_EQ(invalid(R"({"scene": {"background": {"environment": "sky.png"}}})"),
+            "scene.background.environment");
+  EXPECT_EQ(invalid(R"({"image": {"projection": "fisheye", "fov_y": 400}})"), "image.fov_y");
+  // A fisheye may see more than 179 degrees.
+  auto f = parse_render_json(R"({"image": {"projection": "fisheye", "fov_y": 270}})", {}, nullptr);
+  ASSERT_TRUE(f);
+  EXPECT_TRUE(validate(f->request));
 }
 
 }  // namespace

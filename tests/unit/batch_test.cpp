@@ -376,6 +376,28 @@ TEST(BatchManager, RestartFinishesWithoutRenderingAnyFrameTwice) {
   body.frames[10].render.face_size = 256;
   body.frames[10].render.tessellation = 48;
   body.frames[11].observer.velocity = glm::dvec3(0.1, -0.7, 0.6999999999999999);
+  // Issue 5's fields.
+  body.frames[9].image.projection = physics::Projection::equirect;
+  body.frames[9].image.exposure = -1.25;
+  body.frames[9].image.tonemap = pipeline::Tonemap::aces;
+  body.frames[9].image.doppler_channel = true;
+  body.frames[9].render.method = pipeline::Method::exact;
+  body.frames[9].render.effects.doppler = true;
+  body.frames[9].render.effects.searchlight = true;
+  body.frames[9].render.illuminant_k = 5123.5;
+  body.frames[9].background.kind = pipeline::Background::Kind::stars;
+  body.frames[9].background.star_count = 777;
+  body.frames[9].background.star_seed = 42;
+  body.frames[9].background.star_brightness = 0.3;
+  body.frames[8].background.kind = pipeline::Background::Kind::color;
+  body.frames[8].background.color = glm::dvec3(0.25, 0.5, 1.0 / 3.0);
+  const auto sky = std::make_shared<const std::vector<std::uint8_t>>(
+      std::vector<std::uint8_t>{0x89, 'P', 'N', 'G', 0, 1, 2, 255});
+  for (int n : {10, 11}) {
+    body.frames[static_cast<std::size_t>(n)].background.kind =
+        pipeline::Background::Kind::environment;
+    body.frames[static_cast<std::size_t>(n)].background.environment = sky;
+  }
 
   FakeRenderer first;
   first.block_at = 4;
@@ -437,6 +459,22 @@ TEST(BatchManager, RestartFinishesWithoutRenderingAnyFrameTwice) {
     EXPECT_EQ(r.render.method, want.render.method);
     EXPECT_EQ(r.render.face_size, want.render.face_size);
     EXPECT_EQ(r.render.tessellation, want.render.tessellation);
+    EXPECT_EQ(r.image.projection, want.image.projection);
+    EXPECT_EQ(r.image.exposure, want.image.exposure);
+    EXPECT_EQ(r.image.tonemap, want.image.tonemap);
+    EXPECT_EQ(r.image.doppler_channel, want.image.doppler_channel);
+    EXPECT_EQ(r.render.effects.doppler, want.render.effects.doppler);
+    EXPECT_EQ(r.render.effects.searchlight, want.render.effects.searchlight);
+    EXPECT_EQ(r.render.illuminant_k, want.render.illuminant_k);
+    EXPECT_EQ(r.background.kind, want.background.kind);
+    EXPECT_EQ(r.background.color, want.background.color);
+    EXPECT_EQ(r.background.star_count, want.background.star_count);
+    EXPECT_EQ(r.background.star_seed, want.background.star_seed);
+    EXPECT_EQ(r.background.star_brightness, want.background.star_brightness);
+    EXPECT_EQ(r.background.environment == nullptr, want.background.environment == nullptr);
+    if (r.background.environment) {
+      EXPECT_EQ(*r.background.environment, *sky);
+    }
   }
   EXPECT_GE(second.seen_requests().size(), 5u);  // frames 7..11 at least were resumed
 }

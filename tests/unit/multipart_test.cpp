@@ -248,12 +248,16 @@ TEST(MultipartBodies, RenderDefaultsAndBuiltin) {
 
 TEST(MultipartBodies, RenderErrors) {
   bool malformed = false;
-  // "scene" is not allowed in the request part.
+  // "scene" in the request part may hold only "background".
   auto r = render_body_from_parts(
       {field_part("request", R"({"scene": {"id": "sha256:00"}})"), file_part("s", "a.glb", "x")},
       {}, &malformed);
   ASSERT_FALSE(r);
   EXPECT_TRUE(malformed);
+  EXPECT_EQ(r.error().field, "scene.id");
+  r = render_body_from_parts(
+      {field_part("request", R"({"scene": {}})"), file_part("s", "a.glb", "x")}, {}, &malformed);
+  ASSERT_FALSE(r);
   EXPECT_EQ(r.error().field, "scene");
 
   // An unknown non-file part is named.
@@ -344,6 +348,29 @@ TEST(MultipartBodies, SceneUpload) {
   EXPECT_EQ(s.error().code, ErrorCode::invalid_argument);
   s = scene_from_parts({file_part("x", "a.bin", "x")});
   ASSERT_FALSE(s);
+}
+
+TEST(MultipartBodies, BackgroundEnvironmentFromAPart) {
+  bool malformed = true;
+  auto r = render_body_from_parts(
+      {field_part("request", R"({"scene": {"background": {"environment": "sky.png"}}})"),
+       file_part("s", "a.glb", "x"), file_part("e", "sky.png", "PNGDATA")},
+      {}, &malformed);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_FALSE(malformed);
+  const auto& bg = r->request.background;
+  EXPECT_EQ(bg.kind, terrell::pipeline::Background::Kind::environment);
+  ASSERT_TRUE(bg.environment);
+  EXPECT_EQ(std::string(bg.environment->begin(), bg.environment->end()), "PNGDATA");
+  // A name that no part carries is left for validate() to name.
+  auto missing = render_body_from_parts(
+      {field_part("request", R"({"scene": {"background": {"environment": "nope.png"}}})"),
+       file_part("s", "a.glb", "x")},
+      {}, &malformed);
+  ASSERT_TRUE(missing);
+  const auto st = validate(missing->request);
+  ASSERT_FALSE(st);
+  EXPECT_EQ(st.error().field, "scene.background.environment");
 }
 
 }  // namespace
