@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Single-frame latency of the same request through HTTP (curl against `terrell serve`, one
 # worker, sequential) and in the CLI (`terrell render --repeat`), side by side in one run.
-# Prints medians in ms. Usage: tests/bench/http_vs_cli.sh [N] [SIZE] [BETA]
+# Prints medians in ms. Usage: [TERRELL_BIN=…] tests/bench/http_vs_cli.sh [N] [SIZE] [BETA]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 n=${1:-15}
 size=${2:-512}
 beta=${3:-0.9}
-bin=./build/service/terrell
+bin=${TERRELL_BIN:-./build/service/terrell}
 data=$(mktemp -d)
 $bin serve --host 127.0.0.1 --port 0 --workers 1 --data-dir "$data" > "$data/log" 2>&1 &
 pid=$!
