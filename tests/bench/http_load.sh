@@ -48,7 +48,7 @@ if [ ${#need[@]} -gt 0 ]; then
   $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}"
 fi
 
-work=$(mktemp -d)
+work=$(mktemp -d "${TMPDIR:-/tmp}/terrell-http-load.XXXXXX")
 srv_pid=""
 stop_server() {
   if [ -n "$srv_pid" ]; then

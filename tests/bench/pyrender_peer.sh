@@ -67,7 +67,7 @@ median() { sort -n | awk '{a[NR]=$1} END {if (NR == 0) print "nan"; else print (
 field() { python3 -c "import json,sys; print(json.loads(sys.argv[1])[sys.argv[2]])" "$1" "$2"; }
 
 echo "pyrender_peer: $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg), size ${size}², $rounds rounds x $frames frames, backends: $backends" >&2
-results=$(mktemp)
+results=$(mktemp "${TMPDIR:-/tmp}/terrell-pyrender-peer.XXXXXX")
 trap 'rm -f "$results"' EXIT
 for backend in $backends; do
   for s in $scenes; do
