@@ -537,7 +537,12 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       sizes = s.planned_sizes;
     }
     const int face = *std::max_element(sizes.begin(), sizes.end());
-    if (cube) sizes.fill(face);  // a cube map's faces are all one size
+    // A cube map's faces are all one size, the largest face's, which at high speed is several
+    // times the others (the magnified rear of the sky at the image's edges). Each face is still
+    // rendered at its own 1/D size and magnified into the cube face by a linear blit (no
+    // texel the rule does not ask for is shaded); `render_sizes` are the sizes rendered.
+    const std::array<int, physics::kFaceCount> render_sizes = sizes;
+    if (cube) sizes.fill(face);
     frame.face_size = face;
     frame.face_sizes = sizes;
     const bool direct = settings.transfer == FaceTransfer::direct;
@@ -563,11 +568,13 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
         s.footprints_valid = true;
       }
       for (std::size_t f = 0; f < rects.size(); ++f) {
-        rects[f] = s.footprints[f].seen ? footprint_rect(s.footprints[f], sizes[f]) : glm::ivec4(0);
+        rects[f] =
+            s.footprints[f].seen ? footprint_rect(s.footprints[f], render_sizes[f]) : glm::ivec4(0);
       }
     } else {
-      for (std::size_t f = 0; f < rects.size(); ++f)
-        rects[f] = glm::ivec4(0, 0, sizes[f], sizes[f]);
+      for (std::size_t f = 0; f < rects.size(); ++f) {
+        rects[f] = glm::ivec4(0, 0, render_sizes[f], render_sizes[f]);
+      }
     }
     if (cube) {
       if (!s.rest_cube || s.rest_cube_size != face || s.rest_cube_format != work_format) {
@@ -602,7 +609,10 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       ++frame.faces_rendered;
       frame.texels_rendered += static_cast<long long>(rect.z) * rect.w;
       auto t0 = Clock::now();
-      const int size = sizes[fi];
+      // Direct rendering draws into the cube face itself, at its full size.
+      const int size = direct ? sizes[fi] : render_sizes[fi];
+      const int scale = sizes[fi] / render_sizes[fi];
+      const glm::ivec4 rect_rendered = direct ? rect * scale : rect;
       const GLenum face_target =
           cube ? static_cast<GLenum>(GL_TEXTURE_CUBE_MAP_POSITIVE_X + f) : GL_TEXTURE_2D;
       const GLuint face_texture = cube ? s.rest_cube.id() : s.face_textures[fi].id();
@@ -621,14 +631,14 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       gl.Viewport(0, 0, size, size);
       // glClear ignores the viewport: scissor it to the face's needed rectangle (gl-notes.md).
       gl.Enable(GL_SCISSOR_TEST);
-      gl.Scissor(rect.x, rect.y, rect.z, rect.w);
+      gl.Scissor(rect_rendered.x, rect_rendered.y, rect_rendered.z, rect_rendered.w);
       SkyCamera face_cam{face_orientation(f), 1.5707963267948966, size, size};
       if (auto st = s.draw_background(gpu, settings, face_cam, glm::dvec3(0.0), sky, sky4); !st) {
         gl.Disable(GL_SCISSOR_TEST);
         return st.error();
       }
       cam.view = to_mat4(physics::face_view_matrix(f, view.position));
-      cam.scissor = rect;
+      cam.scissor = rect_rendered;
       s.scene_pass.draw(gl, gpu, cam);
       gl.Disable(GL_SCISSOR_TEST);
       gl.Finish();
@@ -638,10 +648,24 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       t0 = Clock::now();
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, s.face_target.fbo.id());
       gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
-      gl.ActiveTexture(GL_TEXTURE0);
-      gl.BindTexture(cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D, face_texture);
-      gl.CopyTexSubImage2D(face_target, 0, rect.x, rect.y, rect.x, rect.y, rect.z, rect.w);
-      gl.BindTexture(cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D, 0);
+      if (scale == 1) {
+        gl.ActiveTexture(GL_TEXTURE0);
+        gl.BindTexture(cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D, face_texture);
+        gl.CopyTexSubImage2D(face_target, 0, rect.x, rect.y, rect.x, rect.y, rect.z, rect.w);
+        gl.BindTexture(cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D, 0);
+      } else {
+        // A face rendered below the cube's size: magnified into it (bilinear).
+        if (!s.direct_fbo) s.direct_fbo = gl::make_framebuffer(gl);
+        gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, s.direct_fbo.id());
+        gl.FramebufferTexture2D(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, face_target,
+                                face_texture, 0);
+        gl.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, 0);
+        const glm::ivec4 d = rect * scale;
+        gl.BlitFramebuffer(rect.x, rect.y, rect.x + rect.z, rect.y + rect.w, d.x, d.y, d.x + d.z,
+                           d.y + d.w, GL_COLOR_BUFFER_BIT, GL_LINEAR);
+        gl.FramebufferTexture2D(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, 0, 0);
+        gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+      }
       gl.Finish();
       frame.timings.faces_transfer += ms_since(t0);
     }
