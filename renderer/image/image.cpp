@@ -151,14 +151,15 @@ std::string sniff_format(const std::vector<std::uint8_t>& b) {
 struct Decoded {
   int width = 0;
   int height = 0;
-  int channels = 0;  // 1..4
+  int channels = 0;  // 1..4 (5 when asked)
+  std::vector<std::string> channel_names;
 };
 
 // Opens `bytes` with OIIO and reads the first subimage as `type` (UINT8 or FLOAT), keeping at
 // most 4 channels. `out` receives width * height * channels values.
 template <class T>
 Result<Decoded> decode_to(const std::vector<std::uint8_t>& bytes, OIIO::TypeDesc type,
-                          std::vector<T>& out, long long max_pixels = 0) {
+                          std::vector<T>& out, long long max_pixels = 0, int max_channels = 4) {
   if (bytes.empty()) return make_error(ErrorCode::invalid_argument, "image data is empty");
   OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
   OIIO::Filesystem::IOProxy* proxy_ptr = &proxy;
@@ -218,7 +219,11 @@ Result<Decoded> decode_to(const std::vector<std::uint8_t>& bytes, OIIO::TypeDesc
   Decoded d;
   d.width = spec.width;
   d.height = spec.height;
-  d.channels = std::min(spec.nchannels, 4);
+  d.channels = std::min(spec.nchannels, max_channels);
+  d.channel_names.assign(
+      spec.channelnames.begin(),
+      spec.channelnames.begin() +
+          std::min<std::size_t>(spec.channelnames.size(), static_cast<std::size_t>(d.channels)));
   out.assign(pixel_count(d.width, d.height) * static_cast<std::size_t>(d.channels), T{});
   if (!in->read_image(0, 0, 0, d.channels, type, out.data())) {
     return make_error(ErrorCode::invalid_argument,
@@ -399,10 +404,13 @@ Result<Image8> decode8(const std::vector<std::uint8_t>& bytes) {
   }
 }
 
-Result<ImageF> decodef(const std::vector<std::uint8_t>& bytes, long long max_pixels) {
+Result<ImageF> decodef(const std::vector<std::uint8_t>& bytes, long long max_pixels,
+                       std::vector<std::string>* channel_names) {
   try {
     ImageF image;
-    Result<Decoded> d = decode_to(bytes, OIIO::TypeDesc::FLOAT, image.pixels, max_pixels);
+    Result<Decoded> d = decode_to(bytes, OIIO::TypeDesc::FLOAT, image.pixels, max_pixels,
+                                  channel_names != nullptr ? 5 : 4);
+    if (d && channel_names != nullptr) *channel_names = d->channel_names;
     if (!d) return d.error();
     image.width = d->width;
     image.height = d->height;
@@ -509,6 +517,33 @@ Comparison compare(const Image8& a, const Image8& b, int tolerance) {
 // alpha (a missing alpha counts as 255) is added to all three so alpha-only changes show.
 // Where the images do not overlap (different sizes) or a buffer is malformed, pixels are
 // magenta.
+Image8 downsample(const Image8& in, int k) {
+  Image8 out;
+  if (k < 1) return out;
+  out.width = in.width / k;
+  out.height = in.height / k;
+  out.channels = in.channels;
+  const auto c = static_cast<std::size_t>(in.channels);
+  out.pixels.resize(static_cast<std::size_t>(out.width) * static_cast<std::size_t>(out.height) * c);
+  for (int y = 0; y < out.height; ++y) {
+    for (int x = 0; x < out.width; ++x) {
+      for (std::size_t ch = 0; ch < c; ++ch) {
+        double sum = 0.0;
+        for (int dy = 0; dy < k; ++dy) {
+          for (int dx = 0; dx < k; ++dx) {
+            const std::uint8_t v = in.row(y * k + dy)[static_cast<std::size_t>(x * k + dx) * c + ch];
+            sum += static_cast<double>(srgb_to_linear(v / 255.0f));
+          }
+        }
+        const float mean = static_cast<float>(sum / (k * k));
+        out.row(y)[static_cast<std::size_t>(x) * c + ch] =
+            static_cast<std::uint8_t>(std::lround(255.0f * linear_to_srgb(mean)));
+      }
+    }
+  }
+  return out;
+}
+
 Image8 diff_image(const Image8& a, const Image8& b, int gain) {
   Image8 out;
   out.width = std::max(std::max(a.width, b.width), 0);

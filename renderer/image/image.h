@@ -51,8 +51,10 @@ Result<std::vector<std::uint8_t>> encode_exr(const ImageF& image, const ExrOptio
 
 // Decodes any format OpenImageIO reads (PNG, EXR, JPEG, ...) from memory.
 Result<Image8> decode8(const std::vector<std::uint8_t>& bytes);  // converted to 8 bit
-// As float, no colour conversion; max_pixels > 0 refuses larger images before decoding.
-Result<ImageF> decodef(const std::vector<std::uint8_t>& bytes, long long max_pixels = 0);
+// As float, no colour conversion; max_pixels > 0 refuses larger images before decoding. With
+// channel_names, up to 5 channels are kept (RGBA + an extra one) and their names returned.
+Result<ImageF> decodef(const std::vector<std::uint8_t>& bytes, long long max_pixels = 0,
+                       std::vector<std::string>* channel_names = nullptr);
 
 Result<Image8> read8(const std::string& path);
 Status write_file(const std::string& path, const std::vector<std::uint8_t>& bytes);
@@ -70,6 +72,10 @@ struct Comparison {
   int tolerance = 0;           // the tolerance fraction_over was counted with
 };
 Comparison compare(const Image8& a, const Image8& b, int tolerance = 5);
+
+// Box-filters an sRGB-encoded image by an integer factor k in linear light (supersampled
+// references); the size is floor(size / k).
+Image8 downsample(const Image8& image, int k);
 
 // A visual diff: |a - b| per channel, scaled by `gain` and clamped, opaque.
 Image8 diff_image(const Image8& a, const Image8& b, int gain = 8);
