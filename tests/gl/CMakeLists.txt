@@ -1,7 +1,7 @@
 # Tests with a real headless GL context (skip with a reason when none can be made, fail when
 # TERRELL_REQUIRE_GL=1).
 add_executable(terrell_gl_tests gl_fixture.cpp test_scenes.cpp pipeline_test.cpp golden_test.cpp
-                                 corpus_render_test.cpp backend_test.cpp)
+                                 corpus_render_test.cpp backend_test.cpp methods_test.cpp)
 target_link_libraries(terrell_gl_tests PRIVATE terrell_api terrell_pipeline terrell_testsupport
                       GTest::gtest_main)
 terrell_warnings(terrell_gl_tests)

@@ -49,30 +49,6 @@ class PipelineTest : public GlTest {
   }
 };
 
-// Box-filters an RGBA8 image by an integer factor (in linear light).
-image::Image8 downsample(const image::Image8& in, int k) {
-  image::Image8 out;
-  out.width = in.width / k;
-  out.height = in.height / k;
-  out.channels = 4;
-  out.pixels.resize(static_cast<std::size_t>(out.width) * out.height * 4);
-  for (int y = 0; y < out.height; ++y) {
-    for (int x = 0; x < out.width; ++x) {
-      for (int c = 0; c < 4; ++c) {
-        double sum = 0.0;
-        for (int dy = 0; dy < k; ++dy) {
-          for (int dx = 0; dx < k; ++dx) {
-            sum += static_cast<double>(
-                image::srgb_to_linear(in.row(y * k + dy)[(x * k + dx) * 4 + c] / 255.0f));
-          }
-        }
-        out.row(y)[x * 4 + c] = static_cast<std::uint8_t>(std::lround(
-            255.0 * static_cast<double>(image::linear_to_srgb(static_cast<float>(sum / (k * k))))));
-      }
-    }
-  }
-  return out;
-}
 
 // At beta = 0 the sphere method only resamples the six faces, so its frame must equal one
 // plain perspective render. Both are rendered 4x supersampled and box-filtered to 256^2 before
@@ -92,10 +68,10 @@ TEST_F(PipelineTest, BetaZeroEqualsAPlainRender) {
     v.orientation = q;
     auto reference = renderer_->render(*gpu, v, plain);
     ASSERT_TRUE(reference) << reference.error().message;
-    const image::Image8 ref_small = downsample(reference->srgb, 4);
+    const image::Image8 ref_small = image::downsample(reference->srgb, 4);
     auto frame = renderer_->render(*gpu, v, {});
     ASSERT_TRUE(frame) << frame.error().message;
-    const image::Image8 small = downsample(frame->srgb, 4);
+    const image::Image8 small = image::downsample(frame->srgb, 4);
     const auto cmp = image::compare(small, ref_small);
     const std::string tag = "beta0_" + std::to_string(index++);
     save_for_review(small, tag + "_sphere");
@@ -156,6 +132,11 @@ struct MarkerCase {
   double beta;
   glm::dvec3 axis;  // motion direction
   const char* name;
+  Method method = Method::sphere;
+  // Largest centroid error allowed, px: 0.5 for sphere (its documented bound at the adaptive
+  // tessellation), cubemap and exact; polygon's straight edges are its artifact, measured and
+  // printed, bounded only so that a marker in the wrong place still fails.
+  double bound_px = 0.5;
 };
 
 void PrintTo(const MarkerCase& c, std::ostream* os) { *os << c.name; }
@@ -186,9 +167,12 @@ TEST_P(MarkerTest, MarkersAppearWhereTheFormulaPutsThem) {
   }
   const scene::Scene markers = make_marker_scene(dirs, alphas);
   v.velocity = beta;
-  auto frame = render(markers, v);
+  pipeline::RenderSettings settings;
+  settings.method = c.method;
+  auto frame = render(markers, v, settings);
   ASSERT_TRUE(frame) << frame.error().message;
-  save_for_review(frame->srgb, std::string("markers_") + c.name);
+  save_for_review(frame->srgb,
+                  std::string("markers_") + pipeline::to_string(c.method) + "_" + c.name);
   double worst = 0.0;
   for (std::size_t i = 0; i < dirs.size(); ++i) {
     const glm::dvec2 expect = predicted_centroid(pv, beta, dirs[i], alphas[i], targets[i], 14);
@@ -198,10 +182,11 @@ TEST_P(MarkerTest, MarkersAppearWhereTheFormulaPutsThem) {
                          << ")";
     const double err = glm::length(got - expect);
     worst = std::max(worst, err);
-    EXPECT_LE(err, 0.5) << c.name << " marker " << i << " expected (" << expect.x << ", "
-                        << expect.y << ") got (" << got.x << ", " << got.y << ")";
+    EXPECT_LE(err, c.bound_px) << c.name << " marker " << i << " expected (" << expect.x << ", "
+                               << expect.y << ") got (" << got.x << ", " << got.y << ")";
   }
-  std::printf("[ markers %s ] worst centroid error %.3f px\n", c.name, worst);
+  std::printf("[ markers %s %s ] worst centroid error %.3f px\n", pipeline::to_string(c.method),
+              c.name, worst);
 }
 
 INSTANTIATE_TEST_SUITE_P(AlongAndAcross, MarkerTest,
@@ -213,6 +198,30 @@ INSTANTIATE_TEST_SUITE_P(AlongAndAcross, MarkerTest,
                                            MarkerCase{0.99, {1, 0, 0}, "across_0_99"},
                                            MarkerCase{0.9, {0, 0, 1}, "against_0_9"}),
                          [](const auto& param_info) { return std::string(param_info.param.name); });
+
+MarkerCase with(MarkerCase c, Method m, double bound_px = 0.5) {
+  c.method = m;
+  c.bound_px = bound_px;
+  return c;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    OtherMethods, MarkerTest,
+    ::testing::Values(with({0.5, {0, 0, -1}, "along_0_5"}, Method::cubemap),
+                      with({0.9, {0, 0, -1}, "along_0_9"}, Method::cubemap),
+                      with({0.99, {1, 0, 0}, "across_0_99"}, Method::cubemap),
+                      with({0.9, {0, 0, 1}, "against_0_9"}, Method::cubemap),
+                      with({0.5, {0, 0, -1}, "along_0_5"}, Method::exact),
+                      with({0.9, {0, 0, -1}, "along_0_9"}, Method::exact),
+                      with({0.99, {0, 0, -1}, "along_0_99"}, Method::exact),
+                      with({0.99, {1, 0, 0}, "across_0_99"}, Method::exact),
+                      with({0.9, {0, 0, 1}, "against_0_9"}, Method::exact),
+                      with({0.9, {0, 0, -1}, "along_0_9"}, Method::polygon, 2.0),
+                      with({0.99, {1, 0, 0}, "across_0_99"}, Method::polygon, 2.0)),
+    [](const auto& param_info) {
+      return std::string(pipeline::to_string(param_info.param.method)) + "_" +
+             param_info.param.name;
+    });
 
 TEST_F(PipelineTest, UniformSkyHasNoSeamsOrHoles) {
   const glm::vec3 sky(0.3f, 0.5f, 0.7f);
@@ -314,9 +323,9 @@ TEST_F(PipelineTest, FastPathsMatchThePapersPath) {
         ASSERT_TRUE(frame) << frame.error().message;
         const auto cmp = image::compare(frame->srgb, reference->srgb, 0);
         const bool is_direct = settings.transfer == pipeline::FaceTransfer::direct;
-        EXPECT_EQ(cmp.max_abs_diff, 0) << "beta " << beta << ", view angle " << angle << ", direct "
-                                       << is_direct << ": " << cmp.fraction_over
-                                       << " of pixels differ";
+        EXPECT_EQ(cmp.max_abs_diff, 0)
+            << "beta " << beta << ", view angle " << angle << ", direct " << is_direct << ": "
+            << cmp.fraction_over << " of pixels differ";
         EXPECT_LE(frame->texels_rendered, reference->texels_rendered);
         if (cmp.max_abs_diff != 0) {
           save_for_review(frame->srgb, "fast_path_" + std::to_string(index) + "_fast");

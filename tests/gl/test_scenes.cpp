@@ -77,4 +77,35 @@ scene::Scene make_sky_box(const glm::vec3& linear_color, float half) {
   return s;
 }
 
+scene::Scene make_lit_plane(const glm::vec3& light_color, float distance, float half) {
+  scene::Scene s;
+  s.name = "lit-plane";
+  scene::Material white;
+  white.base_color_factor = glm::vec4(1.0f);
+  white.metallic_factor = 0.0f;
+  white.roughness_factor = 1.0f;
+  white.double_sided = true;
+  s.materials.push_back(white);
+  scene::Primitive p;
+  p.material = 0;
+  p.positions = {{-half, -half, -distance},
+                 {half, -half, -distance},
+                 {half, half, -distance},
+                 {-half, half, -distance}};
+  p.normals.assign(4, glm::vec3(0.0f, 0.0f, 1.0f));
+  p.indices = {0, 1, 2, 0, 2, 3};
+  scene::Mesh mesh;
+  mesh.primitives.push_back(std::move(p));
+  s.meshes.push_back(std::move(mesh));
+  s.instances.push_back(scene::Instance{0, glm::mat4(1.0f), -1});
+  scene::Light light;
+  light.type = scene::Light::Type::directional;
+  light.color = light_color;
+  light.intensity = 1.0f;
+  light.direction = glm::vec3(0.0f, 0.0f, -1.0f);
+  s.lights.push_back(light);
+  finish(s);
+  return s;
+}
+
 }  // namespace terrell::testing

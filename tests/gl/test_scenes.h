@@ -18,4 +18,10 @@ scene::Scene make_marker_scene(const std::vector<glm::dvec3>& dirs,
 // An unlit, uniformly coloured cube of half-size `half` around the origin, seen from inside.
 scene::Scene make_sky_box(const glm::vec3& linear_color, float half = 20.0f);
 
+// A white diffuse plane (metallic 0, roughness 1) facing +Z at z = -distance, 2 half wide,
+// lit head-on by one directional light of `light_color` (intensity 1): a white surface under
+// that illuminant. No ambient light.
+scene::Scene make_lit_plane(const glm::vec3& light_color, float distance = 5.0f,
+                            float half = 400.0f);
+
 }  // namespace terrell::testing
