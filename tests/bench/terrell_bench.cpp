@@ -2,9 +2,11 @@
 // 1024^2, and the time portions normal rendering / frame -> texture / rest), for beta in
 // {0, 0.5, 0.9, 0.99} looking forward, sideways and backward while moving along -Z toward the
 // far wall; methods sphere (the paper's uniform faces with 32 x 32 cells and its GL 1.1 path,
-// and the defaults) and plain; ablations of each optimisation; scaling against output size,
-// face size and scene size; the relativistic overhead against plain. Medians over repeated
-// frames after warm-up. Prints markdown and writes CSV. Not a test (ctest does not run it).
+// and the defaults), cubemap, exact, polygon and plain; each method's error against a
+// high-resolution supersampled exact reference (section "methods"); ablations of each optimisation;
+// scaling against output size, face size and scene size; the relativistic overhead against plain.
+// Medians over repeated frames after warm-up. Prints markdown and writes CSV. Not a test (ctest
+// does not run it).
 //
 //   build-perf/tests/terrell_bench --quick            # ~5 minutes on 2 cores, llvmpipe
 //   build-perf/tests/terrell_bench --frames 15 --csv table1.csv --scenes ../shared/scenes
@@ -38,7 +40,7 @@ struct Options {
   bool quick = false;
   std::string csv = "terrell_bench.csv";
   std::string scenes_dir;  // corpus scenes for the scene-size rows (optional)
-  std::string only;        // run only the section with this name (table1, ablation, scaling)
+  std::string only;  // run only the section with this name (table1, methods, ablation, scaling)
 };
 
 struct Config {
@@ -67,6 +69,10 @@ struct Row {
   double faces_render = 0, faces_transfer = 0, sphere = 0, readback = 0, encode = 0;
   double render = 0;  // median of per-frame (faces_render + faces_transfer + sphere + readback)
   double total = 0;   // median of per-frame render + encode
+  // Section "methods": against the exact reference (high-resolution faces, supersampled).
+  bool has_error = false;
+  double psnr_db = 0.0;
+  int max_diff = 0;
 };
 
 double median(std::vector<double> v) {
@@ -86,8 +92,9 @@ class Bench {
   Bench(Options o, context::Context& ctx, pipeline::Renderer& r)
       : o_(std::move(o)), ctx_(ctx), r_(r) {}
 
-  bool run(const std::string& section, const std::string& scene_name, const pipeline::GpuScene& gpu,
-           const Config& c, int size, double beta, const std::string& look) {
+  // The view of a run: the box room's eye, or outside a corpus scene's bounds on +Z.
+  static pipeline::View view_for(const std::string& scene_name, const pipeline::GpuScene& gpu,
+                                 int size, double beta, const std::string& look) {
     pipeline::View v;
     v.position = glm::dvec3(scene::kBoxRoomEyeX, scene::kBoxRoomEyeY, scene::kBoxRoomEyeZ);
     if (scene_name.rfind("box_room", 0) != 0) {
@@ -99,6 +106,14 @@ class Bench {
     v.orientation = look_orientation(look);
     v.velocity = glm::dvec3(0, 0, -beta);
     v.width = v.height = size;
+    return v;
+  }
+
+  // Measures one configuration; with `reference`, also its error against it.
+  bool run(const std::string& section, const std::string& scene_name, const pipeline::GpuScene& gpu,
+           const Config& c, int size, double beta, const std::string& look,
+           const image::Image8* reference = nullptr) {
+    const pipeline::View v = view_for(scene_name, gpu, size, beta, look);
     pipeline::RenderSettings s = c.settings;
     if (c.paper_faces) s.face_size = size;
     std::vector<double> fr, ft, sp, rb, en, rend, tot;
@@ -144,9 +159,33 @@ class Bench {
     row.encode = median(en);
     row.render = median(rend);
     row.total = median(tot);
+    if (reference != nullptr) {
+      const image::Comparison cmp = image::compare(last.srgb, *reference);
+      row.has_error = true;
+      row.psnr_db = cmp.psnr_db;
+      row.max_diff = cmp.max_abs_diff;
+    }
     rows_.push_back(row);
-    print(row);
+    if (reference != nullptr) {
+      print_error(row);
+    } else {
+      print(row);
+    }
     return true;
+  }
+
+  void error_header(const std::string& title) {
+    std::printf("\n### %s\n\n", title.c_str());
+    std::printf(
+        "| scene | method | output | beta | PSNR vs exact reference (dB) | max pixel error (of "
+        "255) | render ms | fps (render) |\n|---|---|---|---|---|---|---|---|\n");
+  }
+
+  void print_error(const Row& r) {
+    std::printf("| %s | %s | %d² | %s | %.2f | %d | %.1f | %.1f |\n", r.scene.c_str(),
+                r.config.c_str(), r.size, fmt(r.beta).c_str(), r.psnr_db, r.max_diff, r.render,
+                1000.0 / r.render);
+    std::fflush(stdout);
   }
 
   void header(const std::string& title) {
@@ -191,13 +230,14 @@ class Bench {
     f << "section,scene,config,output,beta,look,faces,largest_face,mtexels,triangles,faces_render_"
          "ms,"
          "faces_transfer_ms,sphere_ms,readback_ms,encode_ms,render_ms,total_ms,fps_render,fps_"
-         "total\n";
+         "total,psnr_db,max_diff\n";
     for (const Row& r : rows_) {
       f << r.section << ',' << r.scene << ',' << r.config << ',' << r.size << ',' << r.beta << ','
         << r.look << ',' << r.faces << ',' << r.face_size << ',' << r.mtexels << ',' << r.triangles
         << ',' << r.faces_render << ',' << r.faces_transfer << ',' << r.sphere << ',' << r.readback
         << ',' << r.encode << ',' << r.render << ',' << r.total << ',' << 1000.0 / r.render << ','
-        << 1000.0 / r.total << '\n';
+        << 1000.0 / r.total << ',' << (r.has_error ? std::to_string(r.psnr_db) : "") << ','
+        << (r.has_error ? std::to_string(r.max_diff) : "") << '\n';
     }
     return static_cast<bool>(f);
   }
@@ -267,7 +307,7 @@ bool load_corpus(const std::string& dir, const std::string& name, scene::Scene& 
 int usage() {
   std::cerr
       << "usage: terrell_bench [--quick] [--frames N] [--warmup N] [--csv FILE] [--scenes DIR]"
-         " [--only table1|ablation|scaling]\n";
+         " [--only table1|methods|ablation|scaling]\n";
   return 2;
 }
 
@@ -319,6 +359,13 @@ int main(int argc, char** argv) {
   Config deflt{"sphere, default", pipeline::RenderSettings{}, false};
   Config plain{"plain", pipeline::RenderSettings{}, false};
   plain.settings.method = pipeline::Method::plain;
+  std::vector<Config> others;  // issue 5's methods, at their defaults
+  for (pipeline::Method m :
+       {pipeline::Method::cubemap, pipeline::Method::exact, pipeline::Method::polygon}) {
+    Config c{pipeline::to_string(m), pipeline::RenderSettings{}, false};
+    c.settings.method = m;
+    others.push_back(c);
+  }
   const std::vector<double> betas = {0.0, 0.5, 0.9, 0.99};
   const std::vector<std::string> looks = {"forward", "sideways", "backward"};
   bool ok = true;
@@ -331,8 +378,47 @@ int main(int argc, char** argv) {
         for (double beta : betas) {
           ok = ok && bench.run("table1", "box_room", *gpu, paper, size, beta, look);
           ok = ok && bench.run("table1", "box_room", *gpu, deflt, size, beta, look);
+          for (const Config& c : others) {
+            ok = ok && bench.run("table1", "box_room", *gpu, c, size, beta, look);
+          }
         }
         ok = ok && bench.run("table1", "box_room", *gpu, plain, size, 0.0, look);
+      }
+    }
+  }
+
+  if (want("methods")) {
+    bench.error_header(
+        "Methods against the exact reference (method exact, 2 face texels per output pixel, "
+        "rendered at 2x and box-filtered), moving toward the scene");
+    std::vector<std::pair<std::string, scene::Scene>> scenes;
+    scenes.emplace_back("box_room", scene::make_box_room());
+    if (!o.scenes_dir.empty()) {
+      for (const char* name : {"MetalRoughSpheresNoTextures", "OrientationTest"}) {
+        scene::Scene sc;
+        if (load_corpus(o.scenes_dir, name, sc)) scenes.emplace_back(name, std::move(sc));
+      }
+    }
+    std::vector<Config> methods = {deflt, paper};
+    methods.insert(methods.end(), others.begin(), others.end());
+    const int size = 512;
+    for (auto& [name, sc] : scenes) {
+      auto g = pipeline::upload_scene((*ctx)->gl(), sc);
+      if (!g) return 4;
+      for (double beta : {0.5, 0.9, 0.99}) {
+        pipeline::RenderSettings ref_settings;
+        ref_settings.method = pipeline::Method::exact;
+        ref_settings.face_texels_per_pixel = 2.0;
+        auto ref = renderer->render(*g, Bench::view_for(name, *g, 2 * size, beta, "forward"),
+                                    ref_settings);
+        if (!ref) {
+          std::cerr << "terrell_bench: reference: " << ref.error().message << "\n";
+          return 4;
+        }
+        const image::Image8 reference = image::downsample(ref->srgb, 2);
+        for (const Config& c : methods) {
+          ok = ok && bench.run("methods", name, *g, c, size, beta, "forward", &reference);
+        }
       }
     }
   }
