@@ -586,15 +586,44 @@ components:
         fov_y:
           type: number
           exclusiveMinimum: 0
-          exclusiveMaximum: 179
+          maximum: 360
           description: >-
-            Vertical field of view in degrees. Default: the scene camera's when its pose is used,
-            else 90.
+            Vertical field of view in degrees, below 179 for perspective. Default: the scene
+            camera's when its pose is used, else 90. Fisheye: the angle across the image's
+            height, up to 360 (default 180). Equirect: unused.
         format:
           type: string
           enum: [png, exr]
           default: png
           description: png (8-bit sRGB) or exr (linear half-float RGB).
+        projection:
+          type: string
+          enum: [perspective, equirect, fisheye]
+          default: perspective
+          description: >-
+            perspective: a pinhole camera. equirect: the whole observer sky, longitude across,
+            the image centre along the camera's view direction; width must be twice height (a
+            given width alone sets height = width / 2; neither: 1024 x 512). fisheye:
+            equidistant (angle from the axis proportional to the distance from the centre).
+        exposure:
+          type: number
+          minimum: -64
+          maximum: 64
+          default: 0
+          description: PNG only. Radiance is multiplied by 2^exposure before tone mapping.
+        tonemap:
+          type: string
+          enum: [clamp, reinhard, aces]
+          default: clamp
+          description: >-
+            PNG only: clamp to [0, 1], Reinhard (c / (1 + c)) or the ACES filmic fit
+            (Narkowicz). EXR stays linear and unclamped.
+        doppler_channel:
+          type: boolean
+          default: false
+          description: >-
+            EXR only: a fifth channel "D" (32-bit float) with each pixel's Doppler factor
+            D = 1 / (gamma (1 - beta . n')) for its viewing direction n'.
 
     Render:
       description: How to render.
@@ -603,11 +632,15 @@ components:
       properties:
         method:
           type: string
-          enum: [sphere, plain]
+          enum: [sphere, cubemap, exact, polygon, plain]
           default: sphere
           description: >-
-            sphere: the relativistic method (six cube faces, an aberration-mapped sphere).
-            plain: one ordinary perspective render without relativity (the reference).
+            sphere: Weiskopf's texture-based method (six cube faces, an aberration-mapped
+            sphere). cubemap: the same sphere with rest-frame directions as cube-map texture
+            coordinates. exact: per-pixel inverse aberration into a mipmapped cube map (the
+            reference; no tessellation error). polygon: each scene vertex aberrated, the mesh
+            drawn directly (the baseline with straight-edge artifacts). plain: one ordinary
+            perspective render without relativity.
         face_size:
           type: integer
           default: 0
@@ -621,6 +654,28 @@ components:
           description: >-
             0: adaptive (each face refined until the interpolation error is under 0.25 px).
             Otherwise N x N cells on every face, N in [1, 512].
+        effects:
+          type: object
+          additionalProperties: false
+          description: Off by default, as in the paper. Not with method plain.
+          properties:
+            doppler:
+              type: boolean
+              default: false
+              description: >-
+                Colour shift by the Doppler factor D: the scene is read as lit by blackbodies at
+                illuminant_k (a white surface is then seen as a blackbody at D x illuminant_k);
+                a 3x3 matrix per D, identity at D = 1 (README, "Effects").
+            searchlight:
+              type: boolean
+              default: false
+              description: Radiance times D^4 (wavelength-integrated); with doppler, D^5 L(lambda D).
+        illuminant_k:
+          type: number
+          minimum: 1000
+          maximum: 40000
+          default: 6500
+          description: The blackbody temperature (K) the Doppler colour model reads the scene's light as.
 
     SceneId:
       type: string
@@ -628,10 +683,56 @@ components:
       examples:
         - sha256:0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef
 
+    Background:
+      description: >-
+        What the sky shows behind the scene, in its rest frame; exactly one member. Absent: the
+        scene's own background colour.
+      oneOf:
+        - type: object
+          additionalProperties: false
+          required: [color]
+          properties:
+            color:
+              $ref: '#/components/schemas/Vec3'
+              description: Linear RGB, non-negative.
+        - type: object
+          additionalProperties: false
+          required: [environment]
+          properties:
+            environment:
+              type: string
+              description: >-
+                Multipart: the filename of an uploaded part holding an equirectangular image
+                (PNG/JPEG as sRGB, EXR/HDR as linear; longitude across, the centre toward world
+                -Z, +Y up), at most 8192 x 4096 pixels.
+        - type: object
+          additionalProperties: false
+          required: [environment_base64]
+          properties:
+            environment_base64:
+              type: string
+              contentEncoding: base64
+              description: The same environment image in standard base64 (JSON bodies).
+        - type: object
+          additionalProperties: false
+          required: [stars]
+          properties:
+            stars:
+              type: object
+              additionalProperties: false
+              description: >-
+                A procedural star field: points at infinity, blackbodies of 2500-12000 K, so
+                aberration, Doppler and searchlight show on them.
+              properties:
+                count: {type: integer, minimum: 0, maximum: 1000000, default: 4000}
+                seed: {type: integer, minimum: 0, default: 1}
+                brightness: {type: number, minimum: 0, maximum: 1000000, default: 1}
+
     Scene:
       description: >-
-        Where the scene comes from; exactly one member. Absent: the built-in box room. The
-        decoded glb_base64 or serialized gltf may be at most the configured scene byte limit
+        Where the scene comes from; exactly one of id, glb_base64 and gltf, optionally with
+        `background` (which alone keeps the built-in box room). Absent: the built-in box room.
+        The decoded glb_base64 or serialized gltf may be at most the configured scene byte limit
         (256 MiB by default; 413 beyond).
       oneOf:
         - type: object
@@ -640,6 +741,8 @@ components:
           properties:
             id:
               $ref: '#/components/schemas/SceneId'
+            background:
+              $ref: '#/components/schemas/Background'
         - type: object
           additionalProperties: false
           required: [glb_base64]
@@ -649,6 +752,8 @@ components:
               contentEncoding: base64
               contentMediaType: model/gltf-binary
               description: A .glb in standard base64; '=' padding optional, no whitespace.
+            background:
+              $ref: '#/components/schemas/Background'
         - type: object
           additionalProperties: false
           required: [gltf]
@@ -657,6 +762,14 @@ components:
               type: object
               description: >-
                 A glTF 2.0 JSON document; its buffers and images must use data: URIs.
+            background:
+              $ref: '#/components/schemas/Background'
+        - type: object
+          additionalProperties: false
+          required: [background]
+          properties:
+            background:
+              $ref: '#/components/schemas/Background'
 
     SceneUpload:
       description: POST /v1/scenes as JSON; like Scene but without `id`.
@@ -701,8 +814,8 @@ components:
 
     RenderMultipart:
       description: >-
-        A `request` part with the RenderRequest JSON without `scene` (optional: absent means
-        every default) and the scene's files as parts with filenames (none: the built-in box
+        A `request` part with the RenderRequest JSON whose `scene` holds at most `background`
+        (optional: absent means every default) and the scene's files as parts with filenames (none: the built-in box
         room). Other parts are errors.
       type: object
       properties:
@@ -716,6 +829,14 @@ components:
       type: object
       additionalProperties: false
       properties:
+        scene:
+          type: object
+          additionalProperties: false
+          required: [background]
+          description: Only `background` (the scene itself comes as parts).
+          properties:
+            background:
+              $ref: '#/components/schemas/Background'
         observer:
           $ref: '#/components/schemas/Observer'
         image:
@@ -804,7 +925,8 @@ components:
 
     BatchMultipart:
       description: >-
-        A `request` part (required) with the BatchRequest JSON without `scene`, and the scene's
+        A `request` part (required) with the BatchRequest JSON whose `scene` holds at most
+        `background`, and the scene's
         files as parts with filenames (none: the built-in box room).
       type: object
       required: [request]
