@@ -114,6 +114,9 @@ Result<std::vector<std::uint8_t>> encode_to_memory(const char* format, const cha
                       std::string("the OpenImageIO ") + format + " writer cannot write to memory");
   }
   spec.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy_ptr);
+  // OpenEXR's writer stamps the current time (capDate) unless DateTime is set; an empty one
+  // keeps the same request giving the same bytes.
+  if (std::string_view(format) == "openexr") spec.attribute("DateTime", "");
   if (!out->open(fake_name, spec)) {
     return make_error(ErrorCode::internal,
                       std::string("cannot start ") + format + " encoding: " + oiio_error(*out));
@@ -531,7 +534,8 @@ Image8 downsample(const Image8& in, int k) {
         double sum = 0.0;
         for (int dy = 0; dy < k; ++dy) {
           for (int dx = 0; dx < k; ++dx) {
-            const std::uint8_t v = in.row(y * k + dy)[static_cast<std::size_t>(x * k + dx) * c + ch];
+            const std::uint8_t v =
+                in.row(y * k + dy)[static_cast<std::size_t>(x * k + dx) * c + ch];
             sum += static_cast<double>(srgb_to_linear(v / 255.0f));
           }
         }
