@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -174,6 +175,127 @@ class CorpusServerTest : public ServerTest {
     return out;
   }
 };
+
+// Runs the CLI (`terrell render ARGS --out FILE`) and returns the file's bytes.
+std::string cli_render(const std::string& args, const std::string& out) {
+  const std::string cmd =
+      std::string(TERRELL_BINARY) + " render " + args + " --out " + out + " > /dev/null 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  auto bytes = read_file(out);
+  EXPECT_TRUE(bytes.has_value()) << out;
+  return bytes ? std::string(bytes->begin(), bytes->end()) : std::string();
+}
+
+// Issue 5 through both front ends: the same request gives the same bytes over HTTP as from
+// the CLI (one code path), for every method, effect, projection and background.
+TEST_F(ServerTest, MethodsEffectsPanoramasAndBackgroundsMatchTheCli) {
+  const std::string dir = temp_dir("issue5");
+  struct Case {
+    json body;
+    std::string cli;
+    std::string type;
+  };
+  const std::vector<Case> cases = {
+      {{{"observer", {{"velocity", {0, 0, -0.9}}}},
+        {"image",
+         {{"width", 256}, {"projection", "equirect"}, {"tonemap", "aces"}, {"exposure", -3}}},
+        {"render", {{"method", "exact"}, {"effects", {{"doppler", true}, {"searchlight", true}}}}}},
+       "--velocity 0,0,-0.9 --width 256 --projection equirect --tonemap aces --exposure -3 "
+       "--method exact --doppler --searchlight",
+       "image/png"},
+      {{{"observer",
+         {{"velocity", {0.5, 0, -0.5}}, {"position", {0, 1.6, 40}}, {"look_at", {0, 1.6, 0}}}},
+        {"image", {{"width", 200}, {"height", 160}, {"projection", "fisheye"}, {"fov_y", 200}}},
+        {"render", {{"method", "polygon"}}},
+        {"scene", {{"background", {{"stars", {{"count", 5000}, {"seed", 3}}}}}}}},
+       "--velocity 0.5,0,-0.5 --position 0,1.6,40 --look-at 0,1.6,0 --width 200 --height 160 "
+       "--projection fisheye --fov-y 200 --method polygon --background stars:5000:3",
+       "image/png"},
+      {{{"observer", {{"velocity", {0, 0.3, -0.6}}}},
+        {"image", {{"width", 96}, {"height", 64}, {"format", "exr"}, {"doppler_channel", true}}},
+        {"render",
+         {{"method", "cubemap"}, {"effects", {{"doppler", true}}}, {"illuminant_k", 5000}}},
+        {"scene", {{"background", {{"color", {0.1, 0.2, 0.3}}}}}}},
+       "--velocity 0,0.3,-0.6 --width 96 --height 64 --format exr --doppler-channel --method "
+       "cubemap --doppler --illuminant-k 5000 --background color:0.1,0.2,0.3",
+       "image/x-exr"},
+  };
+  int n = 0;
+  for (const Case& c : cases) {
+    const auto r = http_request(port(), "POST", "/v1/render", c.body.dump(), kJson);
+    ASSERT_EQ(r.status, 200) << c.body.dump() << "\n" << r.body;
+    EXPECT_EQ(r.header("content-type"), c.type);
+    const std::string cli = cli_render(
+        c.cli, dir + "/cli" + std::to_string(n++) + (c.type == "image/png" ? ".png" : ".exr"));
+    EXPECT_TRUE(r.body == cli) << "HTTP and CLI differ for " << c.cli;
+  }
+  // An environment image: as a multipart part named by scene.background.environment, and as
+  // environment_base64 in JSON; both equal the CLI's --background env:FILE.
+  const std::string env_path = dir + "/env.png";
+  const std::string env =
+      cli_render("--velocity 0,0,0 --width 256 --projection equirect", env_path);
+  ASSERT_FALSE(env.empty());
+  // A one-triangle glTF (its buffer a data: URI) for the multipart scene, beside the image.
+  std::vector<std::uint8_t> tri(36);
+  const float positions[9] = {-1.0f, 0.0f, -5.0f, 1.0f, 0.0f, -5.0f, 0.0f, 1.0f, -5.0f};
+  std::memcpy(tri.data(), positions, sizeof positions);
+  const json gltf = {
+      {"asset", {{"version", "2.0"}}},
+      {"buffers",
+       {{{"byteLength", 36}, {"uri", "data:application/octet-stream;base64," + base64(tri)}}}},
+      {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
+      {"accessors",
+       {{{"bufferView", 0},
+         {"componentType", 5126},
+         {"count", 3},
+         {"type", "VEC3"},
+         {"min", {-1, 0, -5}},
+         {"max", {1, 1, -5}}}}},
+      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
+      {"nodes", {{{"mesh", 0}}}},
+      {"scenes", {{{"nodes", {0}}}}},
+      {"scene", 0}};
+  const std::string gltf_path = dir + "/tri.gltf";
+  { std::ofstream(gltf_path) << gltf.dump(); }
+  const json request = {
+      {"observer",
+       {{"velocity", {0, 0, -0.8}}, {"position", {0, 0.3, 0}}, {"look_at", {0, 0.3, -5}}}},
+      {"image", {{"width", 128}, {"height", 128}}},
+      {"scene", {{"background", {{"environment", "sky.png"}}}}}};
+  std::string type;
+  const std::string body = multipart_body({{"request", "", "application/json", request.dump()},
+                                           {"scene", "tri.gltf", "model/gltf+json", gltf.dump()},
+                                           {"sky", "sky.png", "image/png", env}},
+                                          &type);
+  const auto multipart = http_request(port(), "POST", "/v1/render", body, {{"Content-Type", type}});
+  ASSERT_EQ(multipart.status, 200) << multipart.body;
+  json inline_env = request;
+  inline_env["scene"] = {
+      {"gltf", gltf},
+      {"background",
+       {{"environment_base64", base64(std::vector<std::uint8_t>(env.begin(), env.end()))}}}};
+  const auto json_env = http_request(port(), "POST", "/v1/render", inline_env.dump(), kJson);
+  ASSERT_EQ(json_env.status, 200) << json_env.body;
+  const std::string cli = cli_render("--scene " + gltf_path +
+                                         " --velocity 0,0,-0.8 --position 0,0.3,0 --look-at "
+                                         "0,0.3,-5 --width 128 --height 128 --background env:" +
+                                         env_path,
+                                     dir + "/cli_env.png");
+  EXPECT_TRUE(json_env.body == cli);
+  EXPECT_TRUE(multipart.body == cli);
+  // And the errors name the field.
+  expect_problem(
+      http_request(port(), "POST", "/v1/render",
+                   R"({"image": {"projection": "equirect", "width": 300, "height": 300}})", kJson),
+      422, "image.width");
+  expect_problem(
+      http_request(port(), "POST", "/v1/render",
+                   R"({"scene": {"background": {"environment_base64": "AAAA"}}})", kJson),
+      422, "scene.background.environment");
+  expect_problem(http_request(port(), "POST", "/v1/render",
+                              R"({"render": {"effects": {"doppler": "yes"}}})", kJson),
+                 400, "render.effects.doppler");
+}
 
 TEST_F(CorpusServerTest, SharedScenesInBothBodyFormsMatchTheGoldens) {
   if (!scenes_dir()) GTEST_SKIP() << scenes_dir_skip_message();
