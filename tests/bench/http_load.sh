@@ -178,7 +178,7 @@ for line in open(rows_file):
     label = f"{n_workers} ({queue})" + (" default" if w == "default" else "")
     print(f"| {label} | {c} | {n_ok / r['duration_s']:.2f} | {ok200['p50_ms']:.1f} | {ok200['p99_ms']:.1f} | {n_ok} | {n503} | {other} | {sock} | {r['wrk_p50_ms']:.1f} / {r['wrk_p99_ms']:.1f} |")
 print(f"\n### Service overhead: the same frame through HTTP (curl, sequential, end to end) and in the CLI (`terrell render --repeat`, render + encode in process), alternating rounds of {overhead_frames} frames, medians\n")
-print("| workers (queue) | rounds | HTTP ms | CLI ms | HTTP / CLI | HTTP − CLI ms |")
+print("| workers (queue) | rounds | HTTP ms | CLI ms | HTTP / CLI (median of rounds) | HTTP − CLI ms (median of rounds) |")
 print("|---|---|---|---|---|---|")
 by = {}
 for line in open(overhead_file):
@@ -189,8 +189,9 @@ for line in open(overhead_file):
 for label, v in by.items():
     c = statistics.median(x[0] for x in v)
     h = statistics.median(x[1] for x in v)
-    ratios = sorted(x[1] / x[0] for x in v)
-    print(f"| {label} | {len(v)} | {h:.1f} | {c:.1f} | {h / c:.3f} (rounds {ratios[0]:.3f}–{ratios[-1]:.3f}) | {h - c:+.1f} |")
+    ratios = sorted(x[1] / x[0] for x in v)  # paired: each round's HTTP over the same round's CLI
+    diffs = [x[1] - x[0] for x in v]
+    print(f"| {label} | {len(v)} | {h:.1f} | {c:.1f} | {statistics.median(ratios):.3f} (rounds {ratios[0]:.3f}–{ratios[-1]:.3f}) | {statistics.median(diffs):+.1f} |")
 PY
 
 python3 - "$soak_size" "$soak_warmup" "$soak_frames" "$peak_size" "$peak_duration" "$rss_idle" "$rss_before" "$hwm_before" "$rss_after" "$hwm_soak" "$rss_peak" "$hwm_peak" "$t0" "$t1" "$work/soak_codes" "$peak" <<'PY'
