@@ -45,8 +45,11 @@ std::string base64(const std::string& in) {
   static const char* const a = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   for (std::size_t i = 0; i < in.size(); i += 3) {
-    auto at = [&](std::size_t k) { return static_cast<std::uint32_t>(static_cast<unsigned char>(in[k])); };
-    const std::uint32_t n = (at(i) << 16) | (i + 1 < in.size() ? at(i + 1) << 8 : 0u) | (i + 2 < in.size() ? at(i + 2) : 0u);
+    auto at = [&](std::size_t k) {
+      return static_cast<std::uint32_t>(static_cast<unsigned char>(in[k]));
+    };
+    const std::uint32_t n = (at(i) << 16) | (i + 1 < in.size() ? at(i + 1) << 8 : 0u) |
+                            (i + 2 < in.size() ? at(i + 2) : 0u);
     out += a[(n >> 18) & 63];
     out += a[(n >> 12) & 63];
     out += i + 1 < in.size() ? a[(n >> 6) & 63] : '=';
@@ -62,8 +65,10 @@ std::string temp_dir(const std::string& name) {
   return d;
 }
 
-std::vector<std::string> server_args(const std::string& data_dir, std::vector<std::string> extra = {}) {
-  std::vector<std::string> a = {"--host", "127.0.0.1", "--port", "0", "--workers", "2", "--data-dir", data_dir};
+std::vector<std::string> server_args(const std::string& data_dir,
+                                     std::vector<std::string> extra = {}) {
+  std::vector<std::string> a = {"--host",    "127.0.0.1", "--port",     "0",
+                                "--workers", "2",         "--data-dir", data_dir};
   a.insert(a.end(), extra.begin(), extra.end());
   return a;
 }
@@ -73,27 +78,30 @@ bool require_gl() {
   return req != nullptr && std::string(req) == "1";
 }
 
-#define TERRELL_NEED_SERVER(s)                                                           \
-  do {                                                                                   \
-    if (!(s).ok()) {                                                                     \
-      if (require_gl()) {                                                                \
-        FAIL() << "server did not become ready:\n" << (s).log();                          \
-      }                                                                                  \
-      GTEST_SKIP() << "server did not become ready (no GL context?):\n" << (s).log();    \
-    }                                                                                    \
+#define TERRELL_NEED_SERVER(s)                                                        \
+  do {                                                                                \
+    if (!(s).ok()) {                                                                  \
+      if (require_gl()) {                                                             \
+        FAIL() << "server did not become ready:\n" << (s).log();                      \
+      }                                                                               \
+      GTEST_SKIP() << "server did not become ready (no GL context?):\n" << (s).log(); \
+    }                                                                                 \
   } while (0)
 
 // A well-formed problem+json of a 4xx (or the given) status.
 ::testing::AssertionResult is_problem(const HttpResult& r, int lo, int hi) {
   if (r.status < lo || r.status > hi) {
-    return ::testing::AssertionFailure() << "status " << r.status << " not in [" << lo << ", " << hi << "]: " << r.body;
+    return ::testing::AssertionFailure()
+           << "status " << r.status << " not in [" << lo << ", " << hi << "]: " << r.body;
   }
   if (r.header("content-type") != "application/problem+json") {
-    return ::testing::AssertionFailure() << "content-type '" << r.header("content-type") << "': " << r.body;
+    return ::testing::AssertionFailure()
+           << "content-type '" << r.header("content-type") << "': " << r.body;
   }
   const json j = json::parse(r.body, nullptr, false);
-  if (!j.is_object() || j.value("status", 0) != r.status || j.value("title", std::string()).empty() ||
-      j.value("detail", std::string()).empty() || j.value("type", std::string()).empty()) {
+  if (!j.is_object() || j.value("status", 0) != r.status ||
+      j.value("title", std::string()).empty() || j.value("detail", std::string()).empty() ||
+      j.value("type", std::string()).empty()) {
     return ::testing::AssertionFailure() << "not a problem document: " << r.body;
   }
   return ::testing::AssertionSuccess();
@@ -119,8 +127,13 @@ json triangle_gltf(const std::string& buffer_uri) {
   return {{"asset", {{"version", "2.0"}}},
           {"buffers", {{{"byteLength", 36}, {"uri", buffer_uri}}}},
           {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
-          {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
-                          {"min", {-1, -1, -3}}, {"max", {1, 1, -3}}}}},
+          {"accessors",
+           {{{"bufferView", 0},
+             {"componentType", 5126},
+             {"count", 3},
+             {"type", "VEC3"},
+             {"min", {-1, -1, -3}},
+             {"max", {1, 1, -3}}}}},
           {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
           {"nodes", {{{"mesh", 0}}}},
           {"scenes", {{{"nodes", {0}}}}}};
@@ -252,10 +265,12 @@ TEST_F(ReliabilityInput, SceneUrisNeverEscapeTheUpload) {
       "C:/Windows/win.ini",
       "C:\\Windows\\win.ini",
       "\\\\server\\share\\secret.bin",
-      "%c0%ae%c0%ae/%c0%ae%c0%ae/etc/passwd",                 // overlong UTF-8 '.'
+      "%c0%ae%c0%ae/%c0%ae%c0%ae/etc/passwd",                          // overlong UTF-8 '.'
       "\xef\xbc\x8e\xef\xbc\x8e/\xef\xbc\x8e\xef\xbc\x8e/etc/passwd",  // fullwidth full stops
-      "\xe2\x80\xa5/etc/passwd",                               // two dot leader
-      "..\xe2\x88\x95..\xe2\x88\x95" "etc\xe2\x88\x95" "passwd",     // division slash
+      "\xe2\x80\xa5/etc/passwd",                                       // two dot leader
+      "..\xe2\x88\x95..\xe2\x88\x95"
+      "etc\xe2\x88\x95"
+      "passwd",  // division slash
       "b.bin%00/../../etc/passwd",
       std::string("b.bin\0/../../etc/passwd", 24),
       "b.bin\n/../../etc/passwd",
@@ -268,10 +283,11 @@ TEST_F(ReliabilityInput, SceneUrisNeverEscapeTheUpload) {
     ++tried;
     // As a buffer URI, in a multipart upload that also carries a harmless b.bin.
     std::string type;
-    const std::string body = multipart_body({{"request", "", "application/json", R"({"image": {"width": 16, "height": 16}})"},
-                                             {"file", "scene.gltf", "model/gltf+json", triangle_gltf(uri).dump()},
-                                             {"file", "b.bin", "application/octet-stream", triangle_bytes()}},
-                                            &type);
+    const std::string body = multipart_body(
+        {{"request", "", "application/json", R"({"image": {"width": 16, "height": 16}})"},
+         {"file", "scene.gltf", "model/gltf+json", triangle_gltf(uri).dump()},
+         {"file", "b.bin", "application/octet-stream", triangle_bytes()}},
+        &type);
     const auto r = http_request(port(), "POST", "/v1/render", body, {{"Content-Type", type}});
     EXPECT_TRUE(is_problem(r, 400, 499));
     EXPECT_EQ(r.body.find(passwd_line), std::string::npos) << "the problem carries /etc/passwd";
@@ -281,26 +297,32 @@ TEST_F(ReliabilityInput, SceneUrisNeverEscapeTheUpload) {
     g["textures"] = {{{"source", 0}}};
     g["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
     g["meshes"][0]["primitives"][0]["material"] = 0;
-    const std::string body2 = multipart_body({{"request", "", "application/json", R"({"image": {"width": 16, "height": 16}})"},
-                                              {"file", "scene.gltf", "model/gltf+json", g.dump()},
-                                              {"file", "b.bin", "application/octet-stream", triangle_bytes()}},
-                                             &type);
+    const std::string body2 = multipart_body(
+        {{"request", "", "application/json", R"({"image": {"width": 16, "height": 16}})"},
+         {"file", "scene.gltf", "model/gltf+json", g.dump()},
+         {"file", "b.bin", "application/octet-stream", triangle_bytes()}},
+        &type);
     const auto r2 = http_request(port(), "POST", "/v1/render", body2, {{"Content-Type", type}});
     // A texture that cannot be resolved is refused, never read from outside.
     EXPECT_TRUE(is_problem(r2, 400, 499));
     EXPECT_EQ(r2.body.find(passwd_line), std::string::npos);
     // Inline (JSON) and as an upload.
     const json inline_body = {{"scene", {{"gltf", triangle_gltf(uri)}}}};
-    EXPECT_TRUE(is_problem(http_request(port(), "POST", "/v1/render", inline_body.dump(), kJson), 400, 499));
-    EXPECT_TRUE(is_problem(http_request(port(), "POST", "/v1/scenes", json{{"gltf", triangle_gltf(uri)}}.dump(), kJson), 400, 499));
+    EXPECT_TRUE(is_problem(http_request(port(), "POST", "/v1/render", inline_body.dump(), kJson),
+                           400, 499));
+    EXPECT_TRUE(is_problem(http_request(port(), "POST", "/v1/scenes",
+                                        json{{"gltf", triangle_gltf(uri)}}.dump(), kJson),
+                           400, 499));
   }
   // The control: the same scene with its buffer in the upload renders.
   std::string type;
-  const std::string ok_body = multipart_body({{"request", "", "application/json", R"({"image": {"width": 16, "height": 16}})"},
-                                              {"file", "scene.gltf", "model/gltf+json", triangle_gltf("b.bin").dump()},
-                                              {"file", "b.bin", "application/octet-stream", triangle_bytes()}},
-                                             &type);
-  EXPECT_EQ(http_request(port(), "POST", "/v1/render", ok_body, {{"Content-Type", type}}).status, 200);
+  const std::string ok_body = multipart_body(
+      {{"request", "", "application/json", R"({"image": {"width": 16, "height": 16}})"},
+       {"file", "scene.gltf", "model/gltf+json", triangle_gltf("b.bin").dump()},
+       {"file", "b.bin", "application/octet-stream", triangle_bytes()}},
+      &type);
+  EXPECT_EQ(http_request(port(), "POST", "/v1/render", ok_body, {{"Content-Type", type}}).status,
+            200);
   fs::remove(cwd + "/secret.bin");
   std::printf("[ reliability ] %d escaping URIs x 4 request forms refused\n", tried);
   expect_healthy(port());
@@ -311,28 +333,68 @@ TEST_F(ReliabilityInput, MalformedJsonIsAlways4xx) {
   std::string deep_object;
   for (int i = 0; i < 5000; ++i) deep_object += "{\"observer\":";
   const std::vector<std::string> bodies = {
-      "{", "}", "[", "{\"observer\": ", "{\"observer\": {\"velocity\": [0, 0,", "{\"image\": {\"width\": 64",
-      "null", "[]", "[{}]", "\"text\"", "42", "true", "{} {}", "{}garbage", "{\"a\":1}", "\xef\xbb\xbf{\"x\":1}",
-      R"({"observer": []})", R"({"observer": "fast"})", R"({"observer": {"velocity": "0.9"}})",
-      R"({"observer": {"velocity": [0, 0]}})", R"({"observer": {"velocity": [0, 0, 0, 0]}})",
-      R"({"observer": {"velocity": [null, 0, 0]}})", R"({"observer": {"velocity": [true, 0, 0]}})",
-      R"({"observer": {"velocity": NaN}})", R"({"observer": {"velocity": [NaN, 0, 0]}})",
-      R"({"observer": {"velocity": [Infinity, 0, 0]}})", R"({"observer": {"velocity": [-Infinity, 0, 0]}})",
-      R"({"observer": {"position": [1e999, 0, 0]}})", R"({"observer": {"position": [-1e999, 0, 0]}})",
-R"({"observer": {"orientation": [0, 0, 0, 0]}})",
+      "{",
+      "}",
+      "[",
+      "{\"observer\": ",
+      "{\"observer\": {\"velocity\": [0, 0,",
+      "{\"image\": {\"width\": 64",
+      "null",
+      "[]",
+      "[{}]",
+      "\"text\"",
+      "42",
+      "true",
+      "{} {}",
+      "{}garbage",
+      "{\"a\":1}",
+      "\xef\xbb\xbf{\"x\":1}",
+      R"({"observer": []})",
+      R"({"observer": "fast"})",
+      R"({"observer": {"velocity": "0.9"}})",
+      R"({"observer": {"velocity": [0, 0]}})",
+      R"({"observer": {"velocity": [0, 0, 0, 0]}})",
+      R"({"observer": {"velocity": [null, 0, 0]}})",
+      R"({"observer": {"velocity": [true, 0, 0]}})",
+      R"({"observer": {"velocity": NaN}})",
+      R"({"observer": {"velocity": [NaN, 0, 0]}})",
+      R"({"observer": {"velocity": [Infinity, 0, 0]}})",
+      R"({"observer": {"velocity": [-Infinity, 0, 0]}})",
+      R"({"observer": {"position": [1e999, 0, 0]}})",
+      R"({"observer": {"position": [-1e999, 0, 0]}})",
+      R"({"observer": {"orientation": [0, 0, 0, 0]}})",
       R"({"observer": {"look_at": [0, 1.6, 2.5], "position": [0, 1.6, 2.5]}})",
-      R"({"image": {"width": 1e30}})", R"({"image": {"width": 99999999999999999999999}})",
-      R"({"image": {"width": -5}})", R"({"image": {"width": 64.5}})", R"({"image": {"width": 2147483648}})",
-      R"({"image": {"width": 100000, "height": 100000}})", R"({"image": {"fov_y": 0}})", R"({"image": {"fov_y": 180}})",
-      R"({"image": {"fov_y": -1e-300}})", R"({"image": {"format": "gif"}})", R"({"image": {"format": 1}})",
-      R"({"render": {"method": "raytrace"}})", R"({"render": {"face_size": 1000000000}})",
-      R"({"render": {"tessellation": -1}})", R"({"render": {"face_size": 3}})",
-      R"({"image": {"width": 64}, "image": {"width": 64}})", R"({"observer": {"velocity": [0,0,0], "velocity": [0,0,0]}})",
-      R"({"scene": {"id": 5}})", R"({"scene": {"id": "sha256:../../etc/passwd"}})", R"({"scene": {"glb_base64": "!!!"}})",
-      R"({"scene": {"glb_base64": ""}})", R"({"scene": {"gltf": "not an object"}})", R"({"scene": {"gltf": {}}})",
-      R"({"scene": {"id": "sha256:00", "gltf": {}}})", R"({"scene": []})", R"({"unknown": 1})",
-      std::string("{\"observer\": {}}\0trailing", 25), "{\"\xff\xfe\": 1}",
-      "{\"image\": {\"format\": \"png\xc3\"}}", deep_array, deep_object,
+      R"({"image": {"width": 1e30}})",
+      R"({"image": {"width": 99999999999999999999999}})",
+      R"({"image": {"width": -5}})",
+      R"({"image": {"width": 64.5}})",
+      R"({"image": {"width": 2147483648}})",
+      R"({"image": {"width": 100000, "height": 100000}})",
+      R"({"image": {"fov_y": 0}})",
+      R"({"image": {"fov_y": 180}})",
+      R"({"image": {"fov_y": -1e-300}})",
+      R"({"image": {"format": "gif"}})",
+      R"({"image": {"format": 1}})",
+      R"({"render": {"method": "raytrace"}})",
+      R"({"render": {"face_size": 1000000000}})",
+      R"({"render": {"tessellation": -1}})",
+      R"({"render": {"face_size": 3}})",
+      R"({"image": {"width": 64}, "image": {"width": 64}})",
+      R"({"observer": {"velocity": [0,0,0], "velocity": [0,0,0]}})",
+      R"({"scene": {"id": 5}})",
+      R"({"scene": {"id": "sha256:../../etc/passwd"}})",
+      R"({"scene": {"glb_base64": "!!!"}})",
+      R"({"scene": {"glb_base64": ""}})",
+      R"({"scene": {"gltf": "not an object"}})",
+      R"({"scene": {"gltf": {}}})",
+      R"({"scene": {"id": "sha256:00", "gltf": {}}})",
+      R"({"scene": []})",
+      R"({"unknown": 1})",
+      std::string("{\"observer\": {}}\0trailing", 25),
+      "{\"\xff\xfe\": 1}",
+      "{\"image\": {\"format\": \"png\xc3\"}}",
+      deep_array,
+      deep_object,
   };
   int tried = 0;
   for (const std::string& b : bodies) {
@@ -348,11 +410,13 @@ R"({"observer": {"orientation": [0, 0, 0, 0]}})",
 
 TEST_F(ReliabilityInput, WrongContentTypesAndBadMultipartAre4xx) {
   int tried = 0;
-  for (const char* type : {"text/plain", "application/xml", "image/png", "application/octet-stream",
-                           "multipart/mixed; boundary=x", "application/x-msgpack", "text/html; charset=utf-8"}) {
+  for (const char* type :
+       {"text/plain", "application/xml", "image/png", "application/octet-stream",
+        "multipart/mixed; boundary=x", "application/x-msgpack", "text/html; charset=utf-8"}) {
     SCOPED_TRACE(type);
     ++tried;
-    EXPECT_TRUE(is_problem(http_request(port(), "POST", "/v1/render", "{}", {{"Content-Type", type}}), 415, 415));
+    EXPECT_TRUE(is_problem(
+        http_request(port(), "POST", "/v1/render", "{}", {{"Content-Type", type}}), 415, 415));
   }
   std::string type;
   const std::string request_part = R"({"image": {"width": 16, "height": 16}})";
@@ -366,41 +430,67 @@ TEST_F(ReliabilityInput, WrongContentTypesAndBadMultipartAre4xx) {
       {"no close delimiter",
        {"multipart/form-data; boundary=x",
         "--x\r\nContent-Disposition: form-data; name=\"request\"\r\n\r\n" + request_part + "\r\n"}},
-      {"no content-disposition", {"multipart/form-data; boundary=x", "--x\r\nContent-Type: text/plain\r\n\r\nhi\r\n--x--\r\n"}},
-      {"headers never end", {"multipart/form-data; boundary=x", "--x\r\nContent-Disposition: form-data; name=\"request\"\r\n"}},
+      {"no content-disposition",
+       {"multipart/form-data; boundary=x",
+        "--x\r\nContent-Type: text/plain\r\n\r\nhi\r\n--x--\r\n"}},
+      {"headers never end",
+       {"multipart/form-data; boundary=x",
+        "--x\r\nContent-Disposition: form-data; name=\"request\"\r\n"}},
       {"garbage", {"multipart/form-data; boundary=x", std::string(5000, '-')}},
   };
   for (const auto& [what, c] : cases) {
     SCOPED_TRACE(what);
     ++tried;
-    EXPECT_TRUE(is_problem(http_request(port(), "POST", "/v1/render", c.second, {{"Content-Type", c.first}}), 400, 499));
+    EXPECT_TRUE(is_problem(
+        http_request(port(), "POST", "/v1/render", c.second, {{"Content-Type", c.first}}), 400,
+        499));
   }
   const std::vector<std::pair<std::string, std::vector<FormPart>>> part_cases = {
       {"request is not JSON", {{"request", "", "application/json", "{not json"}}},
-      {"request carries a scene", {{"request", "", "application/json", R"({"scene": {"id": "sha256:00"}})"},
-                                   {"file", "scene.gltf", "model/gltf+json", gltf}, {"file", "b.bin", "", triangle_bytes()}}},
-      {"two request parts", {{"request", "", "application/json", request_part}, {"request", "", "application/json", request_part}}},
-      {"buffer missing", {{"request", "", "application/json", request_part}, {"file", "scene.gltf", "model/gltf+json", gltf}}},
-      {"two scene files", {{"request", "", "application/json", request_part},
-                           {"file", "a.gltf", "model/gltf+json", gltf}, {"file", "c.gltf", "model/gltf+json", gltf},
-                           {"file", "b.bin", "", triangle_bytes()}}},
-      {"only a buffer", {{"request", "", "application/json", request_part}, {"file", "b.bin", "", triangle_bytes()}}},
-      {"gltf is not JSON", {{"file", "scene.gltf", "model/gltf+json", "{{{{"}, {"file", "b.bin", "", triangle_bytes()}}},
-      {"glb is truncated", {{"file", "scene.glb", "model/gltf-binary", std::string("glTF\x02\x00\x00\x00\xff\xff\x00\x00", 12)}}},
-      {"unknown field part", {{"request", "", "application/json", request_part}, {"extra", "", "text/plain", "x"},
-                              {"file", "scene.gltf", "model/gltf+json", gltf}, {"file", "b.bin", "", triangle_bytes()}}},
+      {"request carries a scene",
+       {{"request", "", "application/json", R"({"scene": {"id": "sha256:00"}})"},
+        {"file", "scene.gltf", "model/gltf+json", gltf},
+        {"file", "b.bin", "", triangle_bytes()}}},
+      {"two request parts",
+       {{"request", "", "application/json", request_part},
+        {"request", "", "application/json", request_part}}},
+      {"buffer missing",
+       {{"request", "", "application/json", request_part},
+        {"file", "scene.gltf", "model/gltf+json", gltf}}},
+      {"two scene files",
+       {{"request", "", "application/json", request_part},
+        {"file", "a.gltf", "model/gltf+json", gltf},
+        {"file", "c.gltf", "model/gltf+json", gltf},
+        {"file", "b.bin", "", triangle_bytes()}}},
+      {"only a buffer",
+       {{"request", "", "application/json", request_part},
+        {"file", "b.bin", "", triangle_bytes()}}},
+      {"gltf is not JSON",
+       {{"file", "scene.gltf", "model/gltf+json", "{{{{"},
+        {"file", "b.bin", "", triangle_bytes()}}},
+      {"glb is truncated",
+       {{"file", "scene.glb", "model/gltf-binary",
+         std::string("glTF\x02\x00\x00\x00\xff\xff\x00\x00", 12)}}},
+      {"unknown field part",
+       {{"request", "", "application/json", request_part},
+        {"extra", "", "text/plain", "x"},
+        {"file", "scene.gltf", "model/gltf+json", gltf},
+        {"file", "b.bin", "", triangle_bytes()}}},
   };
   for (const auto& [what, parts] : part_cases) {
     SCOPED_TRACE(what);
     ++tried;
     const std::string body = multipart_body(parts, &type);
-    EXPECT_TRUE(is_problem(http_request(port(), "POST", "/v1/render", body, {{"Content-Type", type}}), 400, 499));
+    EXPECT_TRUE(is_problem(
+        http_request(port(), "POST", "/v1/render", body, {{"Content-Type", type}}), 400, 499));
   }
   // A body shorter than its Content-Length: the server answers 400 once the client stops.
   {
     const int fd = connect_raw(port());
     ASSERT_GE(fd, 0);
-    const std::string req = "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{\"image\":";
+    const std::string req =
+        "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: "
+        "100\r\n\r\n{\"image\":";
     ASSERT_EQ(::send(fd, req.data(), req.size(), MSG_NOSIGNAL), static_cast<ssize_t>(req.size()));
     ::shutdown(fd, SHUT_WR);
     bool closed = false;
@@ -417,7 +507,8 @@ TEST_F(ReliabilityInput, WrongContentTypesAndBadMultipartAre4xx) {
 // A PNG of a few dozen bytes whose header declares width x height.
 std::string png_declaring(std::uint32_t width, std::uint32_t height) {
   auto be32 = [](std::uint32_t v) {
-    return std::string{static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8), static_cast<char>(v)};
+    return std::string{static_cast<char>(v >> 24), static_cast<char>(v >> 16),
+                       static_cast<char>(v >> 8), static_cast<char>(v)};
   };
   auto crc32 = [](const std::string& s) {
     std::uint32_t c = 0xffffffffu;
@@ -433,12 +524,14 @@ std::string png_declaring(std::uint32_t width, std::uint32_t height) {
   std::string ihdr = be32(width) + be32(height) + std::string("\x08\x06\x00\x00\x00", 5);  // RGBA8
   // A zlib stream of a few zero bytes: far too short for the declared size.
   const std::string idat("\x78\x9c\x63\x00\x00\x00\x01\x00\x01", 9);
-  return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR", ihdr) + chunk("IDAT", idat) + chunk("IEND", "");
+  return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR", ihdr) + chunk("IDAT", idat) +
+         chunk("IEND", "");
 }
 
 TEST_F(ReliabilityInput, HugeDeclaredTextureIsRefusedBeforeDecoding) {
   const long rss_before = rss_kib(server_->pid());
-  for (const auto& [w, h] : std::vector<std::pair<std::uint32_t, std::uint32_t>>{{60000, 60000}, {60000, 1}, {1, 60000}, {2147483647u, 2147483647u}}) {
+  for (const auto& [w, h] : std::vector<std::pair<std::uint32_t, std::uint32_t>>{
+           {60000, 60000}, {60000, 1}, {1, 60000}, {2147483647u, 2147483647u}}) {
     SCOPED_TRACE(std::to_string(w) + "x" + std::to_string(h));
     json g = triangle_gltf("b.bin");
     g["images"] = {{{"uri", "huge.png"}}};
@@ -448,23 +541,26 @@ TEST_F(ReliabilityInput, HugeDeclaredTextureIsRefusedBeforeDecoding) {
     std::string type;
     const std::string png = png_declaring(w, h);
     ASSERT_LT(png.size(), 100u);
-    const std::string body = multipart_body({{"request", "", "application/json", R"({"image": {"width": 16, "height": 16}})"},
-                                             {"file", "scene.gltf", "model/gltf+json", g.dump()},
-                                             {"file", "b.bin", "", triangle_bytes()},
-                                             {"file", "huge.png", "image/png", png}},
-                                            &type);
+    const std::string body = multipart_body(
+        {{"request", "", "application/json", R"({"image": {"width": 16, "height": 16}})"},
+         {"file", "scene.gltf", "model/gltf+json", g.dump()},
+         {"file", "b.bin", "", triangle_bytes()},
+         {"file", "huge.png", "image/png", png}},
+        &type);
     const auto r = http_request(port(), "POST", "/v1/render", body, {{"Content-Type", type}});
     EXPECT_TRUE(is_problem(r, 413, 422));
     EXPECT_NE(r.body.find("max_texture_dimension"), std::string::npos) << r.body;
     // The same inside a GLB-free inline scene (data: URI).
     g["images"][0]["uri"] = "data:image/png;base64," + base64(png);
     g["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(triangle_bytes());
-    const auto r2 = http_request(port(), "POST", "/v1/render", json{{"scene", {{"gltf", g}}}}.dump(), kJson);
+    const auto r2 =
+        http_request(port(), "POST", "/v1/render", json{{"scene", {{"gltf", g}}}}.dump(), kJson);
     EXPECT_TRUE(is_problem(r2, 413, 422));
     EXPECT_NE(r2.body.find("max_texture_dimension"), std::string::npos) << r2.body;
   }
   const long rss_after = rss_kib(server_->pid());
-  EXPECT_LT(rss_after - rss_before, 256 * 1024) << "RSS grew from " << rss_before << " to " << rss_after << " KiB";
+  EXPECT_LT(rss_after - rss_before, 256 * 1024)
+      << "RSS grew from " << rss_before << " to " << rss_after << " KiB";
   const json info = json::parse(http_request(port(), "GET", "/v1/info").body);
   EXPECT_TRUE(info["limits"]["scene"].contains("max_texture_dimension"));
   expect_healthy(port());
@@ -476,14 +572,17 @@ TEST_F(ReliabilityInput, HugeDeclaredTextureIsRefusedBeforeDecoding) {
 
 TEST(ReliabilityClients, DisconnectsMidResponseFreeTheWorker) {
   const std::string data = temp_dir("clients");
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1", "--http-threads", "3", "--timeout-ms", "1000"}));
+  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1", "--http-threads", "3",
+                                                     "--timeout-ms", "1000"}));
   TERRELL_NEED_SERVER(s);
   // Clients that send a heavy render and vanish (reset) before the answer, and some that read
   // a few bytes of the answer and vanish: the one worker must come back every time.
-  const json heavy = {{"image", {{"width", 512}, {"height", 512}}}, {"observer", {{"velocity", {0, 0, -0.9}}}}};
+  const json heavy = {{"image", {{"width", 512}, {"height", 512}}},
+                      {"observer", {{"velocity", {0, 0, -0.9}}}}};
   const std::string body = heavy.dump();
-  const std::string req = "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: " +
-                          std::to_string(body.size()) + "\r\n\r\n" + body;
+  const std::string req =
+      "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: " +
+      std::to_string(body.size()) + "\r\n\r\n" + body;
   for (int i = 0; i < 6; ++i) {
     const int fd = connect_raw(s.port());
     ASSERT_GE(fd, 0);
@@ -503,7 +602,8 @@ TEST(ReliabilityClients, DisconnectsMidResponseFreeTheWorker) {
   // The worker finishes what it had and is free again.
   bool idle = false;
   for (int i = 0; i < 600 && !idle; ++i) {
-    idle = metric(s.port(), "terrell_render_workers_busy") == 0.0 && metric(s.port(), "terrell_render_queue_depth") == 0.0;
+    idle = metric(s.port(), "terrell_render_workers_busy") == 0.0 &&
+           metric(s.port(), "terrell_render_queue_depth") == 0.0;
     if (!idle) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   EXPECT_TRUE(idle);
@@ -516,7 +616,9 @@ TEST(ReliabilityClients, DisconnectsMidResponseFreeTheWorker) {
 
 TEST(ReliabilityFaults, NoGlContextStartsNotReadyAndAnswers503) {
   const std::string data = temp_dir("nogl");
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--backend", "egl", "--egl-device", "99", "--workers", "1"}), 60000,
+  ServerProcess s(TERRELL_BINARY,
+                  server_args(data, {"--backend", "egl", "--egl-device", "99", "--workers", "1"}),
+                  60000,
                   /*require_ready=*/false);
   ASSERT_TRUE(s.ok()) << "the service did not start listening:\n" << s.log();
   EXPECT_EQ(http_request(s.port(), "GET", "/healthz").status, 200);
@@ -530,14 +632,16 @@ TEST(ReliabilityFaults, NoGlContextStartsNotReadyAndAnswers503) {
   EXPECT_FALSE(ready.body.empty());
   const auto t0 = Clock::now();
   const auto r = http_request(s.port(), "POST", "/v1/render", "{}", kJson, 20000);
-  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 5.0) << "a render without a context hung";
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 5.0)
+      << "a render without a context hung";
   EXPECT_TRUE(is_problem(r, 503, 503));
   EXPECT_FALSE(r.header("retry-after").empty());
   const json info = json::parse(http_request(s.port(), "GET", "/v1/info").body, nullptr, false);
   ASSERT_TRUE(info.is_object());
   EXPECT_EQ(info["ready"], false);
   EXPECT_FALSE(info.value("not_ready_reason", std::string()).empty());
-  std::printf("[ reliability ] --egl-device 99: /readyz %d: %s\n", ready.status, ready.body.c_str());
+  std::printf("[ reliability ] --egl-device 99: /readyz %d: %s\n", ready.status,
+              ready.body.c_str());
   EXPECT_EQ(s.terminate(), 0) << s.log();
 }
 
@@ -547,7 +651,8 @@ TEST(ReliabilityFaults, UnusableDataDirDisablesBatchesOnly) {
   { std::ofstream(file) << "x"; }
   ServerProcess s(TERRELL_BINARY, server_args(file, {"--workers", "1"}));
   TERRELL_NEED_SERVER(s);
-  const json batch = {{"image", {{"width", 16}, {"height", 16}}}, {"frames", {{{"observer", {{"velocity", {0, 0, 0}}}}}}}};
+  const json batch = {{"image", {{"width", 16}, {"height", 16}}},
+                      {"frames", {{{"observer", {{"velocity", {0, 0, 0}}}}}}}};
   const auto r = http_request(s.port(), "POST", "/v1/batches", batch.dump(), kJson);
   EXPECT_TRUE(is_problem(r, 503, 503));
   EXPECT_NE(r.body.find("batch"), std::string::npos) << r.body;
@@ -573,12 +678,15 @@ std::vector<std::pair<std::string, std::string>> tar_files(const std::string& ta
 TEST(ReliabilityFaults, SigkillMidBatchThenRestartGivesEveryFrameExactlyOnce) {
   const std::string data = temp_dir("sigkill");
   constexpr int kFrames = 30;
-  const json batch = {{"image", {{"width", 160}, {"height", 160}}},
-                      {"path",
-                       {{"frames", kFrames},
-                        {"keyframes",
-                         {{{"position", {0, 1.6, 2.5}}, {"orientation", {0, 0, 0, 1}}, {"velocity", {0, 0, 0}}},
-                          {{"position", {0, 1.6, -8}}, {"look_at", {0, 1.6, -20}}, {"velocity", {0, 0, -0.95}}}}}}}};
+  const json batch = {
+      {"image", {{"width", 160}, {"height", 160}}},
+      {"path",
+       {{"frames", kFrames},
+        {"keyframes",
+         {{{"position", {0, 1.6, 2.5}}, {"orientation", {0, 0, 0, 1}}, {"velocity", {0, 0, 0}}},
+          {{"position", {0, 1.6, -8}},
+           {"look_at", {0, 1.6, -20}},
+           {"velocity", {0, 0, -0.95}}}}}}}};
   std::string id;
   int done_at_kill = 0;
   {
@@ -619,7 +727,8 @@ TEST(ReliabilityFaults, SigkillMidBatchThenRestartGivesEveryFrameExactlyOnce) {
     }
   }
   EXPECT_EQ(frames.size(), static_cast<std::size_t>(kFrames));
-  EXPECT_EQ(std::set<std::string>(frames.begin(), frames.end()).size(), frames.size()) << "a frame appears twice";
+  EXPECT_EQ(std::set<std::string>(frames.begin(), frames.end()).size(), frames.size())
+      << "a frame appears twice";
   // No temporary file is left in the data folder.
   int stray = 0;
   for (const auto& e : fs::recursive_directory_iterator(data)) {
@@ -627,8 +736,9 @@ TEST(ReliabilityFaults, SigkillMidBatchThenRestartGivesEveryFrameExactlyOnce) {
     if (n.find(".tmp") != std::string::npos || n.find(".part") != std::string::npos) ++stray;
   }
   EXPECT_EQ(stray, 0);
-  std::printf("[ reliability ] SIGKILL after %d of %d frames; after restart %zu frames, each once\n", done_at_kill, kFrames,
-              frames.size());
+  std::printf(
+      "[ reliability ] SIGKILL after %d of %d frames; after restart %zu frames, each once\n",
+      done_at_kill, kFrames, frames.size());
   EXPECT_EQ(second.terminate(), 0) << second.log();
 }
 
@@ -642,7 +752,8 @@ int env_int(const char* name, int fallback) {
 
 TEST(ReliabilityLoad, ThirtyTwoClientsMixingValidAndInvalidRequests) {
   const std::string data = temp_dir("load");
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "2", "--queue", "4", "--http-threads", "48"}));
+  ServerProcess s(TERRELL_BINARY,
+                  server_args(data, {"--workers", "2", "--queue", "4", "--http-threads", "48"}));
   TERRELL_NEED_SERVER(s);
   const int seconds = env_int("TERRELL_LOAD_SECONDS", 15);
   // References for the valid frames, rendered one at a time before the load.
@@ -670,7 +781,8 @@ TEST(ReliabilityLoad, ThirtyTwoClientsMixingValidAndInvalidRequests) {
       {"POST", "/v1/render", "{}", "text/plain", 415},
       {"GET", "/v1/nowhere", "", "", 404},
       {"GET", "/v1/render", "", "", 405},
-      {"POST", "/v1/render", R"({"scene": {"gltf": {"asset": {"version": "2.0"}, "buffers": [{"byteLength": 4, "uri": "/etc/passwd"}]}}})",
+      {"POST", "/v1/render",
+       R"({"scene": {"gltf": {"asset": {"version": "2.0"}, "buffers": [{"byteLength": 4, "uri": "/etc/passwd"}]}}})",
        "application/json", 422},
   };
   std::atomic<long> total{0}, frames_ok{0}, overloaded{0}, refused_ok{0}, bad{0};
@@ -687,18 +799,21 @@ TEST(ReliabilityLoad, ThirtyTwoClientsMixingValidAndInvalidRequests) {
         std::string fail;
         if (k % 3 != 0) {  // two in three valid
           const std::size_t v = k % valid.size();
-          const auto r = http_request(s.port(), "POST", "/v1/render", valid[v].dump(), kJson, 60000);
+          const auto r =
+              http_request(s.port(), "POST", "/v1/render", valid[v].dump(), kJson, 60000);
           if (r.status == 200) {
             auto img = image::decode8(std::vector<std::uint8_t>(r.body.begin(), r.body.end()));
             if (!img || r.header("content-type") != "image/png") {
               fail = "a 200 that is not a PNG";
             } else {
               const image::Comparison cmp = image::compare(*img, refs[v], 2);
-              if (!cmp.same_size || cmp.max_abs_diff > 2) fail = "a frame differs from its reference";
+              if (!cmp.same_size || cmp.max_abs_diff > 2)
+                fail = "a frame differs from its reference";
             }
             if (fail.empty()) ++frames_ok;
           } else if (r.status == 503) {
-            if (r.header("retry-after").empty() || !is_problem(r, 503, 503)) fail = "503 without Retry-After/problem";
+            if (r.header("retry-after").empty() || !is_problem(r, 503, 503))
+              fail = "503 without Retry-After/problem";
             ++overloaded;
           } else {
             fail = "status " + std::to_string(r.status) + ": " + r.body.substr(0, 200);
@@ -728,9 +843,11 @@ TEST(ReliabilityLoad, ThirtyTwoClientsMixingValidAndInvalidRequests) {
   EXPECT_EQ(bad.load(), 0);
   EXPECT_GT(frames_ok.load(), 10);
   EXPECT_GT(overloaded.load(), 0) << "32 clients on a queue of 4 never overloaded it";
-  std::printf("[ reliability ] 32 clients, %d s: %ld requests, %ld correct frames, %ld refused as expected, "
-              "%ld overloaded (503 + Retry-After), %ld bad\n",
-              seconds, total.load(), frames_ok.load(), refused_ok.load(), overloaded.load(), bad.load());
+  std::printf(
+      "[ reliability ] 32 clients, %d s: %ld requests, %ld correct frames, %ld refused as "
+      "expected, "
+      "%ld overloaded (503 + Retry-After), %ld bad\n",
+      seconds, total.load(), frames_ok.load(), refused_ok.load(), overloaded.load(), bad.load());
   expect_healthy(s.port());
   EXPECT_EQ(s.terminate(), 0) << s.log();
 }
@@ -742,19 +859,23 @@ TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
   TERRELL_NEED_SERVER(s);
   // Mixed scenes and sizes: the box room, an inline triangle, and (when the corpus is there) a
   // GLB and a textured glTF sent as multipart.
-  std::vector<std::pair<std::string, std::map<std::string, std::string>>> requests;  // body, headers
+  std::vector<std::pair<std::string, std::map<std::string, std::string>>>
+      requests;  // body, headers
   const std::vector<std::pair<int, int>> sizes = {{32, 32}, {64, 48}, {128, 128}, {200, 120}};
-  const json tri = triangle_gltf("data:application/octet-stream;base64," + base64(triangle_bytes()));
+  const json tri =
+      triangle_gltf("data:application/octet-stream;base64," + base64(triangle_bytes()));
   std::vector<std::string> glb_b64;
   if (scenes_dir()) {
-    const std::string p = *scenes_dir() + "/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.glb";
+    const std::string p =
+        *scenes_dir() + "/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.glb";
     if (fs::exists(p)) glb_b64.push_back(base64(read_text(p)));
   }
   std::vector<std::pair<std::string, std::string>> textured;  // BoxTextured files
   if (scenes_dir() && fs::exists(*scenes_dir() + "/BoxTextured")) {
     for (const auto& e : fs::directory_iterator(*scenes_dir() + "/BoxTextured")) {
       const std::string n = e.path().filename().string();
-      if (n.find(".gltf") != std::string::npos || n.find(".bin") != std::string::npos || n.find(".png") != std::string::npos) {
+      if (n.find(".gltf") != std::string::npos || n.find(".bin") != std::string::npos ||
+          n.find(".png") != std::string::npos) {
         textured.emplace_back(n, read_text(e.path().string()));
       }
     }
@@ -764,10 +885,14 @@ TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
     const json img = {{"width", w}, {"height", h}};
     const json obs = {{"velocity", {0, 0, -0.3 * static_cast<double>(i)}}};
     requests.push_back({json{{"image", img}, {"observer", obs}}.dump(), kJson});
-    requests.push_back({json{{"image", img}, {"observer", obs}, {"scene", {{"gltf", tri}}}}.dump(), kJson});
-    for (const auto& g : glb_b64) requests.push_back({json{{"image", img}, {"observer", obs}, {"scene", {{"glb_base64", g}}}}.dump(), kJson});
+    requests.push_back(
+        {json{{"image", img}, {"observer", obs}, {"scene", {{"gltf", tri}}}}.dump(), kJson});
+    for (const auto& g : glb_b64)
+      requests.push_back(
+          {json{{"image", img}, {"observer", obs}, {"scene", {{"glb_base64", g}}}}.dump(), kJson});
     if (!textured.empty()) {
-      std::vector<FormPart> parts = {{"request", "", "application/json", json{{"image", img}, {"observer", obs}}.dump()}};
+      std::vector<FormPart> parts = {
+          {"request", "", "application/json", json{{"image", img}, {"observer", obs}}.dump()}};
       for (const auto& [n, b] : textured) parts.push_back({"file", n, "", b});
       std::string type;
       const std::string body = multipart_body(parts, &type);
@@ -786,7 +911,8 @@ TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
           const auto& [body, headers] = requests[static_cast<std::size_t>(i) % requests.size()];
           const auto r = http_request(s.port(), "POST", "/v1/render", body, headers, 120000);
           if (r.status != 200) {
-            if (failures++ < 5) ADD_FAILURE() << "render " << i << ": " << r.status << " " << r.body.substr(0, 300);
+            if (failures++ < 5)
+              ADD_FAILURE() << "render " << i << ": " << r.status << " " << r.body.substr(0, 300);
           }
         }
       });
@@ -802,10 +928,13 @@ TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
   const long rss_end = rss_kib(s.pid());
   const double gl_end = metric(s.port(), "terrell_gl_objects");
-  const double growth = 100.0 * static_cast<double>(rss_end - rss_warm) / static_cast<double>(rss_warm);
-  std::printf("[ reliability ] soak: %d warm-up + %d renders (%zu kinds) in %.1f s; RSS %ld -> %ld KiB (%+.2f %%); "
-              "GL objects %.0f -> %.0f\n",
-              warmup, renders, requests.size(), secs, rss_warm, rss_end, growth, gl_warm, gl_end);
+  const double growth =
+      100.0 * static_cast<double>(rss_end - rss_warm) / static_cast<double>(rss_warm);
+  std::printf(
+      "[ reliability ] soak: %d warm-up + %d renders (%zu kinds) in %.1f s; RSS %ld -> %ld KiB "
+      "(%+.2f %%); "
+      "GL objects %.0f -> %.0f\n",
+      warmup, renders, requests.size(), secs, rss_warm, rss_end, growth, gl_warm, gl_end);
   EXPECT_EQ(failures.load(), 0);
   EXPECT_GT(rss_warm, 0);
   // Open (issue 6): RSS still grows after this warm-up; TERRELL_SOAK_RSS_CHECK=1 enforces < 5 %.
