@@ -10,6 +10,8 @@ default rig (scene_pass.h: directional 2.5 lux along (-0.4, -0.8, -0.45), 0.8 lu
 
   pyrender_frame.py pose SCENE [--fov-y DEG]   # prints the pose as JSON (for `terrell render`)
   pyrender_frame.py render SCENE --size N --frames N --out FILE.png [--png-level L]
+  pyrender_frame.py compare A.png B.png        # framing check: bounding boxes of the non-black
+                                               # pixels, their overlap (IoU), mean |A - B|
 
 `render` prints one JSON line: medians over frames 2..N (frame 1 compiles shaders) of
 render (pyrender's OffscreenRenderer.render: its own 4x MSAA framebuffer, blit, colour and depth
@@ -133,6 +135,21 @@ def cmd_render(args):
                       "pyrender": pyrender.__version__, "gl": gl}))
 
 
+def cmd_compare(args):
+    from PIL import Image
+
+    a, b = (np.asarray(Image.open(f).convert("RGB")).astype(np.float64) for f in (args.a, args.b))
+    ma, mb = a.sum(axis=2) > 10, b.sum(axis=2) > 10
+
+    def bbox(m):
+        ys, xs = np.nonzero(m)
+        return [int(xs.min()), int(ys.min()), int(xs.max()), int(ys.max())] if len(xs) else None
+
+    print(json.dumps({"bbox_a": bbox(ma), "bbox_b": bbox(mb),
+                      "iou": float((ma & mb).sum() / max(1, (ma | mb).sum())),
+                      "mean_abs_diff": float(np.abs(a - b).mean())}))
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -146,8 +163,11 @@ def main():
     render.add_argument("--frames", type=int, default=9)
     render.add_argument("--out", required=True)
     render.add_argument("--png-level", type=int, default=1)
+    compare = sub.add_parser("compare")
+    compare.add_argument("a")
+    compare.add_argument("b")
     args = p.parse_args()
-    (cmd_pose if args.cmd == "pose" else cmd_render)(args)
+    {"pose": cmd_pose, "render": cmd_render, "compare": cmd_compare}[args.cmd](args)
 
 
 if __name__ == "__main__":

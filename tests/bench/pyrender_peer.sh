@@ -127,4 +127,17 @@ echo "Medians over $rounds rounds of the median of $frames frames (first frame o
 write=$(awk '$3 == "pyrender" {print $10}' "$results" | median)
 echo "pyrender also wrote each PNG to disk: median $(printf '%.1f' "$write") ms a frame, not in its total (Terrell's CLI writes once, untimed)."
 [ -n "${gl:-}" ] && echo "GL (pyrender, EGL): $gl"
+echo
+echo "Framing check, Terrell plain against pyrender (last round's PNGs in $out; pixels brighter than black):"
+echo
+echo "| scene | backend | bounding box Terrell (x0 y0 x1 y1) | bounding box pyrender | coverage IoU | mean abs diff (0-255) |"
+echo "|---|---|---|---|---|---|"
+for backend in $backends; do
+  for s in $scenes; do
+    name=$(basename "${s%.*}")
+    [ -f "$out/${name}_${backend}_pyrender.png" ] || continue
+    "$py" "$frame_py" compare "$out/${name}_${backend}_terrell_plain.png" "$out/${name}_${backend}_pyrender.png" |
+      python3 -c "import json,sys; c=json.load(sys.stdin); print(f'| {sys.argv[1]} | {sys.argv[2]} | {c[\"bbox_a\"]} | {c[\"bbox_b\"]} | {c[\"iou\"]:.3f} | {c[\"mean_abs_diff\"]:.1f} |')" "$name" "$backend"
+  done
+done
 exit 0
