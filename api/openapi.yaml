@@ -670,6 +670,14 @@ components:
               type: boolean
               default: false
               description: Radiance times D^4 (wavelength-integrated); with doppler, D^5 L(lambda D).
+        polygon_subdivision:
+          type: integer
+          minimum: 0
+          maximum: 4
+          default: 0
+          description: >-
+            Method polygon only: each triangle split into 4^n by midpoint subdivision before its
+            vertices are aberrated (smaller triangles bend closer to the true image).
         illuminant_k:
           type: number
           minimum: 1000

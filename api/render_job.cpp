@@ -70,6 +70,7 @@ Result<RenderOutput> render_to_image(pipeline::Renderer& renderer, const pipelin
   settings.linear_float = request.image.format == ImageFormat::exr;
   settings.effects = request.render.effects;
   settings.illuminant_k = request.render.illuminant_k;
+  settings.polygon_subdivision = request.render.polygon_subdivision;
   settings.exposure_ev = request.image.exposure;
   settings.tonemap = request.image.tonemap;
   settings.doppler_channel = request.image.doppler_channel;

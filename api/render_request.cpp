@@ -91,6 +91,13 @@ Status validate(const RenderRequest& r, const Limits& limits) {
         r.render.illuminant_k <= 40000.0)) {
     return bad("render.illuminant_k", "must be in [1000, 40000] K");
   }
+  if (r.render.polygon_subdivision < 0 || r.render.polygon_subdivision > 4) {
+    return bad("render.polygon_subdivision",
+               "must be in [0, 4] (got " + std::to_string(r.render.polygon_subdivision) + ")");
+  }
+  if (r.render.polygon_subdivision > 0 && r.render.method != pipeline::Method::polygon) {
+    return bad("render.polygon_subdivision", "needs render.method \"polygon\"");
+  }
   if (r.render.method == pipeline::Method::plain &&
       (r.render.effects.doppler || r.render.effects.searchlight)) {
     return bad("render.effects", "need a relativistic method (the plain method has no motion)");

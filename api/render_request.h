@@ -48,6 +48,7 @@ struct RenderOptions {
   int tessellation = 0;  // 0 = default
   pipeline::Effects effects;
   double illuminant_k = 6500.0;
+  int polygon_subdivision = 0;  // method polygon: triangles split into 4^n, n in [0, 4]
 };
 
 // scene.background: what the sky shows behind the scene (its rest frame).

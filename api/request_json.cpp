@@ -388,8 +388,9 @@ Status read_image(Reader& rd, const json& j, const std::string& path, ImageReque
 }
 
 Status read_render(Reader& rd, const json& j, const std::string& path, RenderOptions* r) {
-  if (auto st =
-          rd.members(j, path, {"method", "face_size", "tessellation", "effects", "illuminant_k"});
+  if (auto st = rd.members(j, path,
+                           {"method", "face_size", "tessellation", "effects", "illuminant_k",
+                            "polygon_subdivision"});
       !st) {
     return st;
   }
@@ -434,6 +435,13 @@ Status read_render(Reader& rd, const json& j, const std::string& path, RenderOpt
           !st) {
         return st;
       }
+    }
+  }
+  if (j.contains("polygon_subdivision")) {
+    if (auto st = rd.integer(j["polygon_subdivision"], member_path(path, "polygon_subdivision"),
+                             &r->polygon_subdivision);
+        !st) {
+      return st;
     }
   }
   if (j.contains("illuminant_k")) {

@@ -244,10 +244,13 @@ ojson request_to_json(const api::RenderRequest& r) {
   image["exposure"] = r.image.exposure;
   image["tonemap"] = pipeline::to_string(r.image.tonemap);
   image["doppler_channel"] = r.image.doppler_channel;
-  ojson render = {
-      {"method", pipeline::to_string(r.render.method)}, {"face_size", r.render.face_size},
-      {"tessellation", r.render.tessellation},          {"doppler", r.render.effects.doppler},
-      {"searchlight", r.render.effects.searchlight},    {"illuminant_k", r.render.illuminant_k}};
+  ojson render = {{"method", pipeline::to_string(r.render.method)},
+                  {"face_size", r.render.face_size},
+                  {"tessellation", r.render.tessellation},
+                  {"doppler", r.render.effects.doppler},
+                  {"searchlight", r.render.effects.searchlight},
+                  {"illuminant_k", r.render.illuminant_k},
+                  {"polygon_subdivision", r.render.polygon_subdivision}};
   using Kind = pipeline::Background::Kind;
   const api::BackgroundRequest& bg = r.background;
   ojson background = ojson::object();
@@ -306,6 +309,9 @@ api::RenderRequest request_from_json(const J& j) {
   if (rd.contains("doppler")) r.render.effects.doppler = rd.at("doppler").template get<bool>();
   if (rd.contains("searchlight")) {
     r.render.effects.searchlight = rd.at("searchlight").template get<bool>();
+  }
+  if (rd.contains("polygon_subdivision")) {
+    r.render.polygon_subdivision = rd.at("polygon_subdivision").template get<int>();
   }
   if (rd.contains("illuminant_k")) {
     r.render.illuminant_k = rd.at("illuminant_k").template get<double>();

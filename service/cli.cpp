@@ -38,6 +38,7 @@ const char* const kUsage = R"(usage:
   terrell render [--scene FILE [--gltf-scene N]] [--position x,y,z] [--orientation x,y,z,w | --look-at x,y,z [--up x,y,z]]
                  [--velocity bx,by,bz] [--width W] [--height H] [--fov-y DEG] [--format png|exr]
                  [--method sphere|cubemap|exact|polygon|plain] [--face-size N] [--tessellation N]
+                 [--polygon-subdivision N]
                  [--doppler] [--searchlight] [--illuminant-k K] [--projection perspective|equirect|fisheye]
                  [--exposure EV] [--tonemap clamp|reinhard|aces] [--doppler-channel]
                  [--background color:r,g,b | stars[:count[:seed[:brightness]]] | env:FILE]
@@ -350,10 +351,10 @@ Result<api::BackgroundRequest> parse_background(const std::string& text) {
 int cmd_render(int argc, char** argv, int first) {
   auto parsed = parse_options(
       argc, argv, first,
-      {"scene",        "position",   "orientation", "look-at", "up",        "velocity",
-       "width",        "height",     "fov-y",       "format",  "method",    "face-size",
-       "tessellation", "backend",    "egl-device",  "out",     "repeat",    "gltf-scene",
-       "illuminant-k", "projection", "exposure",    "tonemap", "background"},
+      {"scene",        "position",   "orientation", "look-at", "up",         "velocity",
+       "width",        "height",     "fov-y",       "format",  "method",     "face-size",
+       "tessellation", "backend",    "egl-device",  "out",     "repeat",     "gltf-scene",
+       "illuminant-k", "projection", "exposure",    "tonemap", "background", "polygon-subdivision"},
       {"timings", "doppler", "searchlight", "doppler-channel"});
   if (!parsed) return fail(parsed.error());
   const auto& o = *parsed;
@@ -379,7 +380,8 @@ int cmd_render(int argc, char** argv, int first) {
        {vec3("position", req.observer.position), vec3("look-at", req.observer.look_at),
         vec3("up", req.observer.up), vec3("velocity", velocity), integer("width", req.image.width),
         integer("height", req.image.height), integer("face-size", req.render.face_size),
-        integer("tessellation", req.render.tessellation)}) {
+        integer("tessellation", req.render.tessellation),
+        integer("polygon-subdivision", req.render.polygon_subdivision)}) {
     if (!st) return fail(st.error());
   }
   if (auto it = o.find("orientation"); it != o.end()) {
@@ -454,6 +456,7 @@ int cmd_render(int argc, char** argv, int first) {
         {"render.face_size", "--face-size"},
         {"render.tessellation", "--tessellation"},
         {"render.illuminant_k", "--illuminant-k"},
+        {"render.polygon_subdivision", "--polygon-subdivision"},
         {"render.effects", "--doppler/--searchlight"},
         {"image.exposure", "--exposure"},
         {"image.doppler_channel", "--doppler-channel"},

@@ -1,6 +1,7 @@
 // Terrell pipeline: scene upload (see gpu_scene.h).
 #include "renderer/pipeline/gpu_scene.h"
 
+#include <atomic>
 #include <cstring>
 
 namespace terrell::pipeline {
@@ -58,8 +59,85 @@ void append_block(std::vector<std::uint8_t>& out, const std::vector<T>& v) {
 
 }  // namespace
 
+Result<std::vector<GpuMesh>> upload_meshes(const gl::Api& gl,
+                                           const std::vector<scene::Mesh>& meshes,
+                                           std::size_t* bytes) {
+  std::vector<GpuMesh> out(meshes.size());
+  std::vector<std::uint8_t> block;
+  for (std::size_t m = 0; m < meshes.size(); ++m) {
+    for (const scene::Primitive& p : meshes[m].primitives) {
+      if (p.positions.empty()) continue;
+      GpuPrimitive g;
+      const std::size_t n = p.positions.size();
+      g.mode = static_cast<GLenum>(p.mode);
+      g.material = p.material;
+      g.has_normals = p.normals.size() == n;
+      g.has_tangents = p.tangents.size() == n;
+      g.has_uv0 = p.texcoords0.size() == n;
+      g.has_uv1 = p.texcoords1.size() == n;
+      g.has_colors = p.colors0.size() == n;
+      block.clear();
+      const std::size_t off_pos = block.size();
+      append_block(block, p.positions);
+      const std::size_t off_nrm = block.size();
+      if (g.has_normals) append_block(block, p.normals);
+      const std::size_t off_tan = block.size();
+      if (g.has_tangents) append_block(block, p.tangents);
+      const std::size_t off_uv0 = block.size();
+      if (g.has_uv0) append_block(block, p.texcoords0);
+      const std::size_t off_uv1 = block.size();
+      if (g.has_uv1) append_block(block, p.texcoords1);
+      const std::size_t off_col = block.size();
+      if (g.has_colors) append_block(block, p.colors0);
+
+      g.vao = gl::make_vertex_array(gl);
+      gl.BindVertexArray(g.vao.id());
+      g.vertices = gl::make_buffer(gl);
+      gl.BindBuffer(GL_ARRAY_BUFFER, g.vertices.id());
+      gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(block.size()), block.data(),
+                    GL_STATIC_DRAW);
+      *bytes += block.size();
+      auto attrib = [&](GLuint loc, GLint comps, std::size_t offset, bool present) {
+        if (!present) {
+          gl.DisableVertexAttribArray(loc);
+          return;
+        }
+        gl.EnableVertexAttribArray(loc);
+        gl.VertexAttribPointer(loc, comps, GL_FLOAT, GL_FALSE, 0,
+                               reinterpret_cast<const void*>(static_cast<std::uintptr_t>(offset)));
+      };
+      attrib(kPosition, 3, off_pos, true);
+      attrib(kNormal, 3, off_nrm, g.has_normals);
+      attrib(kTangent, 4, off_tan, g.has_tangents);
+      attrib(kUv0, 2, off_uv0, g.has_uv0);
+      attrib(kUv1, 2, off_uv1, g.has_uv1);
+      attrib(kColor, 4, off_col, g.has_colors);
+      if (!p.indices.empty()) {
+        g.indexed = true;
+        g.count = static_cast<GLsizei>(p.indices.size());
+        g.indices = gl::make_buffer(gl);
+        gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices.id());
+        gl.BufferData(GL_ELEMENT_ARRAY_BUFFER,
+                      static_cast<GLsizeiptr>(p.indices.size() * sizeof(std::uint32_t)),
+                      p.indices.data(), GL_STATIC_DRAW);
+        *bytes += p.indices.size() * sizeof(std::uint32_t);
+      } else {
+        g.count = static_cast<GLsizei>(n);
+      }
+      gl.BindVertexArray(0);
+      out[m].primitives.push_back(std::move(g));
+    }
+  }
+  gl.BindBuffer(GL_ARRAY_BUFFER, 0);
+  gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+  if (auto st = gl::check_errors(gl, "mesh upload"); !st) return st.error();
+  return out;
+}
+
 Result<GpuScene> upload_scene(const gl::Api& gl, const scene::Scene& scene) {
   GpuScene gpu;
+  static std::atomic<std::uint64_t> next_id{1};
+  gpu.id = next_id.fetch_add(1);
   gpu.scene = &scene;
   gpu.white = gl::make_texture(gl);
   const std::uint8_t white[4] = {255, 255, 255, 255};
@@ -101,72 +179,9 @@ Result<GpuScene> upload_scene(const gl::Api& gl, const scene::Scene& scene) {
         image.rgba8.size() * ((want_srgb[i] ? 1 : 0) + (want_linear[i] ? 1 : 0)) * 4 / 3;
   }
 
-  gpu.meshes.resize(scene.meshes.size());
-  std::vector<std::uint8_t> block;
-  for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
-    for (const scene::Primitive& p : scene.meshes[m].primitives) {
-      if (p.positions.empty()) continue;
-      GpuPrimitive g;
-      const std::size_t n = p.positions.size();
-      g.mode = static_cast<GLenum>(p.mode);
-      g.material = p.material;
-      g.has_normals = p.normals.size() == n;
-      g.has_tangents = p.tangents.size() == n;
-      g.has_uv0 = p.texcoords0.size() == n;
-      g.has_uv1 = p.texcoords1.size() == n;
-      g.has_colors = p.colors0.size() == n;
-      block.clear();
-      const std::size_t off_pos = block.size();
-      append_block(block, p.positions);
-      const std::size_t off_nrm = block.size();
-      if (g.has_normals) append_block(block, p.normals);
-      const std::size_t off_tan = block.size();
-      if (g.has_tangents) append_block(block, p.tangents);
-      const std::size_t off_uv0 = block.size();
-      if (g.has_uv0) append_block(block, p.texcoords0);
-      const std::size_t off_uv1 = block.size();
-      if (g.has_uv1) append_block(block, p.texcoords1);
-      const std::size_t off_col = block.size();
-      if (g.has_colors) append_block(block, p.colors0);
-
-      g.vao = gl::make_vertex_array(gl);
-      gl.BindVertexArray(g.vao.id());
-      g.vertices = gl::make_buffer(gl);
-      gl.BindBuffer(GL_ARRAY_BUFFER, g.vertices.id());
-      gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(block.size()), block.data(),
-                    GL_STATIC_DRAW);
-      gpu.gpu_bytes += block.size();
-      auto attrib = [&](GLuint loc, GLint comps, std::size_t offset, bool present) {
-        if (!present) {
-          gl.DisableVertexAttribArray(loc);
-          return;
-        }
-        gl.EnableVertexAttribArray(loc);
-        gl.VertexAttribPointer(loc, comps, GL_FLOAT, GL_FALSE, 0,
-                               reinterpret_cast<const void*>(static_cast<std::uintptr_t>(offset)));
-      };
-      attrib(kPosition, 3, off_pos, true);
-      attrib(kNormal, 3, off_nrm, g.has_normals);
-      attrib(kTangent, 4, off_tan, g.has_tangents);
-      attrib(kUv0, 2, off_uv0, g.has_uv0);
-      attrib(kUv1, 2, off_uv1, g.has_uv1);
-      attrib(kColor, 4, off_col, g.has_colors);
-      if (!p.indices.empty()) {
-        g.indexed = true;
-        g.count = static_cast<GLsizei>(p.indices.size());
-        g.indices = gl::make_buffer(gl);
-        gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices.id());
-        gl.BufferData(GL_ELEMENT_ARRAY_BUFFER,
-                      static_cast<GLsizeiptr>(p.indices.size() * sizeof(std::uint32_t)),
-                      p.indices.data(), GL_STATIC_DRAW);
-        gpu.gpu_bytes += p.indices.size() * sizeof(std::uint32_t);
-      } else {
-        g.count = static_cast<GLsizei>(n);
-      }
-      gl.BindVertexArray(0);
-      gpu.meshes[m].primitives.push_back(std::move(g));
-    }
-  }
+  auto meshes = upload_meshes(gl, scene.meshes, &gpu.gpu_bytes);
+  if (!meshes) return meshes.error();
+  gpu.meshes = std::move(*meshes);
   gl.BindBuffer(GL_ARRAY_BUFFER, 0);
   gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
   if (auto st = gl::check_errors(gl, "scene upload"); !st) return st.error();

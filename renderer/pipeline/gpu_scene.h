@@ -40,7 +40,13 @@ struct GpuScene {
   std::vector<GpuTexture> textures;
   gl::Texture white;  // 1x1 white, bound where a material has no texture
   std::size_t gpu_bytes = 0;
+  std::uint64_t id = 0;  // unique per upload in this process (caches key on it)
 };
+
+// Uploads meshes alone (buffers and vertex arrays); adds their size to *bytes.
+Result<std::vector<GpuMesh>> upload_meshes(const gl::Api& gl,
+                                           const std::vector<scene::Mesh>& meshes,
+                                           std::size_t* bytes);
 
 // Uploads every mesh and texture. The Scene must outlive the GpuScene.
 Result<GpuScene> upload_scene(const gl::Api& gl, const scene::Scene& scene);

@@ -14,6 +14,7 @@
 #include "renderer/physics/doppler_color.h"
 #include "renderer/physics/relativity.h"
 #include "renderer/pipeline/star_pass.h"
+#include "renderer/scene/subdivide.h"
 
 namespace terrell::pipeline {
 
@@ -209,6 +210,10 @@ struct Renderer::State {
   // Environment background, uploaded once per image.
   gl::Texture environment;
   std::shared_ptr<const image::ImageF> environment_source;
+  // Method polygon with subdivision: the scene's meshes split, per (scene upload, levels).
+  std::vector<GpuMesh> subdivided;
+  std::uint64_t subdivided_scene = 0;
+  int subdivided_levels = 0;
   // Read-back scratch, reused between frames.
   std::vector<std::uint8_t> raw8;
   std::vector<float> rawf;
@@ -471,6 +476,26 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
                       "render.illuminant_k");
   }
   const Method method = settings.method;
+  if (settings.polygon_subdivision < 0 || settings.polygon_subdivision > 4) {
+    return make_error(ErrorCode::invalid_argument, "polygon_subdivision must be in [0, 4]",
+                      "render.polygon_subdivision");
+  }
+  const std::vector<GpuMesh>* polygon_meshes = nullptr;
+  if (method == Method::polygon && settings.polygon_subdivision > 0) {
+    if (s.subdivided_scene != gpu.id || s.subdivided_levels != settings.polygon_subdivision) {
+      s.subdivided.clear();
+      s.subdivided_scene = 0;
+      auto split = scene::subdivide_meshes(gpu.scene->meshes, settings.polygon_subdivision);
+      if (!split) return split.error();
+      std::size_t bytes = 0;
+      auto uploaded = upload_meshes(gl, *split, &bytes);
+      if (!uploaded) return uploaded.error();
+      s.subdivided = std::move(*uploaded);
+      s.subdivided_scene = gpu.id;
+      s.subdivided_levels = settings.polygon_subdivision;
+    }
+    polygon_meshes = &s.subdivided;
+  }
   const bool float_out = settings.linear_float;
   const bool panorama = view.projection != physics::Projection::perspective;
   const bool effects = settings.effects.doppler || settings.effects.searchlight;
@@ -754,7 +779,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
                                       depth.x, depth.y);
     cam.eye = eye;
     cam.aberration_beta = glm::vec3(beta);
-    s.scene_pass.draw(gl, gpu, cam);
+    s.scene_pass.draw(gl, gpu, cam, polygon_meshes);
     gl.Finish();
     frame.timings.faces_render += ms_since(t0);
     return {};

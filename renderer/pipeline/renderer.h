@@ -102,6 +102,8 @@ struct RenderSettings {
   Tonemap tonemap = Tonemap::clamp;  // 8-bit output only; float output stays linear
   bool doppler_channel = false;      // float output: Frame::doppler holds D per pixel
   Background background;
+  // Method polygon: each triangle split into 4^n before its vertices are aberrated (0..4).
+  int polygon_subdivision = 0;
   // Colour of output pixels the sphere does not cover (there should be none; tests use a
   // sentinel to find holes). Linear RGBA.
   glm::vec4 uncovered_color{0.0f, 0.0f, 0.0f, 1.0f};

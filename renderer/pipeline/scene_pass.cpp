@@ -298,7 +298,8 @@ LightBlock gather_lights(const scene::Scene& s) {
 
 }  // namespace
 
-void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& camera) const {
+void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& camera,
+                     const std::vector<GpuMesh>* meshes_override) const {
   const scene::Scene& s = *gpu.scene;
   const Locations& L = *loc_;
   gl.UseProgram(program_.id());
@@ -343,9 +344,10 @@ void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& 
   };
   static const scene::Material kDefaultMaterial{};
   std::vector<Item> opaque, blended;
+  const std::vector<GpuMesh>& meshes = meshes_override != nullptr ? *meshes_override : gpu.meshes;
   for (const scene::Instance& inst : s.instances) {
-    if (inst.mesh < 0 || static_cast<std::size_t>(inst.mesh) >= gpu.meshes.size()) continue;
-    for (const GpuPrimitive& p : gpu.meshes[static_cast<std::size_t>(inst.mesh)].primitives) {
+    if (inst.mesh < 0 || static_cast<std::size_t>(inst.mesh) >= meshes.size()) continue;
+    for (const GpuPrimitive& p : meshes[static_cast<std::size_t>(inst.mesh)].primitives) {
       const scene::Material* m =
           (p.material >= 0 && static_cast<std::size_t>(p.material) < s.materials.size())
               ? &s.materials[static_cast<std::size_t>(p.material)]

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -39,7 +40,10 @@ class ScenePass {
 
   // Draws every instance with the camera into the bound framebuffer and viewport. Sets the
   // whole GL state it needs (depth, culling, blending); does not clear.
-  void draw(const gl::Api& gl, const GpuScene& scene, const SceneCamera& camera) const;
+  // `meshes`, when given, replaces scene.meshes (same indices: the polygon method's
+  // subdivided copies).
+  void draw(const gl::Api& gl, const GpuScene& scene, const SceneCamera& camera,
+            const std::vector<GpuMesh>* meshes = nullptr) const;
 
  private:
   gl::Program program_;

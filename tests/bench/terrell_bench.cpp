@@ -401,6 +401,10 @@ int main(int argc, char** argv) {
     }
     std::vector<Config> methods = {deflt, paper};
     methods.insert(methods.end(), others.begin(), others.end());
+    Config subdivided{"polygon, subdivided x64", pipeline::RenderSettings{}, false};
+    subdivided.settings.method = pipeline::Method::polygon;
+    subdivided.settings.polygon_subdivision = 3;
+    methods.push_back(subdivided);
     const int size = 512;
     for (auto& [name, sc] : scenes) {
       auto g = pipeline::upload_scene((*ctx)->gl(), sc);

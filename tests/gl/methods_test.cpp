@@ -36,7 +36,6 @@ class MethodsTest : public GlTest {
   }
 };
 
-
 TEST_F(MethodsTest, EveryMethodAtBetaZeroEqualsAPlainRender) {
   const scene::Scene room = scene::make_box_room();
   auto gpu = pipeline::upload_scene(gl(), room);
@@ -339,6 +338,43 @@ TEST_F(MethodsTest, PanoramasOfEveryMethodAgreeWithExact) {
       EXPECT_GE(cmp.psnr_db, m == Method::polygon ? 20.0 : 28.0) << tag;
     }
   }
+}
+
+TEST_F(MethodsTest, PolygonSubdivisionConvergesToExact) {
+  // The box room's walls are a few large triangles: at beta = 0.99 the polygon method's straight
+  // edges are badly wrong; splitting each triangle into 4^n brings it toward exact.
+  const scene::Scene room = scene::make_box_room();
+  auto gpu = pipeline::upload_scene(gl(), room);
+  ASSERT_TRUE(gpu);
+  pipeline::View v;
+  v.width = v.height = 256;
+  v.position = glm::dvec3(room.cameras[0].position);
+  v.velocity = glm::dvec3(0.0, 0.0, -0.99);
+  pipeline::RenderSettings exact;
+  exact.method = Method::exact;
+  auto reference = renderer_->render(*gpu, v, exact);
+  ASSERT_TRUE(reference) << reference.error().message;
+  double last = 0.0;
+  for (int n : {0, 2, 4}) {
+    pipeline::RenderSettings s;
+    s.method = Method::polygon;
+    s.polygon_subdivision = n;
+    auto frame = renderer_->render(*gpu, v, s);
+    ASSERT_TRUE(frame) << frame.error().message;
+    const auto cmp = image::compare(frame->srgb, reference->srgb);
+    save_for_review(frame->srgb, "polygon_subdivision_" + std::to_string(n));
+    std::printf("[ polygon ] subdivision %d (x%d triangles): PSNR %.2f dB vs exact\n", n,
+                1 << (2 * n), cmp.psnr_db);
+    EXPECT_GT(cmp.psnr_db, last + 3.0) << "subdivision " << n << " did not get closer";
+    last = cmp.psnr_db;
+  }
+  EXPECT_GT(last, 30.0);
+  pipeline::RenderSettings bad;
+  bad.method = Method::polygon;
+  bad.polygon_subdivision = 5;
+  auto refused = renderer_->render(*gpu, v, bad);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().field, "render.polygon_subdivision");
 }
 
 }  // namespace

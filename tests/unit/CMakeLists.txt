@@ -3,6 +3,7 @@ add_executable(terrell_unit_tests
   physics_test.cpp
   doppler_color_test.cpp
   projection_test.cpp
+  subdivide_test.cpp
   scene_test.cpp
   box_room_test.cpp
   scene_corpus_test.cpp

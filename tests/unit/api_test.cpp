@@ -748,6 +748,16 @@ TEST(RenderJson, EffectAndProjectionErrors) {
   EXPECT_EQ(invalid(R"({"image": {"exposure": 100}})"), "image.exposure");
   EXPECT_EQ(invalid(R"({"image": {"doppler_channel": true}})"), "image.doppler_channel");
   EXPECT_EQ(invalid(R"({"render": {"illuminant_k": 10}})"), "render.illuminant_k");
+  EXPECT_EQ(invalid(R"({"render": {"polygon_subdivision": 2}})"), "render.polygon_subdivision");
+  EXPECT_EQ(invalid(R"({"render": {"method": "polygon", "polygon_subdivision": 5}})"),
+            "render.polygon_subdivision");
+  {
+    auto ok = parse_render_json(R"({"render": {"method": "polygon", "polygon_subdivision": 3}})",
+                                {}, nullptr);
+    ASSERT_TRUE(ok);
+    EXPECT_EQ(ok->request.render.polygon_subdivision, 3);
+    EXPECT_TRUE(validate(ok->request));
+  }
   EXPECT_EQ(invalid(R"({"render": {"method": "plain", "effects": {"doppler": true}}})"),
             "render.effects");
   EXPECT_EQ(invalid(R"({"scene": {"background": {"color": [-1, 0, 0]}}})"),

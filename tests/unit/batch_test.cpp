@@ -385,6 +385,8 @@ TEST(BatchManager, RestartFinishesWithoutRenderingAnyFrameTwice) {
   body.frames[9].render.effects.doppler = true;
   body.frames[9].render.effects.searchlight = true;
   body.frames[9].render.illuminant_k = 5123.5;
+  body.frames[11].render.method = pipeline::Method::polygon;
+  body.frames[11].render.polygon_subdivision = 3;
   body.frames[9].background.kind = pipeline::Background::Kind::stars;
   body.frames[9].background.star_count = 777;
   body.frames[9].background.star_seed = 42;
@@ -466,6 +468,7 @@ TEST(BatchManager, RestartFinishesWithoutRenderingAnyFrameTwice) {
     EXPECT_EQ(r.render.effects.doppler, want.render.effects.doppler);
     EXPECT_EQ(r.render.effects.searchlight, want.render.effects.searchlight);
     EXPECT_EQ(r.render.illuminant_k, want.render.illuminant_k);
+    EXPECT_EQ(r.render.polygon_subdivision, want.render.polygon_subdivision);
     EXPECT_EQ(r.background.kind, want.background.kind);
     EXPECT_EQ(r.background.color, want.background.color);
     EXPECT_EQ(r.background.star_count, want.background.star_count);
