@@ -580,8 +580,13 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
         gl.BindRenderbuffer(GL_RENDERBUFFER, 0);
         s.direct_depth_size = face;
       }
-    } else if (auto st = make_target(gl, s.face_target, face, face, work_format, true); !st) {
-      return st.error();
+    }
+    // The back buffer: for the copy path, and for cube faces rendered below the cube's size
+    // (magnified by a blit even when rendering directly).
+    if (!direct || cube) {
+      if (auto st = make_target(gl, s.face_target, face, face, work_format, true); !st) {
+        return st.error();
+      }
     }
     // Which texels of each face some output pixel samples (cached with the view). Panoramas
     // see every face whole; the exact method's mipmaps average whole faces, so it renders
@@ -634,14 +639,15 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       ++frame.faces_rendered;
       frame.texels_rendered += static_cast<long long>(rect.z) * rect.w;
       auto t0 = Clock::now();
-      // Direct rendering draws into the cube face itself, at its full size.
-      const int size = direct ? sizes[fi] : render_sizes[fi];
+      // Direct rendering draws into the face texture itself; a cube face rendered below the
+      // cube's size goes through the back buffer and a magnifying blit instead.
       const int scale = sizes[fi] / render_sizes[fi];
-      const glm::ivec4 rect_rendered = direct ? rect * scale : rect;
+      const bool direct_face = direct && scale == 1;
+      const int size = render_sizes[fi];
       const GLenum face_target =
           cube ? static_cast<GLenum>(GL_TEXTURE_CUBE_MAP_POSITIVE_X + f) : GL_TEXTURE_2D;
       const GLuint face_texture = cube ? s.rest_cube.id() : s.face_textures[fi].id();
-      if (direct) {
+      if (direct_face) {
         gl.BindFramebuffer(GL_FRAMEBUFFER, s.direct_fbo.id());
         gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, face_target, face_texture, 0);
         gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
@@ -656,20 +662,20 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       gl.Viewport(0, 0, size, size);
       // glClear ignores the viewport: scissor it to the face's needed rectangle (gl-notes.md).
       gl.Enable(GL_SCISSOR_TEST);
-      gl.Scissor(rect_rendered.x, rect_rendered.y, rect_rendered.z, rect_rendered.w);
+      gl.Scissor(rect.x, rect.y, rect.z, rect.w);
       SkyCamera face_cam{face_orientation(f), 1.5707963267948966, size, size};
       if (auto st = s.draw_background(gpu, settings, face_cam, glm::dvec3(0.0), sky, sky4); !st) {
         gl.Disable(GL_SCISSOR_TEST);
         return st.error();
       }
       cam.view = to_mat4(physics::face_view_matrix(f, view.position));
-      cam.scissor = rect_rendered;
+      cam.scissor = rect;
       s.scene_pass.draw(gl, gpu, cam);
       gl.Disable(GL_SCISSOR_TEST);
       gl.Finish();
       frame.timings.faces_render += ms_since(t0);
 
-      if (direct) continue;
+      if (direct_face) continue;
       t0 = Clock::now();
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, s.face_target.fbo.id());
       gl.ReadBuffer(GL_COLOR_ATTACHMENT0);

@@ -91,7 +91,9 @@ struct RenderSettings {
   // physics::plan_face_footprints plus a probe cell and a texel of margin; faces no output
   // pixel sees are neither rendered nor drawn. Off: all six faces whole (the paper's).
   bool footprint = true;
-  FaceTransfer transfer = FaceTransfer::copy;
+  // Direct by default: it renders the same pixels as the copy (a test checks) without the
+  // copy's cost; `copy` is the paper's path.
+  FaceTransfer transfer = FaceTransfer::direct;
   SphereArrays sphere_arrays = SphereArrays::buffers;
   // Face resolution for the 1/D rule (face_size = 0): texels per output pixel where the face
   // is most magnified; 1 keeps every output pixel its own texel, 0.5 halves each face's edge.

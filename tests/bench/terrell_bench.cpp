@@ -440,8 +440,8 @@ int main(int argc, char** argv) {
     c.settings.sphere_arrays = pipeline::SphereArrays::client;
     configs.push_back(c);
     c = deflt;
-    c.name = "default, direct render-to-texture";
-    c.settings.transfer = pipeline::FaceTransfer::direct;
+    c.name = "default, copy transfer (the paper's glCopyTexSubImage2D)";
+    c.settings.transfer = pipeline::FaceTransfer::copy;
     configs.push_back(c);
     c = deflt;
     c.name = "default, 0.5 texels/px";
