@@ -1,17 +1,28 @@
 // Terrell service: civetweb adapter (see http_server.h).
 #include "service/http_server.h"
 
+#include <arpa/inet.h>
 #include <civetweb.h>
+#include <dirent.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 
 #include <cctype>
 #include <chrono>
+#include <condition_variable>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
+
+#include "api/problem.h"
 
 namespace terrell::service {
 
@@ -83,6 +94,156 @@ void send(mg_connection* conn, const HttpResponse& r, bool head) {
   }
 }
 
+using Clock = std::chrono::steady_clock;
+
+// Port and printable address of a socket address (IPv4 or IPv6); port 0 for anything else.
+std::pair<int, std::string> endpoint(const sockaddr_storage& a) {
+  char text[INET6_ADDRSTRLEN] = {};
+  if (a.ss_family == AF_INET) {
+    sockaddr_in in{};
+    std::memcpy(&in, &a, sizeof in);
+    ::inet_ntop(AF_INET, &in.sin_addr, text, sizeof text);
+    return {ntohs(in.sin_port), text};
+  }
+  if (a.ss_family == AF_INET6) {
+    sockaddr_in6 in6{};
+    std::memcpy(&in6, &a, sizeof in6);
+    ::inet_ntop(AF_INET6, &in6.sin6_addr, text, sizeof text);
+    return {ntohs(in6.sin6_port), text};
+  }
+  return {0, {}};
+}
+
+// The connected socket whose peer is addr:port (as civetweb prints them in mg_request_info)
+// and whose local port is local_port, or -1. civetweb does not expose a connection's socket,
+// so it is looked for among the process's descriptors. (Two live connections could share
+// these only if one peer port reached two of our local addresses at once.)
+int find_socket(const std::string& addr, int port, int local_port) {
+  DIR* dir = ::opendir("/proc/self/fd");
+  if (dir == nullptr) return -1;
+  int found = -1;
+  while (const dirent* e = ::readdir(dir)) {
+    char* end = nullptr;
+    const long fd = std::strtol(e->d_name, &end, 10);
+    if (end == e->d_name || *end != '\0') continue;  // "." and ".."
+    sockaddr_storage peer{}, local{};
+    socklen_t peer_len = sizeof peer, local_len = sizeof local;
+    const int s = static_cast<int>(fd);
+    if (::getpeername(s, reinterpret_cast<sockaddr*>(&peer), &peer_len) != 0 ||
+        ::getsockname(s, reinterpret_cast<sockaddr*>(&local), &local_len) != 0) {
+      continue;  // not a connected socket
+    }
+    if (endpoint(peer) == std::pair<int, std::string>(port, addr) &&
+        endpoint(local).first == local_port) {
+      found = s;
+      break;
+    }
+  }
+  ::closedir(dir);
+  return found;
+}
+
+}  // namespace
+
+// Ends request-body reads at their deadline. civetweb's request_timeout_ms bounds each wait for
+// data, not the body: a client that sends a byte every few seconds would hold a worker thread
+// for ever (mg_read returns only when its buffer is full or the socket is quiet for the whole
+// timeout). When a read is still going at its deadline, this thread finds the connection's
+// socket and shuts down its reading side: the blocked mg_read returns at once and the handler
+// answers 408 (the writing side still works). One thread for the server; a read is watched
+// from arm() to disarm(), and the socket is touched only in between, while its handler is
+// still inside serve() and civetweb cannot close it.
+class BodyWatchdog {
+ public:
+  BodyWatchdog() : thread_([this] { run(); }) {}
+  ~BodyWatchdog() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+  BodyWatchdog(const BodyWatchdog&) = delete;
+  BodyWatchdog& operator=(const BodyWatchdog&) = delete;
+
+  std::uint64_t arm(Clock::time_point deadline, const mg_request_info& info) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const std::uint64_t id = next_++;
+    watched_[id] = Watched{deadline, info.remote_addr, info.remote_port, info.server_port, false};
+    wake_.notify_all();
+    return id;
+  }
+  // True when the deadline fired, i.e. the reading side was shut down.
+  bool disarm(std::uint64_t id) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = watched_.find(id);
+    if (it == watched_.end()) return false;
+    const bool fired = it->second.fired;
+    watched_.erase(it);
+    return fired;
+  }
+
+ private:
+  struct Watched {
+    Clock::time_point deadline;
+    std::string addr;
+    int port = 0;
+    int local_port = 0;
+    bool fired = false;
+  };
+
+  void run() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!stop_) {
+      const auto now = Clock::now();
+      auto next = Clock::time_point::max();
+      for (auto& [id, w] : watched_) {
+        if (w.fired) continue;
+        if (w.deadline <= now) {
+          const int fd = find_socket(w.addr, w.port, w.local_port);
+          if (fd >= 0) ::shutdown(fd, SHUT_RD);
+          w.fired = true;
+        } else {
+          next = std::min(next, w.deadline);
+        }
+      }
+      if (next == Clock::time_point::max()) {
+        wake_.wait(lock);
+      } else {
+        wake_.wait_until(lock, next);
+      }
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::map<std::uint64_t, Watched> watched_;
+  std::uint64_t next_ = 1;
+  bool stop_ = false;
+  std::thread thread_;  // last: started once the rest is constructed
+};
+
+namespace {
+
+// 408 problem+json: the body did not arrive within the request timeout.
+HttpResponse body_timeout_response(int timeout_ms, std::size_t got, long long declared) {
+  api::Problem p;
+  p.status = 408;
+  p.type = "/problems/request-timeout";
+  p.title = "Request timeout";
+  p.detail = "the request body did not arrive within the request timeout of " +
+             std::to_string(timeout_ms) + " ms (" + std::to_string(got) + " of " +
+             (declared >= 0 ? std::to_string(declared) : std::string("unknown")) +
+             " bytes received)";
+  p.field = "body";
+  HttpResponse r;
+  r.status = 408;
+  r.set("Content-Type", "application/problem+json");
+  r.body = api::to_json(p);
+  return r;
+}
+
 std::once_flag g_init;
 
 }  // namespace
@@ -112,6 +273,7 @@ Status HttpServer::start() {
                         nullptr};
   mg_callbacks callbacks;
   std::memset(&callbacks, 0, sizeof callbacks);
+  if (!watchdog_) watchdog_ = std::make_unique<BodyWatchdog>();
   ctx_ = mg_start(&callbacks, this, opts);
   if (ctx_ == nullptr) {
     return make_error(ErrorCode::io,
@@ -139,6 +301,7 @@ void HttpServer::stop() {
     mg_stop(ctx_);  // waits for the worker threads, i.e. the requests in flight
     ctx_ = nullptr;
   }
+  watchdog_.reset();  // after mg_stop: no handler is left to watch
 }
 
 int HttpServer::serve(mg_connection* conn) {
@@ -176,16 +339,50 @@ int HttpServer::serve(mg_connection* conn) {
     send(conn, app_.handle_rejected(req, r), false);
     return r.status;
   }
+  // All of the body must arrive within the request timeout, counted from here: the watchdog
+  // cuts a read that is still going then (see BodyWatchdog), and a read that returns late
+  // ends the loop.
+  const auto deadline = Clock::now() + std::chrono::milliseconds(options_.request_timeout_ms);
+  struct Watch {
+    BodyWatchdog& dog;
+    std::uint64_t id;
+    bool fired = false;
+    bool disarm() {
+      if (id != 0) fired = dog.disarm(id);
+      id = 0;
+      return fired;
+    }
+    ~Watch() { disarm(); }
+  } watch{*watchdog_, declared == 0 ? 0 : watchdog_->arm(deadline, *info)};
   std::vector<char> buf(64 * 1024);
   bool over = false;
-  for (;;) {
+  bool late = false;
+  while (declared != 0) {
     const int n = mg_read(conn, buf.data(), buf.size());
-    if (n <= 0) break;  // end of body, or the client stopped sending (timeout)
+    if (n <= 0) break;  // end of body, the client stopped sending, or the watchdog cut it
     if (req.body.size() + static_cast<std::size_t>(n) > options_.max_body_bytes) {
       over = true;
       break;
     }
     req.body.append(buf.data(), static_cast<std::size_t>(n));
+    if (declared > 0 && req.body.size() >= static_cast<std::size_t>(declared)) break;
+    if (Clock::now() >= deadline) {
+      late = true;
+      break;
+    }
+  }
+  late = watch.disarm() || late;
+  const bool complete = declared > 0 ? req.body.size() >= static_cast<std::size_t>(declared)
+                                     : !late;  // chunked or unknown length: ended by itself
+  if (!over && !complete) {
+    // Short of its length: 408 if the time ran out (civetweb's own read timeout, a stall, ends
+    // no earlier than the deadline), 400 if the client ended the body early.
+    if (late || Clock::now() >= deadline) {
+      HttpResponse r =
+          body_timeout_response(options_.request_timeout_ms, req.body.size(), declared);
+      send(conn, app_.handle_rejected(req, r), false);
+      return r.status;
+    }
   }
   if (declared > 0 && !over && req.body.size() < static_cast<std::size_t>(declared)) {
     HttpResponse r = problem_response(

@@ -1,10 +1,12 @@
 // Terrell service: the civetweb adapter. Every URI goes to one handler that reads the request
-// (the body with our own bounded loop), calls App::handle and writes the response. No
-// document_root is set, so civetweb's file serving (CVE-2025-55763) is never reached, and no
-// exception crosses civetweb's C callbacks.
+// (the body with our own bounded loop: at most max_body_bytes, and all of it within
+// request_timeout_ms or 408), calls App::handle and writes the response. No document_root is
+// set, so civetweb's file serving (CVE-2025-55763) is never reached, and no exception crosses
+// civetweb's C callbacks.
 #pragma once
 
 #include <atomic>
+#include <memory>
 #include <string>
 
 #include "renderer/core/result.h"
@@ -19,9 +21,13 @@ struct HttpOptions {
   std::string host = "127.0.0.1";
   int port = 8080;  // 0: any free port; port() tells which
   int threads = 16;
+  // civetweb's timeout of each socket read, and our deadline for a whole request body (from
+  // the start of its read; a client still sending then gets 408).
   int request_timeout_ms = 30000;
   std::size_t max_body_bytes = 64u << 20;
 };
+
+class BodyWatchdog;  // http_server.cpp
 
 class HttpServer {
  public:
@@ -50,6 +56,7 @@ class HttpServer {
   int port_ = 0;
   std::atomic<long> in_flight_{0};
   std::atomic<bool> draining_{false};
+  std::unique_ptr<BodyWatchdog> watchdog_;  // ends body reads at their deadline
 };
 
 }  // namespace terrell::service

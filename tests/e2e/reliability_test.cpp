@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -198,6 +199,27 @@ std::string read_until_close(int fd, int timeout_ms, bool* closed) {
     got.append(buf, static_cast<std::size_t>(n));
   }
   return got;
+}
+
+// A raw HTTP/1.1 response as HttpResult (status 0 if it is not one).
+HttpResult parse_response(const std::string& raw) {
+  HttpResult r;
+  const auto end = raw.find("\r\n\r\n");
+  if (raw.rfind("HTTP/1.", 0) != 0 || end == std::string::npos) return r;
+  r.status = std::atoi(raw.c_str() + 9);
+  for (std::size_t pos = raw.find("\r\n") + 2; pos < end;) {
+    const std::size_t eol = raw.find("\r\n", pos);
+    const std::string line = raw.substr(pos, eol - pos);
+    const auto colon = line.find(':');
+    if (colon != std::string::npos) {
+      std::string name = line.substr(0, colon);
+      for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      r.headers[name] = line.substr(line.find_first_not_of(' ', colon + 1));
+    }
+    pos = eol + 2;
+  }
+  r.body = raw.substr(end + 4);
+  return r;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -567,8 +589,7 @@ TEST_F(ReliabilityInput, HugeDeclaredTextureIsRefusedBeforeDecoding) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Clients that vanish mid-response. (A body trickled slower than the request timeout is not
-// cut off yet: civetweb's mg_read waits for the whole Content-Length with a per-read timeout.)
+// Clients that vanish mid-response, and one that sends its body slower than the request timeout.
 
 TEST(ReliabilityClients, DisconnectsMidResponseFreeTheWorker) {
   const std::string data = temp_dir("clients");
@@ -608,6 +629,66 @@ TEST(ReliabilityClients, DisconnectsMidResponseFreeTheWorker) {
   }
   EXPECT_TRUE(idle);
   expect_healthy(s.port());
+  EXPECT_EQ(s.terminate(), 0) << s.log();
+}
+
+// civetweb's request timeout bounds each read, not the body. A client that sends its headers
+// and then one byte of a 100000-byte body every 200 ms (it would take 5.5 hours) is answered
+// 408 once the request timeout has passed since its body began, and the one HTTP thread is
+// free again; a body that pauses for less than the timeout is still served.
+TEST(ReliabilityClients, SlowBodyIsCutOffAtTheRequestTimeout) {
+  const std::string data = temp_dir("slowbody");
+  const int timeout_ms = 2000;
+  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1", "--http-threads", "1",
+                                                     "--timeout-ms", std::to_string(timeout_ms)}));
+  TERRELL_NEED_SERVER(s);
+  const int fd = connect_raw(s.port());
+  ASSERT_GE(fd, 0);
+  const std::string head =
+      "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+      "Content-Length: 100000\r\n\r\n";
+  ASSERT_EQ(::send(fd, head.data(), head.size(), MSG_NOSIGNAL), static_cast<ssize_t>(head.size()));
+  const auto start = Clock::now();
+  std::string got;
+  bool closed = false;
+  int sent = 0;
+  // Trickle until the server says something or closes, for at most 60 s.
+  while (got.empty() && !closed && Clock::now() - start < std::chrono::seconds(60)) {
+    if (::send(fd, " ", 1, MSG_NOSIGNAL) == 1) ++sent;
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 200) > 0) got = read_until_close(fd, 10000, &closed);
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  std::printf("[ slow body ] answered after %.2f s and %d trickled bytes\n", seconds, sent);
+  ASSERT_FALSE(got.empty() && !closed) << "the server was still reading the body after 60 s";
+  EXPECT_GE(seconds, 0.9 * timeout_ms / 1000.0);  // not cut before the timeout
+  EXPECT_LE(seconds, timeout_ms / 1000.0 + 5.0);  // but soon after it (slack for sanitizers)
+  const HttpResult r = parse_response(got);
+  EXPECT_TRUE(is_problem(r, 408, 408)) << got;
+  EXPECT_EQ(json::parse(r.body, nullptr, false).value("type", ""), "/problems/request-timeout");
+  EXPECT_TRUE(closed);  // the server closed the connection: its handler returned
+  // The only HTTP thread serves the next requests, while the slow client's socket is still open.
+  expect_healthy(s.port());
+  ::close(fd);
+  // A body sent in two halves 500 ms apart, well within the timeout, is served.
+  const json small = {{"image", {{"width", 32}, {"height", 32}}}};
+  const std::string body = small.dump();
+  const std::string req =
+      "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Type: "
+      "application/json\r\nContent-Length: " +
+      std::to_string(body.size()) + "\r\n\r\n" + body;
+  const std::size_t half = req.size() - body.size() / 2;
+  const int fd2 = connect_raw(s.port());
+  ASSERT_GE(fd2, 0);
+  ASSERT_EQ(::send(fd2, req.data(), half, MSG_NOSIGNAL), static_cast<ssize_t>(half));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_EQ(::send(fd2, req.data() + half, req.size() - half, MSG_NOSIGNAL),
+            static_cast<ssize_t>(req.size() - half));
+  bool closed2 = false;
+  const HttpResult ok = parse_response(read_until_close(fd2, 30000, &closed2));
+  ::close(fd2);
+  EXPECT_EQ(ok.status, 200) << ok.body;
+  EXPECT_EQ(ok.header("content-type"), "image/png");
   EXPECT_EQ(s.terminate(), 0) << s.log();
 }
 
