@@ -454,6 +454,8 @@ Status read_render(Reader& rd, const json& j, const std::string& path, RenderOpt
 }
 
 std::size_t base64_decoded_size(const std::string& text);
+Status read_base64(Reader& rd, const json& value, const std::string& field, std::size_t max_bytes,
+                   std::vector<std::uint8_t>* out);
 
 // scene.background: exactly one of {"color": [r, g, b]}, {"environment": "<uploaded file>"},
 // {"environment_base64": "..."}, {"stars": {"count"?, "seed"?, "brightness"?}}.
@@ -481,19 +483,13 @@ Status read_background(Reader& rd, const json& j, const std::string& path, const
   }
   if (j.contains("environment_base64")) {
     bg->kind = Kind::environment;
-    const std::string field = member_path(path, "environment_base64");
-    const json& value = j["environment_base64"];
-    if (!value.is_string()) return rd.wrong(field, "must be a base64 string");
-    const auto& text = value.get_ref<const std::string&>();
-    if (base64_decoded_size(text) > limits.max_scene_bytes) {
-      return make_error(
-          ErrorCode::too_large,
-          field + " decodes to more than " + std::to_string(limits.max_scene_bytes) + " bytes",
-          field);
+    std::vector<std::uint8_t> bytes;
+    if (auto st = read_base64(rd, j["environment_base64"], member_path(path, "environment_base64"),
+                              limits.max_scene_bytes, &bytes);
+        !st) {
+      return st;
     }
-    auto bytes = decode_base64(text);
-    if (!bytes) return rd.wrong(field, bytes.error().message);
-    bg->environment = std::make_shared<const std::vector<std::uint8_t>>(std::move(*bytes));
+    bg->environment = std::make_shared<const std::vector<std::uint8_t>>(std::move(bytes));
     return {};
   }
   bg->kind = Kind::stars;
@@ -526,6 +522,29 @@ std::size_t base64_decoded_size(const std::string& text) {
   std::size_t n = text.size();
   for (int i = 0; i < 2 && n > 0 && text[n - 1] == '='; ++i) --n;
   return n / 4 * 3 + (n % 4 == 0 ? 0 : n % 4 - 1);
+}
+
+// A base64 string member decoded into *out, at most max_bytes (413 beyond, checked before
+// decoding); not a string or not base64: malformed.
+Status read_base64(Reader& rd, const json& value, const std::string& field, std::size_t max_bytes,
+                   std::vector<std::uint8_t>* out) {
+  if (!value.is_string()) return rd.wrong(field, "must be a base64 string");
+  const auto& text = value.get_ref<const std::string&>();
+  if (base64_decoded_size(text) > max_bytes) {
+    return make_error(ErrorCode::too_large,
+                      field + " decodes to more than " + std::to_string(max_bytes) + " bytes",
+                      field);
+  }
+  auto bytes = decode_base64(text);
+  if (!bytes) return rd.wrong(field, bytes.error().message);
+  if (bytes->size() > max_bytes) {
+    return make_error(ErrorCode::too_large,
+                      field + " decodes to " + std::to_string(bytes->size()) + " bytes; at most " +
+                          std::to_string(max_bytes) + " bytes are allowed",
+                      field);
+  }
+  *out = std::move(*bytes);
+  return {};
 }
 
 // {"id"} (when allowed) | {"glb_base64"} | {"gltf"}: exactly one.
@@ -568,28 +587,15 @@ Status read_scene(Reader& rd, const json& j, const std::string& path, const Json
     return {};
   }
   if (j.contains("glb_base64")) {
-    const std::string field = member_path(path, "glb_base64");
-    const json& value = j["glb_base64"];
-    if (!value.is_string()) return rd.wrong(field, "must be a base64 string");
-    const auto& text = value.get_ref<const std::string&>();
-    if (base64_decoded_size(text) > limits.max_scene_bytes) {
-      return make_error(
-          ErrorCode::too_large,
-          field + " decodes to more than " + std::to_string(limits.max_scene_bytes) + " bytes",
-          field);
-    }
-    auto bytes = decode_base64(text);
-    if (!bytes) return rd.wrong(field, bytes.error().message);
-    if (bytes->size() > limits.max_scene_bytes) {
-      return make_error(ErrorCode::too_large,
-                        field + " decodes to " + std::to_string(bytes->size()) +
-                            " bytes; at most " + std::to_string(limits.max_scene_bytes) +
-                            " bytes are allowed",
-                        field);
+    std::vector<std::uint8_t> bytes;
+    if (auto st = read_base64(rd, j["glb_base64"], member_path(path, "glb_base64"),
+                              limits.max_scene_bytes, &bytes);
+        !st) {
+      return st;
     }
     spec->kind = SceneSpec::Kind::files;
     spec->files.clear();
-    spec->files["scene.glb"] = std::move(*bytes);
+    spec->files["scene.glb"] = std::move(bytes);
     spec->main_file = "scene.glb";
     return {};
   }

@@ -8,6 +8,8 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include "renderer/pipeline/glsl.h"
+
 namespace terrell::pipeline {
 
 namespace {
@@ -15,7 +17,7 @@ namespace {
 constexpr int kMaxLights = 8;
 constexpr int kTextureSlots = 5;  // base colour, metallic-roughness, normal, occlusion, emissive
 
-const char* const kVertexShader = R"(#version 330 core
+const char* const kVertexShader = R"(
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec4 a_tangent;
@@ -41,24 +43,18 @@ void main() {
   v_uv0 = a_uv0;
   v_uv1 = a_uv1;
   v_color = a_color;
-  vec3 beta = u_aberration_beta;
-  float b = length(beta);
-  if (b > 0.0) {
-    // physics/relativity.cpp's aberrate_to_observer on the direction to the vertex; its
-    // distance (and so the depth order along each ray) is kept. Shading stays with v_world.
+  if (dot(u_aberration_beta, u_aberration_beta) > 0.0) {
+    // The direction to the vertex moved to where the observer sees it; its distance (and so
+    // the depth order along each ray) is kept. Shading stays with v_world.
     vec3 d = world.xyz - u_eye;
     float r = length(d);
-    vec3 n = d / max(r, 1e-30);
-    vec3 e = beta / b;
-    float np = dot(n, e);
-    float g = inversesqrt(1.0 - b * b);
-    world = vec4(u_eye + r * normalize(g * (np + b) * e + (n - np * e)), 1.0);
+    world = vec4(u_eye + r * aberrate(d / max(r, 1e-30), u_aberration_beta, 1.0), 1.0);
   }
   gl_Position = u_view_proj * world;
 }
 )";
 
-const char* const kFragmentShader = R"(#version 330 core
+const char* const kFragmentShader = R"(
 in vec3 v_world;
 in vec3 v_normal;
 in vec4 v_tangent;
@@ -189,7 +185,9 @@ struct ScenePass::Locations {
 };
 
 Result<ScenePass> ScenePass::create(const gl::Api& gl) {
-  auto program = gl::make_program(gl, kVertexShader, kFragmentShader);
+  const std::string vs = std::string(glsl::kVersion) + glsl::kAberrate + kVertexShader;
+  const std::string fs = std::string(glsl::kVersion) + kFragmentShader;
+  auto program = gl::make_program(gl, vs.c_str(), fs.c_str());
   if (!program) return program.error();
   ScenePass pass;
   pass.program_ = std::move(*program);

@@ -7,6 +7,8 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include "renderer/pipeline/glsl.h"
+
 namespace terrell::pipeline {
 
 Result<Tonemap> parse_tonemap(const std::string& name) {
@@ -31,14 +33,14 @@ const char* to_string(Tonemap tonemap) {
 namespace {
 
 // A triangle covering the viewport, from gl_VertexID alone.
-const char* const kVertexShader = R"(#version 330 core
+const char* const kVertexShader = R"(
 void main() {
   vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
   gl_Position = vec4(p, 0.0, 1.0);
 }
 )";
 
-const char* const kFragmentShader = R"(#version 330 core
+const char* const kFragmentShader = R"(
 out vec4 o_color;
 uniform vec2 u_size;           // viewport, pixels
 uniform int u_projection;      // 0 perspective, 1 equirect, 2 fisheye
@@ -60,16 +62,6 @@ uniform int u_tonemap;         // 0 none, 1 clamp, 2 reinhard, 3 aces
 uniform vec4 u_outside;
 
 const float PI = 3.14159265358979;
-
-// physics/relativity.cpp's aberration, sign +1: rest -> observer, -1: observer -> rest.
-vec3 aberrate(vec3 n, vec3 beta, float s) {
-  float b = length(beta);
-  if (b == 0.0) return n;
-  vec3 e = beta / b;
-  float np = dot(n, e);
-  float g = inversesqrt(1.0 - b * b);
-  return normalize(g * (np + s * b) * e + (n - np * e));
-}
 
 bool pixel_direction(vec2 p, out vec3 dir) {
   vec3 local;
@@ -150,7 +142,9 @@ struct SkyPass::Locations {
 };
 
 Result<SkyPass> SkyPass::create(const gl::Api& gl) {
-  auto program = gl::make_program(gl, kVertexShader, kFragmentShader);
+  const std::string vs = std::string(glsl::kVersion) + kVertexShader;
+  const std::string fs = std::string(glsl::kVersion) + glsl::kAberrate + kFragmentShader;
+  auto program = gl::make_program(gl, vs.c_str(), fs.c_str());
   if (!program) return program.error();
   SkyPass pass;
   pass.program_ = std::move(*program);

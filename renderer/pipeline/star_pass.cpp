@@ -2,9 +2,12 @@
 #include "renderer/pipeline/star_pass.h"
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <glm/gtc/type_ptr.hpp>
+
+#include "renderer/pipeline/glsl.h"
 
 namespace terrell::pipeline {
 
@@ -14,7 +17,7 @@ namespace {
 // radiance 0.05: visible, well below white.
 constexpr float kFluxUnit = 0.05f * (2.0f / 512.0f) * (2.0f / 512.0f);
 
-const char* const kVertexShader = R"(#version 330 core
+const char* const kVertexShader = R"(
 layout(location = 0) in vec3 a_direction;
 layout(location = 1) in vec3 a_flux;
 uniform mat4 u_view_proj;
@@ -28,12 +31,9 @@ void main() {
   float b = length(u_beta);
   float d2 = 1.0;
   if (b > 0.0) {
-    vec3 e = u_beta / b;
-    float np = dot(n, e);
-    float g = inversesqrt(1.0 - b * b);
-    float d = g * (1.0 + b * np);  // Doppler factor from the rest-frame direction
+    float d = (1.0 + dot(u_beta, n)) * inversesqrt(1.0 - b * b);  // D from the rest direction
     d2 = d * d;
-    n = normalize(g * (np + b) * e + (n - np * e));
+    n = aberrate(n, u_beta, 1.0);
   }
   vec4 clip = u_view_proj * vec4(n, 1.0);
   // Solid angle of the pixel the star lands in: (pixel's extent on the image plane at unit
@@ -46,7 +46,7 @@ void main() {
 }
 )";
 
-const char* const kFragmentShader = R"(#version 330 core
+const char* const kFragmentShader = R"(
 in vec3 v_radiance;
 out vec4 o_color;
 void main() { o_color = vec4(v_radiance, 0.0); }
@@ -59,7 +59,9 @@ struct StarPass::Locations {
 };
 
 Result<StarPass> StarPass::create(const gl::Api& gl) {
-  auto program = gl::make_program(gl, kVertexShader, kFragmentShader);
+  const std::string vs = std::string(glsl::kVersion) + glsl::kAberrate + kVertexShader;
+  const std::string fs = std::string(glsl::kVersion) + kFragmentShader;
+  auto program = gl::make_program(gl, vs.c_str(), fs.c_str());
   if (!program) return program.error();
   StarPass pass;
   pass.program_ = std::move(*program);

@@ -10,6 +10,7 @@
 
 #include "renderer/context/context.h"
 #include "renderer/image/image.h"
+#include "renderer/pipeline/gpu_scene.h"
 #include "renderer/pipeline/renderer.h"
 
 namespace terrell::testing {
@@ -37,6 +38,14 @@ class GlTest : public ::testing::Test {
   virtual context::ContextOptions options() const { return {}; }
 
   const gl::Api& gl() const { return ctx_->gl(); }
+
+  // Uploads `s` and renders one frame of it.
+  Result<pipeline::Frame> render(const scene::Scene& s, const pipeline::View& v,
+                                 const pipeline::RenderSettings& settings = {}) {
+    auto gpu = pipeline::upload_scene(gl(), s);
+    if (!gpu) return gpu.error();
+    return renderer_->render(*gpu, v, settings);
+  }
 
   std::unique_ptr<context::Context> ctx_;
   std::unique_ptr<pipeline::Renderer> renderer_;

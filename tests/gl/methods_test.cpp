@@ -26,15 +26,7 @@ namespace {
 
 using pipeline::Method;
 
-class MethodsTest : public GlTest {
- protected:
-  Result<pipeline::Frame> render(const scene::Scene& s, const pipeline::View& v,
-                                 const pipeline::RenderSettings& settings) {
-    auto gpu = pipeline::upload_scene(gl(), s);
-    if (!gpu) return gpu.error();
-    return renderer_->render(*gpu, v, settings);
-  }
-};
+using MethodsTest = GlTest;
 
 TEST_F(MethodsTest, EveryMethodAtBetaZeroEqualsAPlainRender) {
   const scene::Scene room = scene::make_box_room();

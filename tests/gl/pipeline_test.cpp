@@ -39,16 +39,7 @@ physics::PerspectiveView as_perspective(const pipeline::View& v) {
   return p;
 }
 
-class PipelineTest : public GlTest {
- protected:
-  Result<pipeline::Frame> render(const scene::Scene& s, const pipeline::View& v,
-                                 pipeline::RenderSettings settings = {}) {
-    auto gpu = pipeline::upload_scene(gl(), s);
-    if (!gpu) return gpu.error();
-    return renderer_->render(*gpu, v, settings);
-  }
-};
-
+using PipelineTest = GlTest;
 
 // At beta = 0 the sphere method only resamples the six faces, so its frame must equal one
 // plain perspective render. Both are rendered 4x supersampled and box-filtered to 256^2 before
