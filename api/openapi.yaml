@@ -106,6 +106,8 @@ paths:
           $ref: '#/components/responses/BadRequest'
         '404':
           $ref: '#/components/responses/NotFound'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '413':
           $ref: '#/components/responses/TooLarge'
         '415':
@@ -163,6 +165,8 @@ paths:
                 $ref: '#/components/schemas/SceneSummary'
         '400':
           $ref: '#/components/responses/BadRequest'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '413':
           $ref: '#/components/responses/TooLarge'
         '415':
@@ -245,6 +249,8 @@ paths:
           $ref: '#/components/responses/BadRequest'
         '404':
           $ref: '#/components/responses/NotFound'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '413':
           $ref: '#/components/responses/TooLarge'
         '415':
@@ -466,6 +472,12 @@ components:
             field: observer.velocity[1]
     NotFound:
       description: No such scene, batch or frame.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    RequestTimeout:
+      description: The request body did not arrive within the request timeout (--timeout-ms).
       content:
         application/problem+json:
           schema:
