@@ -222,9 +222,8 @@ struct Renderer::State {
   bool sphere_adaptive = false;
   View sphere_view;  // the view an adaptive sphere was planned for
 
-  Status draw_background(const GpuScene& gpu, const RenderSettings& settings,
-                         const SkyCamera& camera, const glm::dvec3& beta, glm::vec3 sky,
-                         glm::vec4 clear);
+  Status draw_background(const RenderSettings& settings, const SkyCamera& camera,
+                         const glm::dvec3& beta, glm::vec4 clear);
   void draw_sphere(const RenderSettings& settings, const SkyCamera& camera,
                    const std::array<glm::ivec4, physics::kFaceCount>& rects, bool cube);
   Status prepare_doppler(const View& view, const RenderSettings& settings);
@@ -256,15 +255,12 @@ Result<Renderer> Renderer::create(const context::Context& context) {
 // Clears the bound framebuffer (within the scissor) to the background and draws what the
 // background shows: an environment image or the star field, aberrated by `beta` (0 in the rest
 // frame), for a perspective camera.
-Status Renderer::State::draw_background(const GpuScene& gpu, const RenderSettings& settings,
-                                        const SkyCamera& camera, const glm::dvec3& beta,
-                                        glm::vec3 sky, glm::vec4 clear) {
-  (void)gpu;
+Status Renderer::State::draw_background(const RenderSettings& settings, const SkyCamera& camera,
+                                        const glm::dvec3& beta, glm::vec4 clear) {
   const Background& bg = settings.background;
   gl->ClearColor(clear.r, clear.g, clear.b, clear.a);
   gl->ClearDepth(1.0);
   gl->Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  (void)sky;
   if (bg.kind == Background::Kind::environment && bg.environment) {
     if (environment_source != bg.environment) {
       const image::ImageF& img = *bg.environment;
@@ -508,10 +504,11 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   const GLenum final_format = float_out ? GL_RGBA32F : GL_SRGB8_ALPHA8;
   const glm::vec3 eye(view.position);
   const glm::vec2 depth = depth_range_for(gpu.scene->bounds, eye);
-  const glm::vec3 sky = settings.background.kind == Background::Kind::color
-                            ? settings.background.color
-                            : gpu.scene->background;
-  const glm::vec4 sky4(sky, 1.0f);
+  // The clear colour: the background colour, else the scene's own.
+  const glm::vec4 sky4(settings.background.kind == Background::Kind::color
+                           ? settings.background.color
+                           : gpu.scene->background,
+                       1.0f);
   physics::SkyView sky_view;
   sky_view.projection = view.projection;
   sky_view.orientation = view.orientation;
@@ -664,7 +661,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       gl.Enable(GL_SCISSOR_TEST);
       gl.Scissor(rect.x, rect.y, rect.z, rect.w);
       SkyCamera face_cam{face_orientation(f), 1.5707963267948966, size, size};
-      if (auto st = s.draw_background(gpu, settings, face_cam, glm::dvec3(0.0), sky, sky4); !st) {
+      if (auto st = s.draw_background(settings, face_cam, glm::dvec3(0.0), sky4); !st) {
         gl.Disable(GL_SCISSOR_TEST);
         return st.error();
       }
@@ -775,7 +772,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
     const auto t0 = Clock::now();
     gl.Disable(GL_SCISSOR_TEST);
     const glm::dvec3 beta = method == Method::polygon ? view.velocity : glm::dvec3(0.0);
-    if (auto st = s.draw_background(gpu, settings, c, beta, sky, sky4); !st) return st;
+    if (auto st = s.draw_background(settings, c, beta, sky4); !st) return st;
     SceneCamera cam;
     const glm::dmat4 world_from_camera =
         glm::translate(glm::dmat4(1.0), view.position) * glm::mat4_cast(c.orientation);

@@ -50,7 +50,6 @@ uniform float u_fisheye_ppr;   // fisheye: pixels per radian
 uniform int u_source;          // 0 cube, 1 image, 2 equirect
 uniform samplerCube u_cube;
 uniform sampler2D u_image;
-uniform mat3 u_env_frame;      // equirect: world -> environment axes
 uniform vec3 u_lookup_beta;
 uniform vec3 u_effect_beta;
 uniform bool u_doppler;
@@ -102,7 +101,7 @@ void main() {
     if (u_source == 0) {
       c = texture(u_cube, rest);
     } else {
-      vec3 e = u_env_frame * rest;
+      vec3 e = rest;  // environment axes are world axes
       vec2 uv = vec2(atan(e.x, -e.z) / (2.0 * PI) + 0.5, 0.5 + asin(clamp(e.y, -1.0, 1.0)) / PI);
       // Longitude jumps by 1 at the seam, so its screen derivative does there; a second
       // longitude with its jump on the opposite side gives the smaller derivative.
@@ -136,9 +135,8 @@ void main() {
 }  // namespace
 
 struct SkyPass::Locations {
-  GLint size, projection, camera, tan_half, fisheye_ppr, source, cube, image, env_frame,
-      lookup_beta, effect_beta, doppler, searchlight, table, table_range, exposure, tonemap,
-      outside;
+  GLint size, projection, camera, tan_half, fisheye_ppr, source, cube, image, lookup_beta,
+      effect_beta, doppler, searchlight, table, table_range, exposure, tonemap, outside;
 };
 
 Result<SkyPass> SkyPass::create(const gl::Api& gl) {
@@ -160,7 +158,6 @@ Result<SkyPass> SkyPass::create(const gl::Api& gl) {
   loc->source = u("u_source");
   loc->cube = u("u_cube");
   loc->image = u("u_image");
-  loc->env_frame = u("u_env_frame");
   loc->lookup_beta = u("u_lookup_beta");
   loc->effect_beta = u("u_effect_beta");
   loc->doppler = u("u_doppler");
@@ -202,8 +199,6 @@ void SkyPass::draw(const gl::Api& gl, const SkyPassParams& p) const {
   gl.BindTexture(p.source == SkySource::cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D, p.texture);
   gl.Uniform1i(l.image, 0);
   gl.Uniform1i(l.cube, 1);
-  const glm::mat3 env_frame(1.0f);
-  gl.UniformMatrix3fv(l.env_frame, 1, GL_FALSE, glm::value_ptr(env_frame));
   const glm::vec3 lb(p.lookup_beta), eb(p.effect_beta);
   gl.Uniform3f(l.lookup_beta, lb.x, lb.y, lb.z);
   gl.Uniform3f(l.effect_beta, eb.x, eb.y, eb.z);

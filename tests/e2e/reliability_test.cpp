@@ -30,6 +30,7 @@
 #include <nlohmann/json.hpp>
 
 #include "renderer/image/image.h"
+#include "tests/e2e/e2e_support.h"
 #include "tests/support/http_client.h"
 #include "tests/support/test_support.h"
 
@@ -38,41 +39,11 @@ namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+
+std::string temp_dir(const std::string& name) { return fresh_dir("rel", name); }
 using Clock = std::chrono::steady_clock;
 
 const std::map<std::string, std::string> kJson = {{"Content-Type", "application/json"}};
-
-std::string base64(const std::string& in) {
-  static const char* const a = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (std::size_t i = 0; i < in.size(); i += 3) {
-    auto at = [&](std::size_t k) {
-      return static_cast<std::uint32_t>(static_cast<unsigned char>(in[k]));
-    };
-    const std::uint32_t n = (at(i) << 16) | (i + 1 < in.size() ? at(i + 1) << 8 : 0u) |
-                            (i + 2 < in.size() ? at(i + 2) : 0u);
-    out += a[(n >> 18) & 63];
-    out += a[(n >> 12) & 63];
-    out += i + 1 < in.size() ? a[(n >> 6) & 63] : '=';
-    out += i + 2 < in.size() ? a[n & 63] : '=';
-  }
-  return out;
-}
-
-std::string temp_dir(const std::string& name) {
-  const std::string d = output_dir() + "/rel-" + name + "-" + std::to_string(::getpid());
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::vector<std::string> server_args(const std::string& data_dir,
-                                     std::vector<std::string> extra = {}) {
-  std::vector<std::string> a = {"--host",    "127.0.0.1", "--port",     "0",
-                                "--workers", "2",         "--data-dir", data_dir};
-  a.insert(a.end(), extra.begin(), extra.end());
-  return a;
-}
 
 bool require_gl() {
   const char* req = std::getenv("TERRELL_REQUIRE_GL");

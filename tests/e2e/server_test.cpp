@@ -18,9 +18,11 @@
 #include <unistd.h>
 
 #include <gtest/gtest.h>
+#include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
 #include "renderer/image/image.h"
+#include "tests/e2e/e2e_support.h"
 #include "tests/support/http_client.h"
 #include "tests/support/test_support.h"
 
@@ -30,34 +32,30 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-std::string base64(const std::vector<std::uint8_t>& in) {
-  static const char* const a = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (std::size_t i = 0; i < in.size(); i += 3) {
-    const std::uint32_t n = (static_cast<std::uint32_t>(in[i]) << 16) |
-                            (i + 1 < in.size() ? static_cast<std::uint32_t>(in[i + 1]) << 8 : 0u) |
-                            (i + 2 < in.size() ? static_cast<std::uint32_t>(in[i + 2]) : 0u);
-    out += a[(n >> 18) & 63];
-    out += a[(n >> 12) & 63];
-    out += i + 1 < in.size() ? a[(n >> 6) & 63] : '=';
-    out += i + 2 < in.size() ? a[n & 63] : '=';
-  }
-  return out;
-}
+std::string temp_dir(const std::string& name) { return fresh_dir("e2e", name); }
 
-std::string temp_dir(const std::string& name) {
-  const std::string d = output_dir() + "/e2e-" + name + "-" + std::to_string(::getpid());
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::vector<std::string> server_args(const std::string& data_dir,
-                                     std::vector<std::string> extra = {}) {
-  std::vector<std::string> a = {"--host",    "127.0.0.1", "--port",     "0",
-                                "--workers", "2",         "--data-dir", data_dir};
-  a.insert(a.end(), extra.begin(), extra.end());
-  return a;
+// A one-triangle glTF whose buffer is a data: URI, corners p[0..2], p[3..5], p[6..8].
+json triangle_gltf(const float (&p)[9]) {
+  std::vector<std::uint8_t> bytes(sizeof p);
+  std::memcpy(bytes.data(), p, sizeof p);
+  const glm::vec3 a(p[0], p[1], p[2]), b(p[3], p[4], p[5]), c(p[6], p[7], p[8]);
+  const glm::vec3 lo = glm::min(a, glm::min(b, c)), hi = glm::max(a, glm::max(b, c));
+  return {
+      {"asset", {{"version", "2.0"}}},
+      {"buffers",
+       {{{"byteLength", 36}, {"uri", "data:application/octet-stream;base64," + base64(bytes)}}}},
+      {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
+      {"accessors",
+       {{{"bufferView", 0},
+         {"componentType", 5126},
+         {"count", 3},
+         {"type", "VEC3"},
+         {"min", {lo.x, lo.y, lo.z}},
+         {"max", {hi.x, hi.y, hi.z}}}}},
+      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
+      {"nodes", {{{"mesh", 0}}}},
+      {"scenes", {{{"nodes", {0}}}}},
+      {"scene", 0}};
 }
 
 // Decodes a PNG response and checks it against a golden (tests/golden/<name>.png).
@@ -236,25 +234,7 @@ TEST_F(ServerTest, MethodsEffectsPanoramasAndBackgroundsMatchTheCli) {
       cli_render("--velocity 0,0,0 --width 256 --projection equirect", env_path);
   ASSERT_FALSE(env.empty());
   // A one-triangle glTF (its buffer a data: URI) for the multipart scene, beside the image.
-  std::vector<std::uint8_t> tri(36);
-  const float positions[9] = {-1.0f, 0.0f, -5.0f, 1.0f, 0.0f, -5.0f, 0.0f, 1.0f, -5.0f};
-  std::memcpy(tri.data(), positions, sizeof positions);
-  const json gltf = {
-      {"asset", {{"version", "2.0"}}},
-      {"buffers",
-       {{{"byteLength", 36}, {"uri", "data:application/octet-stream;base64," + base64(tri)}}}},
-      {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
-      {"accessors",
-       {{{"bufferView", 0},
-         {"componentType", 5126},
-         {"count", 3},
-         {"type", "VEC3"},
-         {"min", {-1, 0, -5}},
-         {"max", {1, 1, -5}}}}},
-      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
-      {"nodes", {{{"mesh", 0}}}},
-      {"scenes", {{{"nodes", {0}}}}},
-      {"scene", 0}};
+  const json gltf = triangle_gltf({-1, 0, -5, 1, 0, -5, 0, 1, -5});
   const std::string gltf_path = dir + "/tri.gltf";
   { std::ofstream(gltf_path) << gltf.dump(); }
   const json request = {
@@ -344,27 +324,7 @@ TEST_F(CorpusServerTest, InlineGltfWithDataUris) {
 }
 
 TEST_F(ServerTest, ScenesAreContentAddressed) {
-  const auto bytes = [] {
-    // A one-triangle glTF with a data: buffer, made here.
-    const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
-    std::vector<std::uint8_t> b(sizeof pos);
-    std::memcpy(b.data(), pos, sizeof pos);
-    return base64(b);
-  }();
-  const json gltf = {
-      {"asset", {{"version", "2.0"}}},
-      {"buffers", {{{"byteLength", 36}, {"uri", "data:application/octet-stream;base64," + bytes}}}},
-      {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
-      {"accessors",
-       {{{"bufferView", 0},
-         {"componentType", 5126},
-         {"count", 3},
-         {"type", "VEC3"},
-         {"min", {0, 0, 0}},
-         {"max", {1, 1, 0}}}}},
-      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
-      {"nodes", {{{"mesh", 0}}}},
-      {"scenes", {{{"nodes", {0}}}}}};
+  const json gltf = triangle_gltf({0, 0, 0, 1, 0, 0, 0, 1, 0});
   const json up = {{"gltf", gltf}};
   const auto a = http_request(port(), "POST", "/v1/scenes", up.dump(), kJson);
   ASSERT_TRUE(a.status == 201 || a.status == 200) << a.body;

@@ -50,8 +50,8 @@ TEST(Shards, KShardsMakeExactlyTheFramesOfOneRun) {
   std::vector<int> status(kShards, -1);
   for (int i = 0; i < kShards; ++i) {
     pods.emplace_back([&, i] {
-      status[static_cast<std::size_t>(i)] =
-          run(batch + " --out " + root + "/sharded --shard " + std::to_string(i) + "/" + std::to_string(kShards));
+      status[static_cast<std::size_t>(i)] = run(batch + " --out " + root + "/sharded --shard " +
+                                                std::to_string(i) + "/" + std::to_string(kShards));
     });
   }
   for (auto& p : pods) p.join();
@@ -67,10 +67,12 @@ TEST(Shards, KShardsMakeExactlyTheFramesOfOneRun) {
   // A shard restarted on the same folder (a rescheduled pod) renders nothing twice: its frames
   // keep their modification times.
   std::map<std::string, fs::file_time_type> before;
-  for (const auto& [name, bytes] : sharded) before[name] = fs::last_write_time(root + "/sharded/" + name);
+  for (const auto& [name, bytes] : sharded)
+    before[name] = fs::last_write_time(root + "/sharded/" + name);
   EXPECT_EQ(run(batch + " --out " + root + "/sharded --shard 1/3"), 0);
   EXPECT_EQ(frames_in(root + "/sharded"), sharded);
-  for (const auto& [name, t] : before) EXPECT_EQ(fs::last_write_time(root + "/sharded/" + name), t) << name;
+  for (const auto& [name, t] : before)
+    EXPECT_EQ(fs::last_write_time(root + "/sharded/" + name), t) << name;
 }
 
 }  // namespace
