@@ -4,6 +4,7 @@
 // corner of the image, pixel centres at half-integers. Angles in radians.
 #pragma once
 
+#include <cmath>
 #include <optional>
 
 #include <glm/glm.hpp>
@@ -36,5 +37,24 @@ std::optional<glm::dvec2> project_to_pixel(const PerspectiveView& view, const gl
 glm::dvec3 pixel_to_direction(const PerspectiveView& view, const glm::dvec2& pixel);
 // Pixels per radian at the image centre: (height / 2) / tan(fov_y / 2).
 double pixels_per_radian(const PerspectiveView& view);
+
+// Calls fn(x, y) at points along the border of the image grown by margin_px on every side, at
+// most a pixel apart, corners included (pixel coordinates).
+template <class Fn>
+void for_each_border_point(const PerspectiveView& view, double margin_px, Fn&& fn) {
+  const double x0 = -margin_px, y0 = -margin_px;
+  const double x1 = view.width + margin_px, y1 = view.height + margin_px;
+  const int nx = static_cast<int>(std::ceil(x1 - x0)), ny = static_cast<int>(std::ceil(y1 - y0));
+  for (int i = 0; i <= nx; ++i) {
+    const double x = x0 + (x1 - x0) * i / nx;
+    fn(x, y0);
+    fn(x, y1);
+  }
+  for (int j = 0; j <= ny; ++j) {
+    const double y = y0 + (y1 - y0) * j / ny;
+    fn(x0, y);
+    fn(x1, y);
+  }
+}
 
 }  // namespace terrell::physics

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "renderer/physics/face_atlas.h"
 #include "renderer/physics/relativity.h"
 
 namespace terrell::physics {
@@ -115,6 +116,44 @@ SphereMesh build_sphere_mesh(const glm::dvec3& beta, const std::array<int, kFace
     range.count = static_cast<std::uint32_t>(mesh.indices.size()) - range.first;
   }
   return mesh;
+}
+
+std::array<std::vector<IndexRange>, kFaceCount> group_by_tiles(
+    SphereMesh& mesh, const std::array<int, kFaceCount>& tiles) {
+  std::array<std::vector<IndexRange>, kFaceCount> out;
+  std::vector<std::uint32_t> sorted;
+  for (int f = 0; f < kFaceCount; ++f) {
+    const int t = std::max(1, tiles[static_cast<std::size_t>(f)]);
+    const IndexRange face = mesh.faces[static_cast<std::size_t>(f)];
+    std::vector<IndexRange>& ranges = out[static_cast<std::size_t>(f)];
+    ranges.assign(static_cast<std::size_t>(t * t), IndexRange{});
+    // Counting sort of the face's triangles by tile (stable: cells keep their order).
+    std::vector<int> tile_of(face.count / 3);
+    for (std::uint32_t k = 0; k < face.count / 3; ++k) {
+      glm::dvec2 c(0.0);
+      for (int q = 0; q < 3; ++q)
+        c += glm::dvec2(mesh.texcoords[mesh.indices[face.first + 3 * k + q]]);
+      c /= 3.0;
+      const int i = atlas_tile_index(2.0 * c.x - 1.0, t), j = atlas_tile_index(2.0 * c.y - 1.0, t);
+      tile_of[k] = j * t + i;
+      ranges[static_cast<std::size_t>(tile_of[k])].count += 3;
+    }
+    std::uint32_t first = face.first;
+    for (IndexRange& r : ranges) {
+      r.first = first;
+      first += r.count;
+    }
+    sorted.assign(face.count, 0);
+    std::vector<std::uint32_t> fill(ranges.size(), 0);
+    for (std::uint32_t k = 0; k < face.count / 3; ++k) {
+      const auto tile = static_cast<std::size_t>(tile_of[k]);
+      const std::uint32_t at = ranges[tile].first - face.first + fill[tile];
+      for (int q = 0; q < 3; ++q) sorted[at + q] = mesh.indices[face.first + 3 * k + q];
+      fill[tile] += 3;
+    }
+    std::copy(sorted.begin(), sorted.end(), mesh.indices.begin() + face.first);
+  }
+  return out;
 }
 
 std::array<int, kFaceCount> plan_face_cells(const glm::dvec3& beta, const PerspectiveView& view,
@@ -234,17 +273,7 @@ std::array<FaceFootprint, kFaceCount> plan_face_footprints(const glm::dvec3& bet
     const FaceCoord c = direction_to_face(rest);
     extend(c.face, c.u, c.v);
   };
-  const int nx = static_cast<int>(std::ceil(x1 - x0)), ny = static_cast<int>(std::ceil(y1 - y0));
-  for (int i = 0; i <= nx; ++i) {
-    const double x = x0 + (x1 - x0) * i / nx;
-    border(x, y0);
-    border(x, y1);
-  }
-  for (int j = 0; j <= ny; ++j) {
-    const double y = y0 + (y1 - y0) * j / ny;
-    border(x0, y);
-    border(x1, y);
-  }
+  for_each_border_point(view, margin_px, border);
   return out;
 }
 

@@ -41,6 +41,14 @@ SphereMesh build_sphere_mesh(const glm::dvec3& beta, int tessellation);
 // vertices too (fans), so the faces still share every edge vertex and no crack opens.
 SphereMesh build_sphere_mesh(const glm::dvec3& beta, const std::array<int, kFaceCount>& face_cells);
 
+// Sorts each face's triangles by the tile of a T x T split of that face (T = tiles[f], a power
+// of two that divides the face's cells; 0 or 1: one tile) holding them, tiles split along the
+// same equi-angular lines as the grid (physics/face_atlas.h), so every cell lies in one tile.
+// Reorders mesh.indices within each face's range; returns per face the ranges of its tiles,
+// indexed j * T + i (i along s, j along t).
+std::array<std::vector<IndexRange>, kFaceCount> group_by_tiles(
+    SphereMesh& mesh, const std::array<int, kFaceCount>& tiles);
+
 // Adaptive tessellation (the paper's sphere with its resolution chosen per face): measures
 // each face's interpolation error for `view` at a coarse grid and picks per face the power of
 // two that brings it under `target_px` (error falls as 1/N^2), within [min_cells, max_cells];

@@ -1,6 +1,7 @@
 # GL-free tests: physics, scene loading, images. Run everywhere, no context needed.
 add_executable(terrell_unit_tests
   physics_test.cpp
+  face_atlas_test.cpp
   doppler_color_test.cpp
   projection_test.cpp
   subdivide_test.cpp

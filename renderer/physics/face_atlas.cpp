@@ -1,0 +1,246 @@
+// Terrell physics: the face atlas (see face_atlas.h).
+#include "renderer/physics/face_atlas.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "renderer/physics/relativity.h"
+#include "renderer/physics/sphere_mesh.h"
+
+namespace terrell::physics {
+
+namespace {
+
+constexpr int kCells = kAtlasProbeCells;
+constexpr double kStep = 1e-4;  // face-coordinate step of the finite differences
+
+// What the probes found in one probe cell of one face.
+struct CellProbe {
+  bool seen = false;
+  double ds = 0.0, dt = 0.0;  // largest output pixels per unit of s and of t
+};
+using FaceProbes = std::vector<CellProbe>;  // kCells x kCells, row j (t) major
+
+struct TileNeed {
+  AtlasTile tile;
+  double want_w = 0.0, want_h = 0.0;  // texels the rule asks for, before rounding
+};
+
+// Output pixels per unit of s and of t at face point (s, t); false when a neighbour falls
+// behind the camera.
+bool magnification(const glm::dvec3& beta, const PerspectiveView& view, int f, double s, double t,
+                   const glm::dvec2& p, double* ds, double* dt) {
+  const double hs = s < 0 ? kStep : -kStep, ht = t < 0 ? kStep : -kStep;
+  const auto ps =
+      project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s + hs, t), beta));
+  const auto pt =
+      project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s, t + ht), beta));
+  if (!ps || !pt) return false;
+  *ds = glm::length(*ps - p) / kStep;
+  *dt = glm::length(*pt - p) / kStep;
+  return true;
+}
+
+void mark(FaceProbes& cells, int ci, int cj, double ds, double dt) {
+  if (ci < 0 || cj < 0 || ci >= kCells || cj >= kCells) return;
+  CellProbe& c = cells[static_cast<std::size_t>(cj * kCells + ci)];
+  c.seen = true;
+  c.ds = std::max(c.ds, ds);
+  c.dt = std::max(c.dt, dt);
+}
+
+int texels_for(double want, int max_texels) {
+  // 512.0000001 is 512: the rule's product carries rounding noise.
+  const int n = static_cast<int>(std::ceil(want * (1.0 - 1e-9)));
+  return std::clamp(n, 2, std::max(2, max_texels));
+}
+
+// The tiles of face f split T x T, with what they need; only tiles some probe cell sees.
+std::vector<TileNeed> face_tiles(int f, const FaceProbes& cells, int tiles, double quality) {
+  std::vector<TileNeed> out;
+  const int per = kCells / tiles;
+  for (int j = 0; j < tiles; ++j) {
+    for (int i = 0; i < tiles; ++i) {
+      bool seen = false;
+      double ds = 0.0, dt = 0.0;
+      int ci0 = kCells, ci1 = -1, cj0 = kCells, cj1 = -1;  // the seen cells' bounding box
+      for (int cj = j * per; cj < (j + 1) * per; ++cj) {
+        for (int ci = i * per; ci < (i + 1) * per; ++ci) {
+          const CellProbe& c = cells[static_cast<std::size_t>(cj * kCells + ci)];
+          if (!c.seen) continue;
+          seen = true;
+          ds = std::max(ds, c.ds);
+          dt = std::max(dt, c.dt);
+          ci0 = std::min(ci0, ci);
+          ci1 = std::max(ci1, ci);
+          cj0 = std::min(cj0, cj);
+          cj1 = std::max(cj1, cj);
+        }
+      }
+      if (!seen) continue;
+      TileNeed n;
+      n.tile.face = f;
+      n.tile.tiles = tiles;
+      n.tile.i = i;
+      n.tile.j = j;
+      n.tile.s0 = grid_coordinate(ci0, kCells);
+      n.tile.s1 = grid_coordinate(ci1 + 1, kCells);
+      n.tile.t0 = grid_coordinate(cj0, kCells);
+      n.tile.t1 = grid_coordinate(cj1 + 1, kCells);
+      n.want_w = ds * (n.tile.s1 - n.tile.s0) * quality;
+      n.want_h = dt * (n.tile.t1 - n.tile.t0) * quality;
+      out.push_back(n);
+    }
+  }
+  return out;
+}
+
+// Shelf packing, tallest first, into rows `width` texels wide; returns the height used.
+int pack(std::vector<AtlasTile>& tiles, int gutter, int width) {
+  std::vector<std::size_t> order(tiles.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (tiles[a].height != tiles[b].height) return tiles[a].height > tiles[b].height;
+    return tiles[a].width > tiles[b].width;
+  });
+  int x = 0, y = 0, shelf = 0;
+  for (std::size_t k : order) {
+    AtlasTile& t = tiles[k];
+    const int w = t.width + 2 * gutter, h = t.height + 2 * gutter;
+    if (x > 0 && x + w > width) {
+      y += shelf;
+      x = 0;
+      shelf = 0;
+    }
+    t.x = x;
+    t.y = y;
+    x += w;
+    shelf = std::max(shelf, h);
+  }
+  return y + shelf;
+}
+
+}  // namespace
+
+long long FaceAtlas::texels() const {
+  long long n = 0;
+  for (const AtlasTile& t : tiles) {
+    n += static_cast<long long>(t.width + 2 * gutter) * (t.height + 2 * gutter);
+  }
+  return n;
+}
+
+int atlas_tile_index(double s, int tiles) {
+  const double k = std::floor(0.5 * (std::atan(s) / 0.7853981633974483 + 1.0) * tiles);
+  return std::clamp(static_cast<int>(k), 0, tiles - 1);
+}
+
+glm::dvec4 atlas_uv_transform(const AtlasTile& tile, int gutter, int atlas_width,
+                              int atlas_height) {
+  // Texel x inside the tile = (s - s0) / (s1 - s0) * width, s = 2u - 1.
+  const double kx = tile.width / (tile.s1 - tile.s0), ky = tile.height / (tile.t1 - tile.t0);
+  const double aw = atlas_width, ah = atlas_height;
+  return {2.0 * kx / aw, (tile.x + gutter - (1.0 + tile.s0) * kx) / aw, 2.0 * ky / ah,
+          (tile.y + gutter - (1.0 + tile.t0) * ky) / ah};
+}
+
+FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
+                          const FaceAtlasOptions& o) {
+  FaceAtlas atlas;
+  atlas.gutter = std::max(0, o.gutter);
+  const double x0 = -o.margin_px, y0 = -o.margin_px;
+  const double x1 = view.width + o.margin_px, y1 = view.height + o.margin_px;
+  auto inside = [&](const glm::dvec2& p) {
+    return p.x >= x0 && p.y >= y0 && p.x <= x1 && p.y <= y1;
+  };
+
+  // 1. Probes at every probe-cell corner: the magnification there, given to the (up to four)
+  //    cells around it when the corner is seen.
+  std::array<FaceProbes, kFaceCount> probes;
+  std::vector<double> grid(kCells + 1);
+  for (int i = 0; i <= kCells; ++i) grid[static_cast<std::size_t>(i)] = grid_coordinate(i, kCells);
+  for (int f = 0; f < kFaceCount; ++f) {
+    FaceProbes& cells = probes[static_cast<std::size_t>(f)];
+    cells.assign(static_cast<std::size_t>(kCells * kCells), CellProbe{});
+    for (int b = 0; b <= kCells; ++b) {
+      for (int a = 0; a <= kCells; ++a) {
+        const double s = grid[static_cast<std::size_t>(a)], t = grid[static_cast<std::size_t>(b)];
+        const auto p =
+            project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s, t), beta));
+        if (!p || !inside(*p)) continue;
+        double ds = 0.0, dt = 0.0;
+        if (!magnification(beta, view, f, s, t, *p, &ds, &dt)) continue;
+        for (int cj = b - 1; cj <= b; ++cj)
+          for (int ci = a - 1; ci <= a; ++ci) mark(cells, ci, cj, ds, dt);
+      }
+    }
+  }
+  // 2. The grown image's border, at most a pixel apart, mapped back to the rest frame: finds
+  //    the cells the image reaches into without covering a corner (the map is a local
+  //    diffeomorphism, so a region's extremes lie on the image border or on cell edges).
+  auto border = [&](double x, double y) {
+    const glm::dvec3 rest = aberrate_to_rest(pixel_to_direction(view, glm::dvec2(x, y)), beta);
+    const FaceCoord c = direction_to_face(rest);
+    const double s = 2.0 * c.u - 1.0, t = 2.0 * c.v - 1.0;
+    const auto p =
+        project_to_pixel(view, aberrate_to_observer(face_direction_st(c.face, s, t), beta));
+    double ds = 0.0, dt = 0.0;
+    if (!p || !magnification(beta, view, c.face, s, t, *p, &ds, &dt)) return;
+    mark(probes[static_cast<std::size_t>(c.face)], atlas_tile_index(s, kCells),
+         atlas_tile_index(t, kCells), ds, dt);
+  };
+  for_each_border_point(view, o.margin_px, border);
+
+  // 3. Per face, the split with the fewest texels + tiles x tile cost.
+  const int max_tile = std::max(2, o.max_size - 2 * atlas.gutter);
+  const int g2 = 2 * atlas.gutter;
+  std::vector<TileNeed> needs;
+  for (int f = 0; f < kFaceCount; ++f) {
+    std::vector<TileNeed> best;
+    double best_cost = 0.0;
+    for (int tiles = 1; tiles <= std::min(o.max_tiles, kCells); tiles *= 2) {
+      std::vector<TileNeed> cand =
+          face_tiles(f, probes[static_cast<std::size_t>(f)], tiles, o.texels_per_pixel);
+      if (cand.empty()) break;  // the face is not seen at all
+      double cost = 0.0;
+      for (const TileNeed& n : cand) {
+        cost += static_cast<double>(texels_for(n.want_w, max_tile) + g2) *
+                    (texels_for(n.want_h, max_tile) + g2) +
+                o.tile_cost_texels;
+      }
+      if (best.empty() || cost < best_cost) {
+        best = std::move(cand);
+        best_cost = cost;
+      }
+    }
+    if (best.empty()) continue;
+    atlas.tiles_per_face[static_cast<std::size_t>(f)] = best.front().tile.tiles;
+    needs.insert(needs.end(), best.begin(), best.end());
+  }
+
+  // 4. Pack; shrink every tile alike until the atlas fits max_size.
+  for (int attempt = 0; attempt < 32; ++attempt) {
+    atlas.tiles.clear();
+    long long area = 0;
+    int widest = 0;
+    for (const TileNeed& n : needs) {
+      AtlasTile t = n.tile;
+      t.width = texels_for(n.want_w * atlas.scale, max_tile);
+      t.height = texels_for(n.want_h * atlas.scale, max_tile);
+      area += static_cast<long long>(t.width + g2) * (t.height + g2);
+      widest = std::max(widest, t.width + g2);
+      atlas.tiles.push_back(t);
+    }
+    const int side = static_cast<int>(std::ceil(std::sqrt(1.1 * static_cast<double>(area))));
+    const int width = std::min(o.max_size, std::max(widest, (side + 7) / 8 * 8));
+    const int height = atlas.tiles.empty() ? 0 : pack(atlas.tiles, atlas.gutter, width);
+    atlas.width = atlas.tiles.empty() ? 0 : width;
+    atlas.height = height;
+    if (height <= o.max_size) break;
+    atlas.scale *= std::max(0.5, 0.98 * std::sqrt(static_cast<double>(o.max_size) / height));
+  }
+  return atlas;
+}
+
+}  // namespace terrell::physics

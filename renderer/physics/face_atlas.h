@@ -1,0 +1,69 @@
+// Terrell physics: the face atlas, the paper's "texture resolution adapted to the aberration's
+// magnification" taken below the face. Each rest-frame cube face is cut into T x T tiles along
+// its equi-angular grid lines (the sphere mesh's lines, so every sphere cell lies in one tile);
+// each tile gets the 1/D rule's resolution for its own most magnified point instead of the
+// face's, tiles that no output pixel sees are dropped, and the rest are packed into one
+// texture with a gutter of rendered texels around each (bilinear filtering never reads a
+// neighbour). T is chosen per face, trading texels against the fixed cost of one more scene
+// draw per tile. Face-plane coordinates s, t in [-1, 1] (cube.h); atlas texels x right, y up
+// (GL's row 0 at the bottom). GLM only.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "renderer/physics/camera.h"
+#include "renderer/physics/cube.h"
+
+namespace terrell::physics {
+
+struct AtlasTile {
+  int face = 0;
+  int tiles = 1;     // T: tiles per edge of this face
+  int i = 0, j = 0;  // column (along s) and row (along t), 0..T-1
+  // The face-plane extent rendered: the part of the tile some output pixel sees (the bounding
+  // box of its seen probe cells). The tile's sphere triangles outside it are off-screen.
+  double s0 = -1.0, s1 = 1.0, t0 = -1.0, t1 = 1.0;
+  int width = 0, height = 0;  // texels of the tile itself (gutter excluded)
+  int x = 0, y = 0;           // atlas texel of the lower-left corner of the tile's gutter
+};
+
+struct FaceAtlas {
+  std::array<int, kFaceCount> tiles_per_face{};  // T per face; 0 when no pixel sees the face
+  std::vector<AtlasTile> tiles;                  // the tiles to render, any order
+  int width = 0, height = 0;                     // atlas texels used
+  int gutter = 1;                                // rendered texels around every tile
+  double scale = 1.0;        // < 1 when every tile was shrunk by this factor to fit max_size
+  long long texels() const;  // texels rendered: every tile with its gutter
+};
+
+struct FaceAtlasOptions {
+  double texels_per_pixel = 1.0;  // texels per output pixel where a tile is most magnified
+  int gutter = 1;
+  int max_size = 4096;  // atlas edge limit (and so a tile's)
+  // What one more tile costs, in texels: its scene draw and its sphere draw call. The planner
+  // picks per face the T in {1, 2, 4, ..., max_tiles} with the fewest texels + tiles x this.
+  double tile_cost_texels = 4096.0;
+  int max_tiles = 16;      // a power of two, at most the sphere's cells per face edge
+  double margin_px = 2.0;  // output pixels around the image that count as seen
+};
+
+// The probe grid: kAtlasProbeCells equi-angular cells per face edge, at whose corners the
+// magnification is measured (tiles are unions of probe cells).
+inline constexpr int kAtlasProbeCells = 64;
+
+FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
+                          const FaceAtlasOptions& options = {});
+
+// The tile of a T-per-edge split that face-plane coordinate s falls in (equi-angular:
+// boundaries at grid_coordinate(k, T)), clamped to 0..T-1.
+int atlas_tile_index(double s, int tiles);
+
+// Face texture coordinates (u, v) = ((s + 1) / 2, (t + 1) / 2) -> normalised atlas coordinates
+// for a tile, as atlas = scale * uv + offset per axis: (scale_u, offset_u, scale_v, offset_v),
+// for an atlas texture of atlas_width x atlas_height texels (which may exceed the atlas used).
+glm::dvec4 atlas_uv_transform(const AtlasTile& tile, int gutter, int atlas_width, int atlas_height);
+
+}  // namespace terrell::physics
