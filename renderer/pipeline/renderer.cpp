@@ -12,6 +12,7 @@
 #include "renderer/physics/camera.h"
 #include "renderer/physics/cube.h"
 #include "renderer/physics/doppler_color.h"
+#include "renderer/physics/face_atlas.h"
 #include "renderer/physics/relativity.h"
 #include "renderer/pipeline/star_pass.h"
 #include "renderer/scene/subdivide.h"
@@ -199,6 +200,21 @@ struct Renderer::State {
   gl::Framebuffer direct_fbo;
   gl::Renderbuffer direct_depth;
   int direct_depth_size = 0;
+  // Layout atlas: the plan (cached with the view), its texture and depth buffer (reallocated
+  // only when the plan outgrows them, or is far smaller), and the sphere's triangles grouped
+  // by tile for the tiles per face the sphere was grouped for.
+  physics::FaceAtlas atlas;
+  bool atlas_valid = false;
+  View atlas_view;
+  physics::FaceAtlasOptions atlas_options;
+  gl::Texture atlas_texture;
+  int atlas_texture_w = 0, atlas_texture_h = 0;
+  GLenum atlas_format = 0;
+  gl::Renderbuffer atlas_depth;
+  int atlas_depth_w = 0, atlas_depth_h = 0;
+  std::array<std::vector<physics::IndexRange>, physics::kFaceCount> tile_ranges;
+  std::array<int, physics::kFaceCount> grouped_tiles{};
+  bool grouped_valid = false;
   // The sphere's vertices (positions, 2D texcoords, rest-frame directions) and indices.
   gl::Buffer sphere_vertices, sphere_indices;
   bool sphere_buffers_valid = false;
@@ -224,8 +240,14 @@ struct Renderer::State {
 
   Status draw_background(const RenderSettings& settings, const SkyCamera& camera,
                          const glm::dvec3& beta, glm::vec4 clear);
+  // Layout: cube (the rest cube map), atlas (the face atlas, one draw per tile) or faces (a
+  // texture per face, skipping faces whose rect is empty).
+  enum class SphereSource { faces, cube, atlas };
   void draw_sphere(const RenderSettings& settings, const SkyCamera& camera,
-                   const std::array<glm::ivec4, physics::kFaceCount>& rects, bool cube);
+                   const std::array<glm::ivec4, physics::kFaceCount>& rects, SphereSource source);
+  Status render_atlas(const GpuScene& gpu, const View& view, const RenderSettings& settings,
+                      const physics::PerspectiveView& pv, int limit, GLenum work_format,
+                      glm::vec2 depth, glm::vec4 clear, Frame* frame);
   Status prepare_doppler(const View& view, const RenderSettings& settings);
 };
 
@@ -322,8 +344,9 @@ Status Renderer::State::draw_background(const RenderSettings& settings, const Sk
 // calls: per face with its 2D texture (sphere), or at once with the rest cube map (cubemap).
 void Renderer::State::draw_sphere(const RenderSettings& settings, const SkyCamera& camera,
                                   const std::array<glm::ivec4, physics::kFaceCount>& rects,
-                                  bool cube) {
+                                  SphereSource source) {
   const gl::Api& g = *gl;
+  const bool cube = source == SphereSource::cube;
   g.UseProgram(0);
   g.BindVertexArray(0);
   g.BindBuffer(GL_ARRAY_BUFFER, 0);
@@ -389,23 +412,45 @@ void Renderer::State::draw_sphere(const RenderSettings& settings, const SkyCamer
     g.VertexPointer(3, GL_FLOAT, 0, sphere.positions.data());
     g.TexCoordPointer(2, GL_FLOAT, 0, sphere.texcoords.data());
   }
+  auto draw_range = [&](const physics::IndexRange& r) {
+    if (r.count == 0) return;
+    if (buffers) {
+      g.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.count), GL_UNSIGNED_INT,
+                     buffer_offset(r.first * sizeof(std::uint32_t)));
+    } else {
+      g.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.count), GL_UNSIGNED_INT,
+                     sphere.indices.data() + r.first);
+    }
+  };
   if (cube) {
     g.BindTexture(GL_TEXTURE_CUBE_MAP, rest_cube.id());
     g.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(sphere.indices.size()), GL_UNSIGNED_INT,
                    buffer_offset(0));
+  } else if (source == SphereSource::atlas) {
+    // One texture; each tile's triangles carry face coordinates, which the texture matrix
+    // takes to the tile's place in the atlas (physics::atlas_uv_transform).
+    g.BindTexture(GL_TEXTURE_2D, atlas_texture.id());
+    g.MatrixMode(GL_TEXTURE);
+    for (const physics::AtlasTile& t : atlas.tiles) {
+      const glm::dvec4 a =
+          physics::atlas_uv_transform(t, atlas.gutter, atlas_texture_w, atlas_texture_h);
+      glm::dmat4 m(1.0);
+      m[0][0] = a.x;
+      m[3][0] = a.y;
+      m[1][1] = a.z;
+      m[3][1] = a.w;
+      g.LoadMatrixd(glm::value_ptr(m));
+      const auto& ranges = tile_ranges[static_cast<std::size_t>(t.face)];
+      draw_range(ranges[static_cast<std::size_t>(t.j * t.tiles + t.i)]);
+    }
+    g.LoadIdentity();
+    g.MatrixMode(GL_MODELVIEW);
   } else {
     for (int f = 0; f < physics::kFaceCount; ++f) {
       const auto fi = static_cast<std::size_t>(f);
       if (rects[fi].z <= 0 || rects[fi].w <= 0) continue;  // a face no pixel sees
-      const physics::IndexRange& r = sphere.faces[fi];
       g.BindTexture(GL_TEXTURE_2D, face_textures[fi].id());
-      if (buffers) {
-        g.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.count), GL_UNSIGNED_INT,
-                       buffer_offset(r.first * sizeof(std::uint32_t)));
-      } else {
-        g.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.count), GL_UNSIGNED_INT,
-                       sphere.indices.data() + r.first);
-      }
+      draw_range(sphere.faces[fi]);
     }
   }
   g.BindBuffer(GL_ARRAY_BUFFER, 0);
@@ -452,6 +497,130 @@ Status Renderer::State::prepare_doppler(const View& view, const RenderSettings& 
   table_speed = speed;
   table_illuminant = settings.illuminant_k;
   return gl::check_errors(*gl, "Doppler table upload");
+}
+
+// Layout atlas: plans the tiles for this view (cached), renders each seen tile of each face
+// into its place in the atlas texture (directly, or through the back buffer and one copy), and
+// fills the frame's face statistics.
+Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
+                                     const RenderSettings& settings,
+                                     const physics::PerspectiveView& pv, int limit,
+                                     GLenum work_format, glm::vec2 depth, glm::vec4 clear,
+                                     Frame* frame) {
+  const gl::Api& g = *gl;
+  physics::FaceAtlasOptions o;
+  o.texels_per_pixel = settings.face_texels_per_pixel;
+  o.max_size = limit;
+  o.tile_cost_texels = kAtlasTileCostTexels +
+                       kAtlasTileCostPerTriangle * static_cast<double>(gpu.scene->stats.triangles);
+  // Tiles must not split a sphere cell: at most the largest power of two dividing the cells.
+  o.max_tiles =
+      settings.tessellation > 0 ? std::min(16, settings.tessellation & -settings.tessellation) : 16;
+  const bool same = atlas_valid && same_plan_view(atlas_view, view) &&
+                    atlas_options.texels_per_pixel == o.texels_per_pixel &&
+                    atlas_options.max_size == o.max_size &&
+                    atlas_options.tile_cost_texels == o.tile_cost_texels &&
+                    atlas_options.max_tiles == o.max_tiles;
+  if (!same) {
+    atlas = physics::plan_face_atlas(view.velocity, pv, o);
+    atlas_options = o;
+    atlas_view = view;
+    atlas_valid = true;
+  }
+  const int w = std::max(1, atlas.width), h = std::max(1, atlas.height);
+  // Capacity in steps of 256 texels (clamped to the limit), so that a moving view does not
+  // reallocate every frame.
+  auto capacity = [limit](int n) { return std::min(limit, (n + 255) / 256 * 256); };
+  const bool outgrown =
+      !atlas_texture || atlas_texture_w < w || atlas_texture_h < h || atlas_format != work_format;
+  const bool oversized =
+      static_cast<long long>(atlas_texture_w) * atlas_texture_h > 4LL * capacity(w) * capacity(h);
+  if (outgrown || oversized) {
+    atlas_texture = gl::make_texture(g);
+    atlas_texture_w = capacity(w);
+    atlas_texture_h = capacity(h);
+    allocate_texture(g, GL_TEXTURE_2D, atlas_texture.id(), work_format, atlas_texture_w,
+                     atlas_texture_h);
+    atlas_format = work_format;
+  }
+  const bool direct = settings.transfer == FaceTransfer::direct;
+  if (direct) {
+    if (!direct_fbo) direct_fbo = gl::make_framebuffer(g);
+    if (!atlas_depth || atlas_depth_w != atlas_texture_w || atlas_depth_h != atlas_texture_h) {
+      atlas_depth = gl::make_renderbuffer(g);
+      g.BindRenderbuffer(GL_RENDERBUFFER, atlas_depth.id());
+      g.RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, atlas_texture_w,
+                            atlas_texture_h);
+      g.BindRenderbuffer(GL_RENDERBUFFER, 0);
+      atlas_depth_w = atlas_texture_w;
+      atlas_depth_h = atlas_texture_h;
+    }
+    g.BindFramebuffer(GL_FRAMEBUFFER, direct_fbo.id());
+    g.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, atlas_texture.id(),
+                           0);
+    g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                              atlas_depth.id());
+    if (g.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+      g.BindFramebuffer(GL_FRAMEBUFFER, 0);
+      return make_error(ErrorCode::gl, "face atlas framebuffer is incomplete");
+    }
+  } else {
+    if (auto st = make_target(g, face_target, atlas_texture_w, atlas_texture_h, work_format, true);
+        !st) {
+      return st;
+    }
+    g.BindFramebuffer(GL_FRAMEBUFFER, face_target.fbo.id());
+  }
+  if (auto st = gl::check_errors(g, "face atlas allocation"); !st) return st;
+
+  auto t0 = Clock::now();
+  // One clear for the whole atlas, then each tile through its own off-axis frustum: the tile's
+  // face-plane extent grown by the gutter, onto its rectangle.
+  g.Viewport(0, 0, w, h);
+  g.Enable(GL_SCISSOR_TEST);
+  g.Scissor(0, 0, w, h);
+  g.ClearColor(clear.r, clear.g, clear.b, clear.a);
+  g.ClearDepth(1.0);
+  g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  g.Disable(GL_SCISSOR_TEST);
+  SceneCamera cam;
+  cam.eye = glm::vec3(view.position);
+  const double near = depth.x, far = depth.y;
+  const int gut = atlas.gutter;
+  std::array<bool, physics::kFaceCount> seen{};
+  for (const physics::AtlasTile& t : atlas.tiles) {
+    const double gs = gut * (t.s1 - t.s0) / t.width, gt = gut * (t.t1 - t.t0) / t.height;
+    cam.projection = to_mat4(glm::frustum((t.s0 - gs) * near, (t.s1 + gs) * near,
+                                          (t.t0 - gt) * near, (t.t1 + gt) * near, near, far));
+    cam.view = to_mat4(physics::face_view_matrix(t.face, view.position));
+    const glm::ivec4 rect(t.x, t.y, t.width + 2 * gut, t.height + 2 * gut);
+    cam.scissor = rect;
+    g.Viewport(rect.x, rect.y, rect.z, rect.w);
+    scene_pass.draw(g, gpu, cam);
+    seen[static_cast<std::size_t>(t.face)] = true;
+  }
+  g.Disable(GL_SCISSOR_TEST);
+  g.Finish();
+  frame->timings.faces_render += ms_since(t0);
+  if (!direct) {
+    t0 = Clock::now();
+    g.BindFramebuffer(GL_READ_FRAMEBUFFER, face_target.fbo.id());
+    g.ReadBuffer(GL_COLOR_ATTACHMENT0);
+    g.ActiveTexture(GL_TEXTURE0);
+    g.BindTexture(GL_TEXTURE_2D, atlas_texture.id());
+    g.CopyTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, 0, 0, w, h);
+    g.BindTexture(GL_TEXTURE_2D, 0);
+    g.Finish();
+    frame->timings.faces_transfer += ms_since(t0);
+  } else {
+    g.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, 0, 0);
+  }
+  g.BindFramebuffer(GL_FRAMEBUFFER, 0);
+  frame->face_size = std::max(atlas.width, atlas.height);
+  frame->faces_rendered = static_cast<int>(std::count(seen.begin(), seen.end(), true));
+  frame->texels_rendered = atlas.texels();
+  frame->tiles_rendered = static_cast<int>(atlas.tiles.size());
+  return gl::check_errors(g, "rendering the face atlas");
 }
 
 Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
@@ -526,7 +695,20 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   //    cube-map face (cubemap, exact).
   std::array<glm::ivec4, physics::kFaceCount> rects{};
   const bool cube = method == Method::cubemap || method == Method::exact;
-  if (needs_rest_faces(method)) {
+  const Background::Kind bg_kind = settings.background.kind;
+  const bool use_atlas = method == Method::sphere && !panorama && settings.face_size == 0 &&
+                         settings.footprint && settings.layout == FaceLayout::atlas &&
+                         (bg_kind == Background::Kind::scene || bg_kind == Background::Kind::color);
+  if (use_atlas) {
+    if (!(settings.face_texels_per_pixel > 0.0 && settings.face_texels_per_pixel <= 16.0)) {
+      return make_error(ErrorCode::invalid_argument, "face_texels_per_pixel must be in (0, 16]",
+                        "render.face_texels_per_pixel");
+    }
+    if (auto st = s.render_atlas(gpu, view, settings, pv, limit, work_format, depth, sky4, &frame);
+        !st) {
+      return st.error();
+    }
+  } else if (needs_rest_faces(method)) {
     if (settings.face_size < 0 || settings.face_size > limit) {
       return make_error(ErrorCode::invalid_argument,
                         "face_size must be in [1, " + std::to_string(limit) + "] (got " +
@@ -752,10 +934,22 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       }
       s.sphere_valid = true;
       s.sphere_buffers_valid = false;
+      s.grouped_valid = false;
       s.sphere_adaptive = adaptive;
       s.sphere_view = view;
     }
     frame.tessellation = s.sphere.tessellation;
+    if (use_atlas) {
+      std::array<int, physics::kFaceCount> tiles{};
+      for (std::size_t f = 0; f < tiles.size(); ++f)
+        tiles[f] = std::max(1, s.atlas.tiles_per_face[f]);
+      if (!s.grouped_valid || s.grouped_tiles != tiles) {
+        s.tile_ranges = physics::group_by_tiles(s.sphere, tiles);
+        s.grouped_tiles = tiles;
+        s.grouped_valid = true;
+        s.sphere_buffers_valid = false;  // the index order changed
+      }
+    }
   }
 
   // 3. The observer's picture for a perspective camera into the bound framebuffer.
@@ -765,7 +959,10 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       gl.ClearColor(settings.uncovered_color.r, settings.uncovered_color.g,
                     settings.uncovered_color.b, settings.uncovered_color.a);
       gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-      s.draw_sphere(settings, c, rects, method == Method::cubemap);
+      s.draw_sphere(settings, c, rects,
+                    method == Method::cubemap ? State::SphereSource::cube
+                    : use_atlas               ? State::SphereSource::atlas
+                                              : State::SphereSource::faces);
       return {};
     }
     // plain and polygon: the scene itself, with each vertex aberrated for polygon.

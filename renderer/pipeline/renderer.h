@@ -50,6 +50,13 @@ enum class FaceTransfer { copy, direct };
 // frame (the paper's OpenGL 1.1 path); `buffers`, vertex and index buffers uploaded once per
 // sphere rebuild (the same fixed-function draw, sourcing from GL buffer objects).
 enum class SphereArrays { client, buffers };
+// How the rest-frame faces are laid out when the 1/D rule sizes them (face_size = 0, method
+// sphere, perspective output, a plain background colour): `atlas` cuts each face into tiles
+// sized for their own magnification and packs the seen ones into one texture
+// (physics/face_atlas.h); `faces` gives each face one texture sized for its most magnified
+// point. Uniform faces (face_size > 0), the other methods, panoramas, environment and star
+// backgrounds use `faces`.
+enum class FaceLayout { faces, atlas };
 Result<Method> parse_method(const std::string& name);
 const char* to_string(Method method);
 
@@ -95,6 +102,7 @@ struct RenderSettings {
   // copy's cost; `copy` is the paper's path.
   FaceTransfer transfer = FaceTransfer::direct;
   SphereArrays sphere_arrays = SphereArrays::buffers;
+  FaceLayout layout = FaceLayout::atlas;
   // Face resolution for the 1/D rule (face_size = 0): texels per output pixel where the face
   // is most magnified; 1 keeps every output pixel its own texel, 0.5 halves each face's edge.
   double face_texels_per_pixel = 1.0;
@@ -116,6 +124,12 @@ struct RenderSettings {
 inline constexpr double kTessellationTargetPx = 0.25;
 inline constexpr int kMaxAdaptiveCells = 512;
 inline constexpr int kMaxFaceSize = 4096;
+// Layout atlas: what one more tile costs against texels, for the planner's choice of tiles per
+// face: a fixed part (the scene pass's state and draw calls, the sphere's draw call) plus a
+// part per scene triangle (vertex work repeated per tile). Measured on llvmpipe (README,
+// "Face atlas").
+inline constexpr double kAtlasTileCostTexels = 1024.0;
+inline constexpr double kAtlasTileCostPerTriangle = 1.0;
 
 // Per-stage wall-clock times of one frame in milliseconds, each stage closed by glFinish so
 // that GL work is charged to the stage that issued it (the paper's Table 1 portions).
@@ -134,13 +148,14 @@ struct Frame {
   image::Image8 srgb;    // when !is_float: sRGB-encoded RGBA8
   image::ImageF linear;  // when is_float: linear RGBA float
   StageTimings timings;
-  int face_size = 0;     // the largest face's edge, texels
+  int face_size = 0;     // the largest face's edge (layout atlas: the atlas's), texels
   int tessellation = 0;  // the largest cell count of any face
   // Method sphere: each face's edge in texels, how many faces were rendered and how many
   // texels (rectangles, summed) were rendered and transferred.
   std::array<int, 6> face_sizes{};
   int faces_rendered = 0;
   long long texels_rendered = 0;
+  int tiles_rendered = 0;  // layout atlas: tiles rendered (one scene draw each)
   // RenderSettings::doppler_channel: the Doppler factor D of each pixel's viewing direction,
   // rows top to bottom (0 where the projection shows no sky).
   std::vector<float> doppler;

@@ -64,6 +64,7 @@ struct Row {
   double beta = 0.0;
   int face_size = 0;  // largest face edge
   int faces = 0;      // faces rendered
+  int tiles = 0;      // layout atlas: tiles rendered (0: one texture per face)
   double mtexels = 0.0;
   long long triangles = 0;
   double faces_render = 0, faces_transfer = 0, sphere = 0, readback = 0, encode = 0;
@@ -150,6 +151,7 @@ class Bench {
     row.beta = beta;
     row.face_size = last.face_size;
     row.faces = last.faces_rendered;
+    row.tiles = last.tiles_rendered;
     row.mtexels = static_cast<double>(last.texels_rendered) * 1e-6;
     row.triangles = static_cast<long long>(gpu.scene->stats.triangles);
     row.faces_render = median(fr);
@@ -191,7 +193,8 @@ class Bench {
   void header(const std::string& title) {
     std::printf("\n### %s\n\n", title.c_str());
     std::printf(
-        "| scene | config | output | beta | look | faces | largest face | Mtexels | faces_render | "
+        "| scene | config | output | beta | look | faces (tiles) | largest face | Mtexels | "
+        "faces_render | "
         "faces_transfer | rest (sphere+readback+encode) | sphere | readback | encode | render "
         "ms | fps (render) | fps (with encode) |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -206,7 +209,10 @@ class Bench {
         "| "
         "%.1f | %.1f | %.1f | %.1f | %.1f | %.1f |\n",
         r.scene.c_str(), r.config.c_str(), r.size, plain ? "-" : fmt(r.beta).c_str(),
-        r.look.c_str(), plain ? "-" : std::to_string(r.faces).c_str(),
+        r.look.c_str(),
+        plain         ? "-"
+        : r.tiles > 0 ? (std::to_string(r.faces) + " (" + std::to_string(r.tiles) + ")").c_str()
+                      : std::to_string(r.faces).c_str(),
         plain ? "-" : std::to_string(r.face_size).c_str(), plain ? "-" : fmt(r.mtexels).c_str(),
         r.faces_render, pct(r.faces_render), r.faces_transfer, pct(r.faces_transfer), rest,
         pct(rest), r.sphere, r.readback, r.encode, r.render, 1000.0 / r.render, 1000.0 / r.total);
@@ -227,16 +233,18 @@ class Bench {
   bool write_csv() const {
     std::ofstream f(o_.csv);
     if (!f) return false;
-    f << "section,scene,config,output,beta,look,faces,largest_face,mtexels,triangles,faces_render_"
+    f << "section,scene,config,output,beta,look,faces,tiles,largest_face,mtexels,triangles,faces_"
+         "render_"
          "ms,"
          "faces_transfer_ms,sphere_ms,readback_ms,encode_ms,render_ms,total_ms,fps_render,fps_"
          "total,psnr_db,max_diff\n";
     for (const Row& r : rows_) {
       f << r.section << ',' << r.scene << ',' << r.config << ',' << r.size << ',' << r.beta << ','
-        << r.look << ',' << r.faces << ',' << r.face_size << ',' << r.mtexels << ',' << r.triangles
-        << ',' << r.faces_render << ',' << r.faces_transfer << ',' << r.sphere << ',' << r.readback
-        << ',' << r.encode << ',' << r.render << ',' << r.total << ',' << 1000.0 / r.render << ','
-        << 1000.0 / r.total << ',' << (r.has_error ? std::to_string(r.psnr_db) : "") << ','
+        << r.look << ',' << r.faces << ',' << r.tiles << ',' << r.face_size << ',' << r.mtexels
+        << ',' << r.triangles << ',' << r.faces_render << ',' << r.faces_transfer << ',' << r.sphere
+        << ',' << r.readback << ',' << r.encode << ',' << r.render << ',' << r.total << ','
+        << 1000.0 / r.render << ',' << 1000.0 / r.total << ','
+        << (r.has_error ? std::to_string(r.psnr_db) : "") << ','
         << (r.has_error ? std::to_string(r.max_diff) : "") << '\n';
     }
     return static_cast<bool>(f);
@@ -432,6 +440,10 @@ int main(int argc, char** argv) {
     std::vector<Config> configs;
     configs.push_back(deflt);
     Config c = deflt;
+    c.name = "default, faces layout (one texture per face)";
+    c.settings.layout = pipeline::FaceLayout::faces;
+    configs.push_back(c);
+    c = deflt;
     c.name = "default, footprint off";
     c.settings.footprint = false;
     configs.push_back(c);

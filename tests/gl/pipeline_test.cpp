@@ -295,6 +295,7 @@ TEST_F(PipelineTest, FastPathsMatchThePapersPath) {
   paper.footprint = false;
   paper.transfer = pipeline::FaceTransfer::copy;
   paper.sphere_arrays = pipeline::SphereArrays::client;
+  paper.layout = pipeline::FaceLayout::faces;  // the atlas resamples: its own test follows
   paper.uncovered_color = glm::vec4(1.0f, 0.0f, 1.0f, 1.0f);
   pipeline::RenderSettings fast = paper;
   fast.footprint = true;
@@ -324,6 +325,84 @@ TEST_F(PipelineTest, FastPathsMatchThePapersPath) {
         }
       }
       ++index;
+    }
+  }
+}
+
+// The face atlas renders each tile at its own 1/D resolution instead of each face at its most
+// magnified point's, so its texels differ from the faces layout's; its picture must stay as
+// close to the exact reference (method exact at 2 texels per pixel, rendered at 2x and
+// box-filtered) as the faces layout's, show no hole (sentinel colour), and render far fewer
+// texels at speed. Copy and direct transfer give the same pixels.
+TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
+  const scene::Scene room = scene::make_box_room();
+  auto gpu = pipeline::upload_scene(gl(), room);
+  ASSERT_TRUE(gpu);
+  pipeline::RenderSettings atlas;
+  atlas.uncovered_color = glm::vec4(1.0f, 0.0f, 1.0f, 1.0f);
+  pipeline::RenderSettings faces = atlas;
+  faces.layout = pipeline::FaceLayout::faces;
+  pipeline::RenderSettings atlas_copy = atlas;
+  atlas_copy.transfer = pipeline::FaceTransfer::copy;
+  pipeline::RenderSettings reference;
+  reference.method = Method::exact;
+  reference.face_texels_per_pixel = 2.0;
+  int index = 0;
+  for (double beta : {0.0, 0.5, 0.9, 0.99}) {
+    for (double angle : {0.0, 1.5707963267948966, 3.141592653589793, 0.7}) {
+      pipeline::View v = forward_view(256);
+      v.position = glm::dvec3(room.cameras[0].position);
+      v.velocity = glm::dvec3(0.0, 0.0, -beta);
+      const double tilt = angle == 0.7 ? 0.4 : 0.0;
+      v.orientation = glm::angleAxis(angle, glm::normalize(glm::dvec3(0.0, 1.0, tilt)));
+      pipeline::View big = v;
+      big.width = big.height = 512;
+      auto ref = renderer_->render(*gpu, big, reference);
+      ASSERT_TRUE(ref) << ref.error().message;
+      const image::Image8 ref_small = image::downsample(ref->srgb, 2);
+      auto a = renderer_->render(*gpu, v, atlas);
+      ASSERT_TRUE(a) << a.error().message;
+      auto f = renderer_->render(*gpu, v, faces);
+      ASSERT_TRUE(f) << f.error().message;
+      auto c = renderer_->render(*gpu, v, atlas_copy);
+      ASSERT_TRUE(c) << c.error().message;
+      const auto ca = image::compare(a->srgb, ref_small);
+      const auto cf = image::compare(f->srgb, ref_small);
+      int holes = 0;
+      for (int y = 0; y < a->height; ++y) {
+        for (int x = 0; x < a->width; ++x) {
+          const std::uint8_t* p = a->srgb.row(y) + x * 4;
+          holes += (p[0] == 255 && p[1] == 0 && p[2] == 255) ? 1 : 0;
+        }
+      }
+      std::printf(
+          "[ atlas ] beta %.2f angle %.2f: atlas %d tiles %.3f Mtexels PSNR %.2f dB; faces %.3f "
+          "Mtexels PSNR %.2f dB\n",
+          beta, angle, a->tiles_rendered, static_cast<double>(a->texels_rendered) * 1e-6,
+          ca.psnr_db, static_cast<double>(f->texels_rendered) * 1e-6, cf.psnr_db);
+      const std::string tag = "atlas_" + std::to_string(index++);
+      if (holes > 0 || ca.psnr_db < cf.psnr_db - 3.0) {
+        save_for_review(a->srgb, tag + "_atlas");
+        save_for_review(f->srgb, tag + "_faces");
+        save_for_review(ref_small, tag + "_reference");
+      }
+      EXPECT_EQ(holes, 0) << "beta " << beta << ", angle " << angle;
+      // The faces layout rounds each face up to a power of two and uses its worst axis for
+      // both, so where that doubles its texels it is sharper than the atlas's exact 1/D rule;
+      // the atlas must stay within 3 dB of it or reach 40 dB (the goldens' "same picture").
+      EXPECT_TRUE(ca.psnr_db >= cf.psnr_db - 3.0 || ca.psnr_db >= 40.0)
+          << "beta " << beta << ", angle " << angle << ": atlas " << ca.psnr_db << " dB, faces "
+          << cf.psnr_db << " dB";
+      EXPECT_GT(a->tiles_rendered, 0);
+      EXPECT_EQ(image::compare(c->srgb, a->srgb, 0).max_abs_diff, 0) << "copy != direct";
+      // Looking along the motion at speed the whole sky crowds into the image and faces are
+      // seen whole: the atlas renders under half their texels. Elsewhere the faces' footprint
+      // rectangles are small already; the atlas's (whole probe cells, 1/64 of a face edge, and
+      // gutters) may exceed them, by at most 2x.
+      if (beta >= 0.5 && (angle == 0.0 || angle == 0.7)) {
+        EXPECT_LT(a->texels_rendered * 2, f->texels_rendered);
+      }
+      EXPECT_LE(a->texels_rendered, 2 * f->texels_rendered);
     }
   }
 }
