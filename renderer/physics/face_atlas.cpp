@@ -19,6 +19,8 @@ constexpr double kStep = 1e-4;  // face-coordinate step of the finite difference
 struct CellProbe {
   bool seen = false;
   double ds = 0.0, dt = 0.0;  // largest output pixels per unit of s and of t
+  // The seen points' bounding box (corners inside the grown image, border samples).
+  double s0 = 2.0, s1 = -2.0, t0 = 2.0, t1 = -2.0;
 };
 using FaceProbes = std::vector<CellProbe>;  // kCells x kCells, row j (t) major
 
@@ -42,12 +44,16 @@ bool magnification(const glm::dvec3& beta, const PerspectiveView& view, int f, d
   return true;
 }
 
-void mark(FaceProbes& cells, int ci, int cj, double ds, double dt) {
+void mark(FaceProbes& cells, int ci, int cj, double s, double t, double ds, double dt) {
   if (ci < 0 || cj < 0 || ci >= kCells || cj >= kCells) return;
   CellProbe& c = cells[static_cast<std::size_t>(cj * kCells + ci)];
   c.seen = true;
   c.ds = std::max(c.ds, ds);
   c.dt = std::max(c.dt, dt);
+  c.s0 = std::min(c.s0, s);
+  c.s1 = std::max(c.s1, s);
+  c.t0 = std::min(c.t0, t);
+  c.t1 = std::max(c.t1, t);
 }
 
 int texels_for(double want, int max_texels) {
@@ -64,7 +70,8 @@ std::vector<TileNeed> face_tiles(int f, const FaceProbes& cells, int tiles, doub
     for (int i = 0; i < tiles; ++i) {
       bool seen = false;
       double ds = 0.0, dt = 0.0;
-      int ci0 = kCells, ci1 = -1, cj0 = kCells, cj1 = -1;  // the seen cells' bounding box
+      int ci0 = kCells, ci1 = -1, cj0 = kCells, cj1 = -1;   // the seen cells' bounding box
+      double ps0 = 2.0, ps1 = -2.0, pt0 = 2.0, pt1 = -2.0;  // the seen points' bounding box
       for (int cj = j * per; cj < (j + 1) * per; ++cj) {
         for (int ci = i * per; ci < (i + 1) * per; ++ci) {
           const CellProbe& c = cells[static_cast<std::size_t>(cj * kCells + ci)];
@@ -76,6 +83,10 @@ std::vector<TileNeed> face_tiles(int f, const FaceProbes& cells, int tiles, doub
           ci1 = std::max(ci1, ci);
           cj0 = std::min(cj0, cj);
           cj1 = std::max(cj1, cj);
+          ps0 = std::min(ps0, c.s0);
+          ps1 = std::max(ps1, c.s1);
+          pt0 = std::min(pt0, c.t0);
+          pt1 = std::max(pt1, c.t1);
         }
       }
       if (!seen) continue;
@@ -84,10 +95,14 @@ std::vector<TileNeed> face_tiles(int f, const FaceProbes& cells, int tiles, doub
       n.tile.tiles = tiles;
       n.tile.i = i;
       n.tile.j = j;
-      n.tile.s0 = grid_coordinate(ci0, kCells);
-      n.tile.s1 = grid_coordinate(ci1 + 1, kCells);
-      n.tile.t0 = grid_coordinate(cj0, kCells);
-      n.tile.t1 = grid_coordinate(cj1 + 1, kCells);
+      // The seen points' box padded by two texels (the grown image's margin already covers the
+      // pixels between samples), within the seen cells' box: where the view is magnified far
+      // beyond a probe cell, the points are what bound it.
+      const double pad_s = 2.0 / (ds * quality), pad_t = 2.0 / (dt * quality);
+      n.tile.s0 = std::max(grid_coordinate(ci0, kCells), ps0 - pad_s);
+      n.tile.s1 = std::min(grid_coordinate(ci1 + 1, kCells), ps1 + pad_s);
+      n.tile.t0 = std::max(grid_coordinate(cj0, kCells), pt0 - pad_t);
+      n.tile.t1 = std::min(grid_coordinate(cj1 + 1, kCells), pt1 + pad_t);
       n.want_w = ds * (n.tile.s1 - n.tile.s0) * quality;
       n.want_h = dt * (n.tile.t1 - n.tile.t0) * quality;
       out.push_back(n);
@@ -172,7 +187,7 @@ FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
         double ds = 0.0, dt = 0.0;
         if (!magnification(beta, view, f, s, t, *p, &ds, &dt)) continue;
         for (int cj = b - 1; cj <= b; ++cj)
-          for (int ci = a - 1; ci <= a; ++ci) mark(cells, ci, cj, ds, dt);
+          for (int ci = a - 1; ci <= a; ++ci) mark(cells, ci, cj, s, t, ds, dt);
       }
     }
   }
@@ -188,7 +203,7 @@ FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
     double ds = 0.0, dt = 0.0;
     if (!p || !magnification(beta, view, c.face, s, t, *p, &ds, &dt)) return;
     mark(probes[static_cast<std::size_t>(c.face)], atlas_tile_index(s, kCells),
-         atlas_tile_index(t, kCells), ds, dt);
+         atlas_tile_index(t, kCells), s, t, ds, dt);
   };
   for_each_border_point(view, o.margin_px, border);
 

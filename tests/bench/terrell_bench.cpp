@@ -41,6 +41,7 @@ struct Options {
   std::string csv = "terrell_bench.csv";
   std::string scenes_dir;  // corpus scenes for the scene-size rows (optional)
   std::string only;  // run only the section with this name (table1, methods, ablation, scaling)
+  bool sphere_only = false;  // table1: method sphere (paper and default) and plain only
 };
 
 struct Config {
@@ -315,7 +316,7 @@ bool load_corpus(const std::string& dir, const std::string& name, scene::Scene& 
 int usage() {
   std::cerr
       << "usage: terrell_bench [--quick] [--frames N] [--warmup N] [--csv FILE] [--scenes DIR]"
-         " [--only table1|methods|ablation|scaling]\n";
+         " [--only table1|methods|ablation|scaling] [--sphere-only]\n";
   return 2;
 }
 
@@ -326,7 +327,9 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
-    if (a == "--quick") {
+    if (a == "--sphere-only") {
+      o.sphere_only = true;
+    } else if (a == "--quick") {
       o.quick = true;
       o.frames = 5;
       o.warmup = 2;
@@ -387,6 +390,7 @@ int main(int argc, char** argv) {
           ok = ok && bench.run("table1", "box_room", *gpu, paper, size, beta, look);
           ok = ok && bench.run("table1", "box_room", *gpu, deflt, size, beta, look);
           for (const Config& c : others) {
+            if (o.sphere_only) break;
             ok = ok && bench.run("table1", "box_room", *gpu, c, size, beta, look);
           }
         }

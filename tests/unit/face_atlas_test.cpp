@@ -146,7 +146,8 @@ TEST_P(AtlasAtSpeed, TilesDoNotOverlapAndFitTheAtlas) {
 
 INSTANTIATE_TEST_SUITE_P(Views, AtlasAtSpeed,
                          ::testing::Values(Case{0.5, 0.0}, Case{0.9, 0.0}, Case{0.99, 0.0},
-                                           Case{0.9, 90.0}, Case{0.9, 180.0}));
+                                           Case{0.9, 90.0}, Case{0.9, 180.0}, Case{0.99, 90.0},
+                                           Case{0.99, 180.0}, Case{0.0, 0.0}, Case{0.0, 45.0}));
 
 TEST(FaceAtlas, RendersFarFewerTexelsThanWholeFacesAtSpeed) {
   // beta = 0.9 forward, 512^2: the per-face rule sizes each face for its most magnified spot;
