@@ -58,8 +58,8 @@ Result<std::shared_ptr<const image::ImageF>> decode_environment(
 
 }  // namespace
 
-Result<RenderOutput> render_to_image(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
-                                     const RenderRequest& request, const Limits& limits) {
+Result<RenderedFrame> render_frame(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
+                                   const RenderRequest& request, const Limits& limits) {
   if (auto st = validate(request, limits); !st) return st.error();
   auto view = resolve_view(request, *scene.scene);
   if (!view) return view.error();
@@ -100,22 +100,38 @@ Result<RenderOutput> render_to_image(pipeline::Renderer& renderer, const pipelin
     f.channels = 5;
   }
 
+  RenderedFrame rendered;
+  rendered.frame = std::move(*frame);
+  rendered.format = request.image.format;
+  rendered.view = *view;
+  return rendered;
+}
+
+Result<RenderOutput> encode_frame(RenderedFrame&& rendered) {
+  const pipeline::Frame& frame = rendered.frame;
   RenderOutput out;
-  out.format = request.image.format;
-  out.view = *view;
-  out.face_size = frame->face_size;
-  out.tessellation = frame->tessellation;
-  out.timings = frame->timings;
+  out.format = rendered.format;
+  out.view = rendered.view;
+  out.face_size = frame.face_size;
+  out.tessellation = frame.tessellation;
+  out.timings = frame.timings;
   const auto t0 = std::chrono::steady_clock::now();
   Result<std::vector<std::uint8_t>> bytes = out.format == ImageFormat::png
-                                                ? image::encode_png(frame->srgb)
-                                                : image::encode_exr(frame->linear);
+                                                ? image::encode_png(frame.srgb)
+                                                : image::encode_exr(frame.linear);
   if (!bytes) return bytes.error();
   out.bytes = std::move(*bytes);
   out.timings.encode =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   out.timings.total += out.timings.encode;
   return out;
+}
+
+Result<RenderOutput> render_to_image(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
+                                     const RenderRequest& request, const Limits& limits) {
+  auto rendered = render_frame(renderer, scene, request, limits);
+  if (!rendered) return rendered.error();
+  return encode_frame(std::move(*rendered));
 }
 
 std::string timings_json(const pipeline::StageTimings& t) {

@@ -21,7 +21,21 @@ struct RenderOutput {
   int tessellation = 0;
 };
 
-// Validates, resolves, renders and encodes. The renderer's context must be current.
+// A frame rendered and read back but not yet encoded: what the GL thread hands on, so that
+// encoding (any thread) overlaps the GL thread's next frame.
+struct RenderedFrame {
+  pipeline::Frame frame;
+  ImageFormat format = ImageFormat::png;
+  pipeline::View view;  // the view actually rendered (defaults resolved)
+};
+
+// Validates, resolves and renders. The renderer's context must be current.
+Result<RenderedFrame> render_frame(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
+                                   const RenderRequest& request, const Limits& limits = {});
+// Encodes a rendered frame (PNG or EXR); needs no GL context.
+Result<RenderOutput> encode_frame(RenderedFrame&& rendered);
+
+// render_frame then encode_frame on this thread. The renderer's context must be current.
 Result<RenderOutput> render_to_image(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
                                      const RenderRequest& request, const Limits& limits = {});
 

@@ -3,6 +3,7 @@
 
 #include <exception>
 #include <list>
+#include <utility>
 
 #include "renderer/pipeline/gpu_scene.h"
 #include "renderer/pipeline/renderer.h"
@@ -12,7 +13,9 @@ namespace terrell::service {
 struct RenderPool::Job {
   RenderTask task;
   Clock::time_point enqueued;
-  std::promise<Result<RenderResult>> promise;
+  // The worker renders and reads back; the caller's thread encodes (RenderPool::render), so a
+  // worker starts its next frame while the last one is still being encoded.
+  std::promise<Result<std::pair<api::RenderedFrame, double>>> promise;  // frame, queue ms
   std::atomic<bool> abandoned{false};  // the caller gave up (deadline): skip if not started
 };
 
@@ -105,7 +108,11 @@ Result<RenderResult> RenderPool::render(const RenderTask& task) {
     return make_error(ErrorCode::deadline_exceeded,
                       "the render did not finish before the request's deadline");
   }
-  return future.get();
+  auto rendered = future.get();
+  if (!rendered) return rendered.error();
+  auto out = api::encode_frame(std::move(rendered->first));
+  if (!out) return out.error();
+  return RenderResult{std::move(*out), rendered->second};
 }
 
 namespace {
@@ -162,7 +169,8 @@ void RenderPool::worker_main(int index) {
       queue_.pop_front();
       ++busy_;
     }
-    Result<RenderResult> result = make_error(ErrorCode::internal, "not rendered");
+    Result<std::pair<api::RenderedFrame, double>> result =
+        make_error(ErrorCode::internal, "not rendered");
     try {
       const double queue_ms =
           std::chrono::duration<double, std::milli>(Clock::now() - job->enqueued).count();
@@ -189,10 +197,10 @@ void RenderPool::worker_main(int index) {
         if (!ok) {
           result = ok.error();
         } else {
-          auto out = api::render_to_image(*renderer, cache.entries.front().gpu, job->task.request,
-                                          options_.limits);
+          auto out = api::render_frame(*renderer, cache.entries.front().gpu, job->task.request,
+                                       options_.limits);
           if (out) {
-            result = RenderResult{std::move(*out), queue_ms};
+            result = std::make_pair(std::move(*out), queue_ms);
           } else {
             result = out.error();
           }
