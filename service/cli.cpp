@@ -1,6 +1,8 @@
 // Terrell service: command line (see cli.h).
 #include "service/cli.h"
 
+#include <csignal>
+
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -534,6 +536,11 @@ int run_cli(int argc, char** argv) {
   if (cmd == "healthcheck") return cmd_healthcheck(argc, argv);
   if (cmd == "compare") return cmd_compare(argc, argv);
   if (cmd == "batch") return run_batch_cli(argc, argv, 2);
+  // For the crash-report test only (tests/e2e/reliability_test.cpp): dies of SIGSEGV.
+  if (cmd == "crash-report-test") {
+    std::raise(SIGSEGV);
+    return 70;
+  }
   if (cmd == "--help" || cmd == "-h" || cmd == "help") {
     std::cout << kUsage;
     return 0;

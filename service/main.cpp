@@ -3,8 +3,10 @@
 #include <iostream>
 
 #include "service/cli.h"
+#include "service/crash_report.h"
 
 int main(int argc, char** argv) {
+  terrell::service::install_crash_report();
   try {
     return terrell::service::run_cli(argc, argv);
   } catch (const std::exception& e) {

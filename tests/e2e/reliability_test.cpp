@@ -666,6 +666,25 @@ TEST(ReliabilityClients, SlowBodyIsCutOffAtTheRequestTimeout) {
 // ---------------------------------------------------------------------------------------------
 // Faults.
 
+// A fatal signal (here SIGSEGV raised on purpose) leaves a backtrace on stderr and still ends
+// the process by that signal (shell status 128 + 11), so supervisors and core dumps see it.
+TEST(ReliabilityFaults, FatalSignalWritesABacktraceAndKeepsTheSignal) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "under AddressSanitizer the service leaves SIGSEGV to ASan's own report";
+#endif
+  const std::string cmd =
+      std::string("'") + TERRELL_BINARY + "' crash-report-test 2>&1; echo \"status=$?\"";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string out;
+  char buf[4096];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+  ::pclose(p);
+  EXPECT_NE(out.find("terrell: fatal signal 11; backtrace:"), std::string::npos) << out;
+  EXPECT_NE(out.find("terrell("), std::string::npos) << "no frame of the program itself: " << out;
+  EXPECT_NE(out.find("status=139"), std::string::npos) << out;
+}
+
 TEST(ReliabilityFaults, NoGlContextStartsNotReadyAndAnswers503) {
   const std::string data = temp_dir("nogl");
   ServerProcess s(TERRELL_BINARY,
