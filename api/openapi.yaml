@@ -636,6 +636,21 @@ components:
           description: >-
             EXR only: a fifth channel "D" (32-bit float) with each pixel's Doppler factor
             D = 1 / (gamma (1 - beta . n')) for its viewing direction n'.
+        png_level:
+          type: integer
+          minimum: 0
+          maximum: 9
+          default: 1
+          description: >-
+            PNG only: the zlib compression level; 1 (the default) encodes several times faster
+            than 6, 9 gives the smallest files, 0 stores uncompressed.
+        exr_compression:
+          type: string
+          enum: [none, rle, zip, zips, piz, pxr24, b44, b44a, dwaa, dwab]
+          default: zip
+          description: >-
+            EXR only: the OpenEXR compression (lossless: none, rle, zip, zips, piz; lossy:
+            pxr24, b44, b44a, dwaa, dwab).
 
     Render:
       description: How to render.

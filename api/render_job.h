@@ -26,6 +26,8 @@ struct RenderOutput {
 struct RenderedFrame {
   pipeline::Frame frame;
   ImageFormat format = ImageFormat::png;
+  int png_level = 1;
+  std::string exr_compression = "zip";
   pipeline::View view;  // the view actually rendered (defaults resolved)
 };
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "renderer/image/image.h"
 #include "renderer/physics/camera.h"
 #include "renderer/physics/relativity.h"
 
@@ -86,6 +87,15 @@ Status validate(const RenderRequest& r, const Limits& limits) {
   }
   if (im.doppler_channel && im.format != ImageFormat::exr) {
     return bad("image.doppler_channel", "needs image.format \"exr\"");
+  }
+  if (im.png_level < 0 || im.png_level > 9) {
+    return bad("image.png_level",
+               "must be a zlib level in [0, 9] (got " + std::to_string(im.png_level) + ")");
+  }
+  if (!image::is_exr_compression(im.exr_compression)) {
+    return bad("image.exr_compression",
+               "must be one of none, rle, zip, zips, piz, pxr24, b44, b44a, dwaa, dwab (got \"" +
+                   im.exr_compression.substr(0, 32) + "\")");
   }
   if (!(std::isfinite(r.render.illuminant_k) && r.render.illuminant_k >= 1000.0 &&
         r.render.illuminant_k <= 40000.0)) {

@@ -40,6 +40,8 @@ struct ImageRequest {
   double exposure = 0.0;                                 // EV; PNG only
   pipeline::Tonemap tonemap = pipeline::Tonemap::clamp;  // PNG only
   bool doppler_channel = false;                          // EXR only: a fifth channel "D"
+  int png_level = 1;                    // PNG only: zlib level 0..9 (1: fast, 9: smallest)
+  std::string exr_compression = "zip";  // EXR only: none, rle, zip, zips, piz, pxr24, b44, ...
 };
 
 struct RenderOptions {

@@ -322,7 +322,7 @@ Status read_observer(Reader& rd, const json& j, const std::string& path, Observe
 Status read_image(Reader& rd, const json& j, const std::string& path, ImageRequest* im) {
   if (auto st = rd.members(j, path,
                            {"width", "height", "fov_y", "format", "projection", "exposure",
-                            "tonemap", "doppler_channel"});
+                            "tonemap", "doppler_channel", "png_level", "exr_compression"});
       !st) {
     return st;
   }
@@ -380,6 +380,17 @@ Status read_image(Reader& rd, const json& j, const std::string& path, ImageReque
   if (j.contains("doppler_channel")) {
     if (auto st = rd.boolean(j["doppler_channel"], member_path(path, "doppler_channel"),
                              &im->doppler_channel);
+        !st) {
+      return st;
+    }
+  }
+  if (j.contains("png_level")) {
+    if (auto st = rd.integer(j["png_level"], member_path(path, "png_level"), &im->png_level); !st)
+      return st;
+  }
+  if (j.contains("exr_compression")) {
+    if (auto st = rd.string(j["exr_compression"], member_path(path, "exr_compression"),
+                            &im->exr_compression);
         !st) {
       return st;
     }

@@ -244,6 +244,8 @@ ojson request_to_json(const api::RenderRequest& r) {
   image["exposure"] = r.image.exposure;
   image["tonemap"] = pipeline::to_string(r.image.tonemap);
   image["doppler_channel"] = r.image.doppler_channel;
+  image["png_level"] = r.image.png_level;
+  image["exr_compression"] = r.image.exr_compression;
   ojson render = {{"method", pipeline::to_string(r.render.method)},
                   {"face_size", r.render.face_size},
                   {"tessellation", r.render.tessellation},
@@ -305,6 +307,10 @@ api::RenderRequest request_from_json(const J& j) {
   }
   if (im.contains("doppler_channel")) {
     r.image.doppler_channel = im.at("doppler_channel").template get<bool>();
+  }
+  if (im.contains("png_level")) r.image.png_level = im.at("png_level").template get<int>();
+  if (im.contains("exr_compression")) {
+    r.image.exr_compression = im.at("exr_compression").template get<std::string>();
   }
   if (rd.contains("doppler")) r.render.effects.doppler = rd.at("doppler").template get<bool>();
   if (rd.contains("searchlight")) {

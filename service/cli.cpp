@@ -43,6 +43,7 @@ const char* const kUsage = R"(usage:
                  [--polygon-subdivision N]
                  [--doppler] [--searchlight] [--illuminant-k K] [--projection perspective|equirect|fisheye]
                  [--exposure EV] [--tonemap clamp|reinhard|aces] [--doppler-channel]
+                 [--png-level 0-9] [--exr-compression none|rle|zip|zips|piz|pxr24|b44|b44a|dwaa|dwab]
                  [--background color:r,g,b | stars[:count[:seed[:brightness]]] | env:FILE]
                  [--backend egl|osmesa] [--egl-device N] [--out FILE] [--timings] [--repeat N]
   terrell info [--backend egl|osmesa] [--egl-device N]
@@ -352,11 +353,13 @@ Result<api::BackgroundRequest> parse_background(const std::string& text) {
 
 int cmd_render(int argc, char** argv, int first) {
   auto parsed = parse_options(
-      argc, argv, first,
-      {"scene",        "position",   "orientation", "look-at", "up",         "velocity",
-       "width",        "height",     "fov-y",       "format",  "method",     "face-size",
-       "tessellation", "backend",    "egl-device",  "out",     "repeat",     "gltf-scene",
-       "illuminant-k", "projection", "exposure",    "tonemap", "background", "polygon-subdivision"},
+      argc, argv, first, {"scene",        "position",       "orientation",  "look-at",
+                          "up",           "velocity",       "width",        "height",
+                          "fov-y",        "format",         "method",       "face-size",
+                          "tessellation", "backend",        "egl-device",   "out",
+                          "repeat",       "gltf-scene",     "illuminant-k", "projection",
+                          "exposure",     "tonemap",        "background",   "polygon-subdivision",
+                          "png-level",    "exr-compression"},
       {"timings", "doppler", "searchlight", "doppler-channel"});
   if (!parsed) return fail(parsed.error());
   const auto& o = *parsed;
@@ -421,6 +424,17 @@ int cmd_render(int argc, char** argv, int first) {
   req.render.effects.doppler = o.count("doppler") != 0;
   req.render.effects.searchlight = o.count("searchlight") != 0;
   req.image.doppler_channel = o.count("doppler-channel") != 0;
+  if (auto it = o.find("png-level"); it != o.end()) {
+    auto v = parse_numbers("png-level", it->second, 1);
+    if (!v) return fail(v.error());
+    const double level = (*v)[0];
+    if (level != std::floor(level) || level < 0 || level > 9) {
+      return fail(Error{ErrorCode::invalid_argument, "--png-level: must be an integer in [0, 9]",
+                        "png-level"});
+    }
+    req.image.png_level = static_cast<int>(level);
+  }
+  if (auto it = o.find("exr-compression"); it != o.end()) req.image.exr_compression = it->second;
   if (auto it = o.find("projection"); it != o.end()) {
     auto p = physics::parse_projection(it->second);
     if (!p) return fail(Error{p.error().code, "--projection: " + p.error().message, "projection"});
@@ -462,6 +476,8 @@ int cmd_render(int argc, char** argv, int first) {
         {"render.effects", "--doppler/--searchlight"},
         {"image.exposure", "--exposure"},
         {"image.doppler_channel", "--doppler-channel"},
+        {"image.png_level", "--png-level"},
+        {"image.exr_compression", "--exr-compression"},
         {"scene.background.color", "--background"},
         {"scene.background.stars.count", "--background"},
         {"scene.background.stars.brightness", "--background"},

@@ -313,6 +313,13 @@ Result<std::vector<std::uint8_t>> encode_png(const Image8& image, const PngOptio
   }
 }
 
+bool is_exr_compression(std::string_view name) {
+  static constexpr std::string_view kCompressions[] = {"none",  "rle", "zip",  "zips", "piz",
+                                                       "pxr24", "b44", "b44a", "dwaa", "dwab"};
+  return std::find(std::begin(kCompressions), std::end(kCompressions), name) !=
+         std::end(kCompressions);
+}
+
 Result<std::vector<std::uint8_t>> encode_exr(const ImageF& image, const ExrOptions& options) {
   try {
     if (Status s =
@@ -320,10 +327,7 @@ Result<std::vector<std::uint8_t>> encode_exr(const ImageF& image, const ExrOptio
         !s) {
       return s.error();
     }
-    static constexpr std::string_view kCompressions[] = {"none",  "rle", "zip",  "zips", "piz",
-                                                         "pxr24", "b44", "b44a", "dwaa", "dwab"};
-    if (std::find(std::begin(kCompressions), std::end(kCompressions), options.compression) ==
-        std::end(kCompressions)) {
+    if (!is_exr_compression(options.compression)) {
       return make_error(ErrorCode::invalid_argument,
                         "unknown OpenEXR compression '" + options.compression + "'", "compression");
     }

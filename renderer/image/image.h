@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "renderer/core/result.h"
@@ -45,6 +46,9 @@ struct ExrOptions {
   bool alpha = false;  // write RGBA instead of RGB
   std::string extra_channel = "D";  // the name of a fifth channel (ImageF::channels == 5)
 };
+
+// Whether OpenEXR (through OpenImageIO) knows this compression name (ExrOptions::compression).
+bool is_exr_compression(std::string_view name);
 
 Result<std::vector<std::uint8_t>> encode_png(const Image8& image, const PngOptions& options = {});
 Result<std::vector<std::uint8_t>> encode_exr(const ImageF& image, const ExrOptions& options = {});

@@ -196,9 +196,14 @@ TEST_F(ServerTest, MethodsEffectsPanoramasAndBackgroundsMatchTheCli) {
   const std::vector<Case> cases = {
       {{{"observer", {{"velocity", {0, 0, -0.9}}}},
         {"image",
-         {{"width", 256}, {"projection", "equirect"}, {"tonemap", "aces"}, {"exposure", -3}}},
+         {{"width", 256},
+          {"projection", "equirect"},
+          {"tonemap", "aces"},
+          {"exposure", -3},
+          {"png_level", 6}}},
         {"render", {{"method", "exact"}, {"effects", {{"doppler", true}, {"searchlight", true}}}}}},
        "--velocity 0,0,-0.9 --width 256 --projection equirect --tonemap aces --exposure -3 "
+       "--png-level 6 "
        "--method exact --doppler --searchlight",
        "image/png"},
       {{{"observer",
@@ -210,11 +215,17 @@ TEST_F(ServerTest, MethodsEffectsPanoramasAndBackgroundsMatchTheCli) {
        "--projection fisheye --fov-y 200 --method polygon --background stars:5000:3",
        "image/png"},
       {{{"observer", {{"velocity", {0, 0.3, -0.6}}}},
-        {"image", {{"width", 96}, {"height", 64}, {"format", "exr"}, {"doppler_channel", true}}},
+        {"image",
+         {{"width", 96},
+          {"height", 64},
+          {"format", "exr"},
+          {"doppler_channel", true},
+          {"exr_compression", "piz"}}},
         {"render",
          {{"method", "cubemap"}, {"effects", {{"doppler", true}}}, {"illuminant_k", 5000}}},
         {"scene", {{"background", {{"color", {0.1, 0.2, 0.3}}}}}}},
-       "--velocity 0,0.3,-0.6 --width 96 --height 64 --format exr --doppler-channel --method "
+       "--velocity 0,0.3,-0.6 --width 96 --height 64 --format exr --doppler-channel "
+       "--exr-compression piz --method "
        "cubemap --doppler --illuminant-k 5000 --background color:0.1,0.2,0.3",
        "image/x-exr"},
   };
@@ -449,6 +460,33 @@ TEST_F(ServerTest, SameRequestSameBytes) {
   const auto b = http_request(port(), "POST", "/v1/render", body.dump(), kJson);
   ASSERT_EQ(a.status, 200);
   EXPECT_EQ(a.body, b.body);
+}
+
+// The encoding options change the bytes, never the pixels: PNG at zlib level 0 is larger than
+// at 9, EXR with piz differs from zip, and each decodes to the same image.
+TEST_F(ServerTest, EncodingOptionsChangeBytesNotPixels) {
+  auto render = [&](const json& image) {
+    json im = {{"width", 160}, {"height", 90}};
+    for (const auto& [k, v] : image.items()) im[k] = v;
+    const json body = {{"observer", {{"velocity", {0, 0, -0.6}}}}, {"image", im}};
+    const auto r = http_request(port(), "POST", "/v1/render", body.dump(), kJson);
+    EXPECT_EQ(r.status, 200) << r.body;
+    return std::vector<std::uint8_t>(r.body.begin(), r.body.end());
+  };
+  const auto stored = render({{"png_level", 0}});
+  const auto smallest = render({{"png_level", 9}});
+  EXPECT_GT(stored.size(), smallest.size());
+  auto a = image::decode8(stored);
+  auto b = image::decode8(smallest);
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->pixels, b->pixels);
+  const auto zip = render({{"format", "exr"}});
+  const auto piz = render({{"format", "exr"}, {"exr_compression", "piz"}});
+  EXPECT_NE(zip, piz);
+  auto fz = image::decodef(zip);
+  auto fp = image::decodef(piz);
+  ASSERT_TRUE(fz && fp);
+  EXPECT_EQ(fz->pixels, fp->pixels);
 }
 
 // Reads the ustar archive's member names.

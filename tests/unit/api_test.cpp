@@ -676,7 +676,7 @@ TEST(RenderJson, EffectsProjectionsAndBackgrounds) {
   auto r = parse_render_json(R"({
     "scene": {"background": {"stars": {"count": 1234, "seed": 9, "brightness": 2.5}}},
     "image": {"projection": "equirect", "width": 800, "exposure": -1.5, "tonemap": "aces",
-              "format": "exr", "doppler_channel": true},
+              "format": "exr", "doppler_channel": true, "exr_compression": "dwaa", "png_level": 9},
     "render": {"method": "exact", "effects": {"doppler": true, "searchlight": true},
                "illuminant_k": 5000}
   })",
@@ -691,6 +691,8 @@ TEST(RenderJson, EffectsProjectionsAndBackgrounds) {
   EXPECT_DOUBLE_EQ(q.image.exposure, -1.5);
   EXPECT_EQ(q.image.tonemap, pipeline::Tonemap::aces);
   EXPECT_TRUE(q.image.doppler_channel);
+  EXPECT_EQ(q.image.exr_compression, "dwaa");
+  EXPECT_EQ(q.image.png_level, 9);
   EXPECT_EQ(q.render.method, pipeline::Method::exact);
   EXPECT_TRUE(q.render.effects.doppler);
   EXPECT_TRUE(q.render.effects.searchlight);
@@ -747,6 +749,9 @@ TEST(RenderJson, EffectAndProjectionErrors) {
             "image.width");
   EXPECT_EQ(invalid(R"({"image": {"exposure": 100}})"), "image.exposure");
   EXPECT_EQ(invalid(R"({"image": {"doppler_channel": true}})"), "image.doppler_channel");
+  EXPECT_EQ(invalid(R"({"image": {"png_level": 10}})"), "image.png_level");
+  EXPECT_EQ(invalid(R"({"image": {"png_level": -1}})"), "image.png_level");
+  EXPECT_EQ(invalid(R"({"image": {"exr_compression": "lzma"}})"), "image.exr_compression");
   EXPECT_EQ(invalid(R"({"render": {"illuminant_k": 10}})"), "render.illuminant_k");
   EXPECT_EQ(invalid(R"({"render": {"polygon_subdivision": 2}})"), "render.polygon_subdivision");
   EXPECT_EQ(invalid(R"({"render": {"method": "polygon", "polygon_subdivision": 5}})"),

@@ -381,6 +381,8 @@ TEST(BatchManager, RestartFinishesWithoutRenderingAnyFrameTwice) {
   body.frames[9].image.exposure = -1.25;
   body.frames[9].image.tonemap = pipeline::Tonemap::aces;
   body.frames[9].image.doppler_channel = true;
+  body.frames[9].image.exr_compression = "piz";
+  body.frames[10].image.png_level = 7;
   body.frames[9].render.method = pipeline::Method::exact;
   body.frames[9].render.effects.doppler = true;
   body.frames[9].render.effects.searchlight = true;
@@ -465,6 +467,8 @@ TEST(BatchManager, RestartFinishesWithoutRenderingAnyFrameTwice) {
     EXPECT_EQ(r.image.exposure, want.image.exposure);
     EXPECT_EQ(r.image.tonemap, want.image.tonemap);
     EXPECT_EQ(r.image.doppler_channel, want.image.doppler_channel);
+    EXPECT_EQ(r.image.png_level, want.image.png_level);
+    EXPECT_EQ(r.image.exr_compression, want.image.exr_compression);
     EXPECT_EQ(r.render.effects.doppler, want.render.effects.doppler);
     EXPECT_EQ(r.render.effects.searchlight, want.render.effects.searchlight);
     EXPECT_EQ(r.render.illuminant_k, want.render.illuminant_k);
