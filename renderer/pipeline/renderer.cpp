@@ -585,7 +585,7 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
   g.Disable(GL_SCISSOR_TEST);
   SceneCamera cam;
   cam.eye = glm::vec3(view.position);
-  const double near = depth.x, far = depth.y;
+  const double near = static_cast<double>(depth.x), far = static_cast<double>(depth.y);
   const int gut = atlas.gutter;
   std::array<bool, physics::kFaceCount> seen{};
   for (const physics::AtlasTile& t : atlas.tiles) {
