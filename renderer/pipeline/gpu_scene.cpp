@@ -71,6 +71,11 @@ Result<std::vector<GpuMesh>> upload_meshes(const gl::Api& gl,
       const std::size_t n = p.positions.size();
       g.mode = static_cast<GLenum>(p.mode);
       g.material = p.material;
+      g.bounds_min = g.bounds_max = p.positions.front();
+      for (const glm::vec3& q : p.positions) {
+        g.bounds_min = glm::min(g.bounds_min, q);
+        g.bounds_max = glm::max(g.bounds_max, q);
+      }
       g.has_normals = p.normals.size() == n;
       g.has_tangents = p.tangents.size() == n;
       g.has_uv0 = p.texcoords0.size() == n;

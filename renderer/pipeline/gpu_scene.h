@@ -22,6 +22,7 @@ struct GpuPrimitive {
   bool has_normals = false, has_tangents = false, has_uv0 = false, has_uv1 = false,
        has_colors = false;
   int material = -1;
+  glm::vec3 bounds_min{0.0f}, bounds_max{0.0f};  // object-space box of the positions (culling)
 };
 
 struct GpuMesh {

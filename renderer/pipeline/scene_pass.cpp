@@ -8,6 +8,7 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include "renderer/physics/frustum.h"
 #include "renderer/pipeline/glsl.h"
 
 namespace terrell::pipeline {
@@ -343,9 +344,20 @@ void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& 
   static const scene::Material kDefaultMaterial{};
   std::vector<Item> opaque, blended;
   const std::vector<GpuMesh>& meshes = meshes_override != nullptr ? *meshes_override : gpu.meshes;
+  // Primitives whose box lies outside the camera's frustum are not drawn (a face or atlas tile
+  // sees a sixth of the sky or less; llvmpipe would shade and bin all their vertices). Not when
+  // vertices are aberrated (method polygon): they move out of their boxes.
+  const bool cull = camera.aberration_beta == glm::vec3(0.0f);
+  const auto planes =
+      physics::frustum_planes(glm::dmat4(camera.projection) * glm::dmat4(camera.view));
   for (const scene::Instance& inst : s.instances) {
     if (inst.mesh < 0 || static_cast<std::size_t>(inst.mesh) >= meshes.size()) continue;
     for (const GpuPrimitive& p : meshes[static_cast<std::size_t>(inst.mesh)].primitives) {
+      if (cull &&
+          physics::box_outside_frustum(planes, glm::dmat4(inst.world), glm::dvec3(p.bounds_min),
+                                       glm::dvec3(p.bounds_max))) {
+        continue;
+      }
       const scene::Material* m =
           (p.material >= 0 && static_cast<std::size_t>(p.material) < s.materials.size())
               ? &s.materials[static_cast<std::size_t>(p.material)]
