@@ -699,11 +699,12 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   const bool use_atlas = method == Method::sphere && !panorama && settings.face_size == 0 &&
                          settings.footprint && settings.layout == FaceLayout::atlas &&
                          (bg_kind == Background::Kind::scene || bg_kind == Background::Kind::color);
+  if (needs_rest_faces(method) && settings.face_size == 0 &&
+      !(settings.face_texels_per_pixel > 0.0 && settings.face_texels_per_pixel <= 16.0)) {
+    return make_error(ErrorCode::invalid_argument, "face_texels_per_pixel must be in (0, 16]",
+                      "render.face_texels_per_pixel");
+  }
   if (use_atlas) {
-    if (!(settings.face_texels_per_pixel > 0.0 && settings.face_texels_per_pixel <= 16.0)) {
-      return make_error(ErrorCode::invalid_argument, "face_texels_per_pixel must be in (0, 16]",
-                        "render.face_texels_per_pixel");
-    }
     if (auto st = s.render_atlas(gpu, view, settings, pv, limit, work_format, depth, sky4, &frame);
         !st) {
       return st.error();
@@ -724,10 +725,6 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       const bool same = s.sizes_valid && same_plan_view(s.sizes_view, view) &&
                         s.sizes_quality == settings.face_texels_per_pixel;
       if (!same) {
-        if (!(settings.face_texels_per_pixel > 0.0 && settings.face_texels_per_pixel <= 16.0)) {
-          return make_error(ErrorCode::invalid_argument, "face_texels_per_pixel must be in (0, 16]",
-                            "render.face_texels_per_pixel");
-        }
         s.planned_sizes = panorama
                               ? physics::plan_sky_face_sizes(
                                     view.velocity, physics::sky_pixels_per_radian(sky_view),

@@ -94,23 +94,6 @@ std::string triangle_bytes() {
   return std::string(reinterpret_cast<const char*>(pos), sizeof pos);
 }
 
-// A one-triangle glTF whose buffer is `uri`.
-json triangle_gltf(const std::string& buffer_uri) {
-  return {{"asset", {{"version", "2.0"}}},
-          {"buffers", {{{"byteLength", 36}, {"uri", buffer_uri}}}},
-          {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
-          {"accessors",
-           {{{"bufferView", 0},
-             {"componentType", 5126},
-             {"count", 3},
-             {"type", "VEC3"},
-             {"min", {-1, -1, -3}},
-             {"max", {1, 1, -3}}}}},
-          {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
-          {"nodes", {{{"mesh", 0}}}},
-          {"scenes", {{{"nodes", {0}}}}}};
-}
-
 std::string read_text(const std::string& path) {
   const auto bytes = read_file(path);
   return bytes ? std::string(bytes->begin(), bytes->end()) : std::string();

@@ -40,22 +40,8 @@ json triangle_gltf(const float (&p)[9]) {
   std::memcpy(bytes.data(), p, sizeof p);
   const glm::vec3 a(p[0], p[1], p[2]), b(p[3], p[4], p[5]), c(p[6], p[7], p[8]);
   const glm::vec3 lo = glm::min(a, glm::min(b, c)), hi = glm::max(a, glm::max(b, c));
-  return {
-      {"asset", {{"version", "2.0"}}},
-      {"buffers",
-       {{{"byteLength", 36}, {"uri", "data:application/octet-stream;base64," + base64(bytes)}}}},
-      {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
-      {"accessors",
-       {{{"bufferView", 0},
-         {"componentType", 5126},
-         {"count", 3},
-         {"type", "VEC3"},
-         {"min", {lo.x, lo.y, lo.z}},
-         {"max", {hi.x, hi.y, hi.z}}}}},
-      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
-      {"nodes", {{{"mesh", 0}}}},
-      {"scenes", {{{"nodes", {0}}}}},
-      {"scene", 0}};
+  return terrell::testing::triangle_gltf("data:application/octet-stream;base64," + base64(bytes),
+                                         lo, hi);
 }
 
 // Decodes a PNG response and checks it against a golden (tests/golden/<name>.png).
