@@ -257,6 +257,8 @@ Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 Renderer::~Renderer() = default;
 
 const physics::SphereMesh& Renderer::sphere() const { return s_->sphere; }
+std::size_t Renderer::scene_programs() const { return s_->scene_pass.variant_count(); }
+std::size_t Renderer::scene_programs_compiled() const { return s_->scene_pass.variants_compiled(); }
 
 Result<Renderer> Renderer::create(const context::Context& context) {
   Renderer r;
@@ -596,7 +598,10 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
     const glm::ivec4 rect(t.x, t.y, t.width + 2 * gut, t.height + 2 * gut);
     cam.scissor = rect;
     g.Viewport(rect.x, rect.y, rect.z, rect.w);
-    scene_pass.draw(g, gpu, cam);
+    if (auto st = scene_pass.draw(g, gpu, cam); !st) {
+      g.Disable(GL_SCISSOR_TEST);
+      return st;
+    }
     seen[static_cast<std::size_t>(t.face)] = true;
   }
   g.Disable(GL_SCISSOR_TEST);
@@ -846,8 +851,9 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       }
       cam.view = to_mat4(physics::face_view_matrix(f, view.position));
       cam.scissor = rect;
-      s.scene_pass.draw(gl, gpu, cam);
+      const Status drawn = s.scene_pass.draw(gl, gpu, cam);
       gl.Disable(GL_SCISSOR_TEST);
+      if (!drawn) return drawn.error();
       gl.Finish();
       frame.timings.faces_render += ms_since(t0);
 
@@ -976,7 +982,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
                                       depth.x, depth.y);
     cam.eye = eye;
     cam.aberration_beta = glm::vec3(beta);
-    s.scene_pass.draw(gl, gpu, cam, polygon_meshes);
+    if (auto st = s.scene_pass.draw(gl, gpu, cam, polygon_meshes); !st) return st;
     gl.Finish();
     frame.timings.faces_render += ms_since(t0);
     return {};

@@ -173,6 +173,10 @@ class Renderer {
 
   // The sphere last used (for tests and for the interpolation-error report).
   const physics::SphereMesh& sphere() const;
+  // Scene shader programs (one per set of material features used): kept now, and compiled
+  // so far (ScenePass::variant_count, variants_compiled).
+  std::size_t scene_programs() const;
+  std::size_t scene_programs_compiled() const;
 
  private:
   Renderer();

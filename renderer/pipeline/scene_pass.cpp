@@ -2,8 +2,11 @@
 #include "renderer/pipeline/scene_pass.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <glm/gtc/type_ptr.hpp>
@@ -18,6 +21,16 @@ namespace {
 constexpr int kMaxLights = 8;
 constexpr int kTextureSlots = 5;  // base colour, metallic-roughness, normal, occlusion, emissive
 
+// Both stages are compiled once per variant (ScenePass::Variant): the #defines in front say
+// which of glTF's features a material and primitive use. llvmpipe runs both sides of a branch
+// for every pixel, so one shader that branches on uniforms would pay for every feature.
+//   ABERRATE          method polygon: vertices drawn where the observer sees them
+//   UNLIT             KHR_materials_unlit
+//   ALPHA_MODE        0 opaque, 1 mask, 2 blend
+//   HAS_NORMALS, HAS_TANGENTS, HAS_COLORS   vertex attributes present
+//   TEXn, TEXn_COORD  texture slot n is bound, and the expression for its coordinates
+//                     (n: 0 base colour, 1 metallic-roughness, 2 normal, 3 occlusion, 4 emissive)
+//   LIGHTS            the light calls, one per punctual light, with constant indices
 const char* const kVertexShader = R"(
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
@@ -44,17 +57,19 @@ void main() {
   v_uv0 = a_uv0;
   v_uv1 = a_uv1;
   v_color = a_color;
-  if (dot(u_aberration_beta, u_aberration_beta) > 0.0) {
-    // The direction to the vertex moved to where the observer sees it; its distance (and so
-    // the depth order along each ray) is kept. Shading stays with v_world.
-    vec3 d = world.xyz - u_eye;
-    float r = length(d);
-    world = vec4(u_eye + r * aberrate(d / max(r, 1e-30), u_aberration_beta, 1.0), 1.0);
-  }
+#if ABERRATE
+  // The direction to the vertex moved to where the observer sees it; its distance (and so
+  // the depth order along each ray) is kept. Shading stays with v_world.
+  vec3 d = world.xyz - u_eye;
+  float r = length(d);
+  world = vec4(u_eye + r * aberrate(d / max(r, 1e-30), u_aberration_beta, 1.0), 1.0);
+#endif
   gl_Position = u_view_proj * world;
 }
 )";
 
+// Outputs the fragment shader does not read are dropped when the program links, so a variant
+// interpolates only the varyings it uses.
 const char* const kFragmentShader = R"(
 in vec3 v_world;
 in vec3 v_normal;
@@ -71,18 +86,9 @@ uniform float u_roughness;
 uniform vec3 u_emissive;
 uniform float u_normal_scale;
 uniform float u_occlusion_strength;
-uniform int u_alpha_mode;  // 0 opaque, 1 mask, 2 blend
 uniform float u_alpha_cutoff;
-uniform bool u_unlit;
-uniform bool u_has_normals;
-uniform bool u_has_tangents;
-uniform bool u_has_colors;
 uniform sampler2D u_tex0, u_tex1, u_tex2, u_tex3, u_tex4;
-uniform bool u_tex_on[5];
-uniform int u_tex_set[5];
 uniform mat3 u_tex_xform[5];
-uniform int u_light_count;
-uniform int u_light_type[8];  // 0 directional, 1 point, 2 spot
 uniform vec3 u_light_pos[8];
 uniform vec3 u_light_dir[8];
 uniform vec3 u_light_color[8];  // colour * intensity
@@ -92,86 +98,112 @@ uniform vec3 u_ambient;
 
 const float PI = 3.14159265358979;
 
-vec4 tex(sampler2D s, int i) {
-  vec2 uv = u_tex_set[i] == 1 ? v_uv1 : v_uv0;
-  return texture(s, (u_tex_xform[i] * vec3(uv, 1.0)).xy);
+struct Surface {
+  vec3 n, v, f0, diffuse_color;
+  float a2, nv;
+};
+
+// One light's reflected radiance: l the unit direction to the light, e its irradiance.
+vec3 shade(Surface s, vec3 l, vec3 e) {
+  float nl = dot(s.n, l);
+  if (nl <= 0.0) return vec3(0.0);
+  vec3 h = normalize(l + s.v);
+  float nh = max(dot(s.n, h), 0.0), vh = max(dot(s.v, h), 0.0);
+  vec3 f = s.f0 + (1.0 - s.f0) * pow(1.0 - vh, 5.0);
+  float dd = nh * nh * (s.a2 - 1.0) + 1.0;
+  float dist = s.a2 / (PI * dd * dd);
+  float k = s.a2 / 2.0;
+  float vis = 0.25 / ((nl * (1.0 - k) + k) * (s.nv * (1.0 - k) + k));
+  vec3 brdf = (1.0 - f) * s.diffuse_color / PI + f * dist * vis;
+  return brdf * e * nl;
+}
+
+vec3 directional_light(Surface s, int i) { return shade(s, -u_light_dir[i], u_light_color[i]); }
+
+vec3 point_light(Surface s, int i, bool spot) {
+  vec3 d = u_light_pos[i] - v_world;
+  float dist2 = max(dot(d, d), 1e-8);
+  vec3 l = d * inversesqrt(dist2);
+  float attenuation = 1.0 / dist2;
+  if (u_light_range[i] > 0.0) {
+    float r = sqrt(dist2) / u_light_range[i];
+    attenuation *= clamp(1.0 - r * r * r * r, 0.0, 1.0);
+  }
+  if (spot) attenuation *= smoothstep(u_light_cone[i].x, u_light_cone[i].y, dot(-l, u_light_dir[i]));
+  return shade(s, l, u_light_color[i] * attenuation);
 }
 
 void main() {
   vec4 base = u_base_color;
-  if (u_has_colors) base *= v_color;
-  if (u_tex_on[0]) base *= tex(u_tex0, 0);
-  if (u_alpha_mode == 1 && base.a < u_alpha_cutoff) discard;
-  float alpha = u_alpha_mode == 2 ? base.a : 1.0;
+#if HAS_COLORS
+  base *= v_color;
+#endif
+#if TEX0
+  base *= texture(u_tex0, TEX0_COORD);
+#endif
+#if ALPHA_MODE == 1
+  if (base.a < u_alpha_cutoff) discard;
+#endif
+  float alpha = ALPHA_MODE == 2 ? base.a : 1.0;
   vec3 emissive = u_emissive;
-  if (u_tex_on[4]) emissive *= tex(u_tex4, 4).rgb;
-  if (u_unlit) { o_color = vec4(base.rgb + emissive, alpha); return; }
-
+#if TEX4
+  emissive *= texture(u_tex4, TEX4_COORD).rgb;
+#endif
+#if UNLIT
+  o_color = vec4(base.rgb + emissive, alpha);
+#else
+#if HAS_NORMALS
+  vec3 n = normalize(v_normal);
+  if (!gl_FrontFacing) n = -n;
+#else
   vec3 dpx = dFdx(v_world), dpy = dFdy(v_world);
-  vec3 n = u_has_normals ? normalize(v_normal) : normalize(cross(dpx, dpy));
-  if (!gl_FrontFacing && u_has_normals) n = -n;
-  if (u_tex_on[2]) {
-    vec3 t, b;
-    if (u_has_tangents) {
-      t = normalize(v_tangent.xyz - n * dot(n, v_tangent.xyz));
-      b = cross(n, t) * v_tangent.w;
-    } else {  // cotangent frame from screen-space derivatives
-      vec2 uv = u_tex_set[2] == 1 ? v_uv1 : v_uv0;
-      vec2 duvx = dFdx(uv), duvy = dFdy(uv);
-      vec3 r1 = cross(dpy, n), r2 = cross(n, dpx);
-      t = r1 * duvx.x + r2 * duvy.x;
-      b = r1 * duvx.y + r2 * duvy.y;
-      float s = inversesqrt(max(max(dot(t, t), dot(b, b)), 1e-20));
-      t *= s; b *= s;
-    }
-    vec3 tn = tex(u_tex2, 2).xyz * 2.0 - 1.0;
-    tn.xy *= u_normal_scale;
-    n = normalize(mat3(t, b, n) * tn);
-  }
+  vec3 n = normalize(cross(dpx, dpy));
+#endif
+#if TEX2
+  vec3 t, b;
+#if HAS_TANGENTS
+  t = normalize(v_tangent.xyz - n * dot(n, v_tangent.xyz));
+  b = cross(n, t) * v_tangent.w;
+#else  // cotangent frame from screen-space derivatives
+#if HAS_NORMALS
+  vec3 dpx = dFdx(v_world), dpy = dFdy(v_world);
+#endif
+  vec2 uv = TEX2_UV;
+  vec2 duvx = dFdx(uv), duvy = dFdy(uv);
+  vec3 r1 = cross(dpy, n), r2 = cross(n, dpx);
+  t = r1 * duvx.x + r2 * duvy.x;
+  b = r1 * duvx.y + r2 * duvy.y;
+  float s = inversesqrt(max(max(dot(t, t), dot(b, b)), 1e-20));
+  t *= s; b *= s;
+#endif
+  vec3 tn = texture(u_tex2, TEX2_COORD).xyz * 2.0 - 1.0;
+  tn.xy *= u_normal_scale;
+  n = normalize(mat3(t, b, n) * tn);
+#endif
   float metallic = u_metallic, roughness = u_roughness;
-  if (u_tex_on[1]) { vec4 mr = tex(u_tex1, 1); roughness *= mr.g; metallic *= mr.b; }
+#if TEX1
+  vec4 mr = texture(u_tex1, TEX1_COORD);
+  roughness *= mr.g;
+  metallic *= mr.b;
+#endif
   roughness = clamp(roughness, 0.03, 1.0);
   metallic = clamp(metallic, 0.0, 1.0);
-  float occlusion = u_tex_on[3] ? mix(1.0, tex(u_tex3, 3).r, u_occlusion_strength) : 1.0;
-
-  vec3 v = normalize(u_eye - v_world);
-  float nv = max(dot(n, v), 1e-4);
-  vec3 f0 = mix(vec3(0.04), base.rgb, metallic);
-  vec3 diffuse_color = base.rgb * (1.0 - metallic);
-  float a2 = roughness * roughness * roughness * roughness;
+#if TEX3
+  float occlusion = mix(1.0, texture(u_tex3, TEX3_COORD).r, u_occlusion_strength);
+#else
+  float occlusion = 1.0;
+#endif
+  Surface sf;
+  sf.n = n;
+  sf.v = normalize(u_eye - v_world);
+  sf.nv = max(dot(n, sf.v), 1e-4);
+  sf.f0 = mix(vec3(0.04), base.rgb, metallic);
+  sf.diffuse_color = base.rgb * (1.0 - metallic);
+  sf.a2 = roughness * roughness * roughness * roughness;
   vec3 color = u_ambient * base.rgb * occlusion;
-  for (int i = 0; i < u_light_count; ++i) {
-    vec3 l;
-    float attenuation = 1.0;
-    if (u_light_type[i] == 0) {
-      l = -u_light_dir[i];
-    } else {
-      vec3 d = u_light_pos[i] - v_world;
-      float dist2 = max(dot(d, d), 1e-8);
-      l = d * inversesqrt(dist2);
-      attenuation = 1.0 / dist2;
-      if (u_light_range[i] > 0.0) {
-        float r = sqrt(dist2) / u_light_range[i];
-        attenuation *= clamp(1.0 - r * r * r * r, 0.0, 1.0);
-      }
-      if (u_light_type[i] == 2) {
-        float cd = dot(-l, u_light_dir[i]);
-        attenuation *= smoothstep(u_light_cone[i].x, u_light_cone[i].y, cd);
-      }
-    }
-    float nl = dot(n, l);
-    if (nl <= 0.0) continue;
-    vec3 h = normalize(l + v);
-    float nh = max(dot(n, h), 0.0), vh = max(dot(v, h), 0.0);
-    vec3 f = f0 + (1.0 - f0) * pow(1.0 - vh, 5.0);
-    float dd = nh * nh * (a2 - 1.0) + 1.0;
-    float dist = a2 / (PI * dd * dd);
-    float k = a2 / 2.0;
-    float vis = 0.25 / ((nl * (1.0 - k) + k) * (nv * (1.0 - k) + k));
-    vec3 brdf = (1.0 - f) * diffuse_color / PI + f * dist * vis;
-    color += brdf * u_light_color[i] * attenuation * nl;
-  }
+  LIGHTS
   o_color = vec4(color + emissive, alpha);
+#endif
 }
 )";
 
@@ -179,61 +211,138 @@ void main() {
 
 struct ScenePass::Locations {
   GLint model, normal_matrix, view_proj, eye, aberration_beta, base_color, metallic, roughness,
-      emissive, normal_scale, occlusion_strength, alpha_mode, alpha_cutoff, unlit, has_normals,
-      has_tangents, has_colors, light_count, ambient;
-  GLint tex[kTextureSlots], tex_on[kTextureSlots], tex_set[kTextureSlots], tex_xform[kTextureSlots];
-  GLint light_type, light_pos, light_dir, light_color, light_range, light_cone;
+      emissive, normal_scale, occlusion_strength, alpha_cutoff, ambient;
+  GLint tex[kTextureSlots], tex_xform[kTextureSlots];
+  GLint light_pos, light_dir, light_color, light_range, light_cone;
 };
 
-Result<ScenePass> ScenePass::create(const gl::Api& gl) {
-  const std::string vs = std::string(glsl::kVersion) + glsl::kAberrate + kVertexShader;
-  const std::string fs = std::string(glsl::kVersion) + kFragmentShader;
-  auto program = gl::make_program(gl, vs.c_str(), fs.c_str());
-  if (!program) return program.error();
-  ScenePass pass;
-  pass.program_ = std::move(*program);
-  auto loc = std::make_shared<Locations>();
-  const GLuint p = pass.program_.id();
-  auto u = [&](const std::string& name) { return gl.GetUniformLocation(p, name.c_str()); };
-  loc->model = u("u_model");
-  loc->normal_matrix = u("u_normal_matrix");
-  loc->view_proj = u("u_view_proj");
-  loc->eye = u("u_eye");
-  loc->aberration_beta = u("u_aberration_beta");
-  loc->base_color = u("u_base_color");
-  loc->metallic = u("u_metallic");
-  loc->roughness = u("u_roughness");
-  loc->emissive = u("u_emissive");
-  loc->normal_scale = u("u_normal_scale");
-  loc->occlusion_strength = u("u_occlusion_strength");
-  loc->alpha_mode = u("u_alpha_mode");
-  loc->alpha_cutoff = u("u_alpha_cutoff");
-  loc->unlit = u("u_unlit");
-  loc->has_normals = u("u_has_normals");
-  loc->has_tangents = u("u_has_tangents");
-  loc->has_colors = u("u_has_colors");
-  loc->light_count = u("u_light_count");
-  loc->ambient = u("u_ambient");
+struct ScenePass::Variant {
+  gl::Program program;
+  Locations loc{};
+  std::uint64_t frame = 0;  // the last draw() that used it, whose per-frame uniforms it holds
+};
+
+struct ScenePass::Variants {
+  std::unordered_map<std::uint64_t, Variant> programs;
+  std::uint64_t frame = 0;   // draw() calls so far
+  std::size_t compiled = 0;  // programs compiled so far, evicted ones included
+};
+
+namespace {
+
+// Light types as the shader names them; kept in the variant key, 2 bits a light.
+enum LightType : std::uint64_t { kDirectional = 0, kPoint = 1, kSpot = 2 };
+
+bool is_identity(const scene::TextureTransform& t) {
+  return t.offset == glm::vec2(0.0f) && t.rotation == 0.0f && t.scale == glm::vec2(1.0f);
+}
+
+// The variant key's bits (ScenePass::variant_key): what the #defines of kFragmentShader say.
+namespace key {
+constexpr int kUnlit = 0, kAlpha = 1 /* 2 bits */, kNormals = 3, kTangents = 4, kColors = 5,
+              kTex = 6 /* 5 bits */, kTexUv1 = 11 /* 5 bits */, kTexXform = 16 /* 5 bits */,
+              kAberrate = 21, kLightCount = 22 /* 4 bits */, kLightTypes = 26 /* 2 bits each */;
+}  // namespace key
+
+std::string variant_defines(std::uint64_t k) {
+  auto bit = [&](int b) { return static_cast<int>((k >> b) & 1u); };
+  std::string d;
+  auto def = [&](const std::string& name, const std::string& value) {
+    d += "#define " + name + " " + value + "\n";
+  };
+  def("ABERRATE", std::to_string(bit(key::kAberrate)));
+  def("UNLIT", std::to_string(bit(key::kUnlit)));
+  def("ALPHA_MODE", std::to_string((k >> key::kAlpha) & 3u));
+  def("HAS_NORMALS", std::to_string(bit(key::kNormals)));
+  def("HAS_TANGENTS", std::to_string(bit(key::kTangents)));
+  def("HAS_COLORS", std::to_string(bit(key::kColors)));
   for (int i = 0; i < kTextureSlots; ++i) {
-    const std::string k = "[" + std::to_string(i) + "]";
-    loc->tex[i] = u("u_tex" + std::to_string(i));
-    loc->tex_on[i] = u("u_tex_on" + k);
-    loc->tex_set[i] = u("u_tex_set" + k);
-    loc->tex_xform[i] = u("u_tex_xform" + k);
+    const std::string n = "TEX" + std::to_string(i);
+    const std::string uv = bit(key::kTexUv1 + i) != 0 ? "v_uv1" : "v_uv0";
+    def(n, std::to_string(bit(key::kTex + i)));
+    def(n + "_UV", uv);
+    def(n + "_COORD", bit(key::kTexXform + i) != 0
+                          ? "(u_tex_xform[" + std::to_string(i) + "] * vec3(" + uv + ", 1.0)).xy"
+                          : uv);
   }
-  loc->light_type = u("u_light_type");
-  loc->light_pos = u("u_light_pos");
-  loc->light_dir = u("u_light_dir");
-  loc->light_color = u("u_light_color");
-  loc->light_range = u("u_light_range");
-  loc->light_cone = u("u_light_cone");
-  pass.loc_ = std::move(loc);
-  gl.UseProgram(p);
-  for (int i = 0; i < kTextureSlots; ++i) gl.Uniform1i(pass.loc_->tex[i], i);
-  gl.UseProgram(0);
-  if (auto st = gl::check_errors(gl, "scene shader set-up"); !st) return st.error();
+  std::string lights;
+  const int count = static_cast<int>((k >> key::kLightCount) & 15u);
+  for (int i = 0; i < count; ++i) {
+    const auto type = (k >> (key::kLightTypes + 2 * i)) & 3u;
+    const std::string idx = std::to_string(i);
+    lights += type == kDirectional ? "color += directional_light(sf, " + idx + "); "
+              : type == kPoint     ? "color += point_light(sf, " + idx + ", false); "
+                                   : "color += point_light(sf, " + idx + ", true); ";
+  }
+  def("LIGHTS", lights);
+  return d;
+}
+
+}  // namespace
+
+Result<ScenePass> ScenePass::create(const gl::Api& gl) {
+  ScenePass pass;
+  pass.variants_ = std::make_shared<Variants>();
+  // The default material on a plain primitive with the default rig compiles here, so that a
+  // shader that cannot compile is found when the renderer is made, not at a draw.
+  const std::uint64_t k = (1ull << key::kNormals) | (2ull << key::kLightCount);
+  if (auto v = pass.variant(gl, k); !v) return v.error();
   return pass;
 }
+
+Result<ScenePass::Variant*> ScenePass::variant(const gl::Api& gl, std::uint64_t k) const {
+  if (auto it = variants_->programs.find(k); it != variants_->programs.end()) return &it->second;
+  const std::string defines = variant_defines(k);
+  const std::string vs = std::string(glsl::kVersion) + defines + glsl::kAberrate + kVertexShader;
+  const std::string fs = std::string(glsl::kVersion) + defines + kFragmentShader;
+  auto program = gl::make_program(gl, vs.c_str(), fs.c_str());
+  if (!program) return program.error();
+  Variant v;
+  v.program = std::move(*program);
+  const GLuint p = v.program.id();
+  auto u = [&](const std::string& name) { return gl.GetUniformLocation(p, name.c_str()); };
+  Locations& loc = v.loc;
+  loc.model = u("u_model");
+  loc.normal_matrix = u("u_normal_matrix");
+  loc.view_proj = u("u_view_proj");
+  loc.eye = u("u_eye");
+  loc.aberration_beta = u("u_aberration_beta");
+  loc.base_color = u("u_base_color");
+  loc.metallic = u("u_metallic");
+  loc.roughness = u("u_roughness");
+  loc.emissive = u("u_emissive");
+  loc.normal_scale = u("u_normal_scale");
+  loc.occlusion_strength = u("u_occlusion_strength");
+  loc.alpha_cutoff = u("u_alpha_cutoff");
+  loc.ambient = u("u_ambient");
+  for (int i = 0; i < kTextureSlots; ++i) {
+    loc.tex[i] = u("u_tex" + std::to_string(i));
+    loc.tex_xform[i] = u("u_tex_xform[" + std::to_string(i) + "]");
+  }
+  loc.light_pos = u("u_light_pos");
+  loc.light_dir = u("u_light_dir");
+  loc.light_color = u("u_light_color");
+  loc.light_range = u("u_light_range");
+  loc.light_cone = u("u_light_cone");
+  gl.UseProgram(p);
+  for (int i = 0; i < kTextureSlots; ++i) gl.Uniform1i(loc.tex[i], i);
+  gl.UseProgram(0);
+  if (auto st = gl::check_errors(gl, "scene shader set-up"); !st) return st.error();
+  // A hostile scene could ask for many variants: the cache is bounded, and the program used
+  // least recently goes (it compiles again when next needed).
+  auto& programs = variants_->programs;
+  if (programs.size() >= kMaxVariants) {
+    programs.erase(std::min_element(
+        programs.begin(), programs.end(),
+        [](const auto& a, const auto& b) { return a.second.frame < b.second.frame; }));
+  }
+  ++variants_->compiled;
+  return &programs.emplace(k, std::move(v)).first->second;
+}
+
+std::size_t ScenePass::variant_count() const { return variants_ ? variants_->programs.size() : 0; }
+
+std::size_t ScenePass::variants_compiled() const { return variants_ ? variants_->compiled : 0; }
 
 glm::vec2 depth_range_for(const scene::Bounds& bounds, const glm::vec3& eye) {
   if (bounds.empty) return {0.01f, 100.0f};
@@ -297,11 +406,10 @@ LightBlock gather_lights(const scene::Scene& s) {
 
 }  // namespace
 
-void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& camera,
-                     const std::vector<GpuMesh>* meshes_override) const {
+Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& camera,
+                       const std::vector<GpuMesh>* meshes_override) const {
   const scene::Scene& s = *gpu.scene;
-  const Locations& L = *loc_;
-  gl.UseProgram(program_.id());
+  const std::uint64_t frame = ++variants_->frame;
   gl.Enable(GL_DEPTH_TEST);
   gl.DepthFunc(GL_LESS);
   gl.DepthMask(GL_TRUE);
@@ -318,21 +426,29 @@ void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& 
   gl.LineWidth(1.0f);
 
   const glm::mat4 view_proj = camera.projection * camera.view;
-  gl.UniformMatrix4fv(L.view_proj, 1, GL_FALSE, glm::value_ptr(view_proj));
-  gl.Uniform3fv(L.eye, 1, glm::value_ptr(camera.eye));
-  gl.Uniform3fv(L.aberration_beta, 1, glm::value_ptr(camera.aberration_beta));
-
   const LightBlock lights = gather_lights(s);
-  gl.Uniform1i(L.light_count, lights.count);
-  if (lights.count > 0) {
-    gl.Uniform1iv(L.light_type, lights.count, lights.type);
-    gl.Uniform3fv(L.light_pos, lights.count, lights.pos);
-    gl.Uniform3fv(L.light_dir, lights.count, lights.dir);
-    gl.Uniform3fv(L.light_color, lights.count, lights.color);
-    gl.Uniform1fv(L.light_range, lights.count, lights.range);
-    gl.Uniform2fv(L.light_cone, lights.count, lights.cone);
-  }
-  gl.Uniform3fv(L.ambient, 1, glm::value_ptr(lights.ambient));
+  const bool aberrate = camera.aberration_beta != glm::vec3(0.0f);
+  std::uint64_t frame_key = (aberrate ? 1ull << key::kAberrate : 0) |
+                            (static_cast<std::uint64_t>(lights.count) << key::kLightCount);
+  for (int i = 0; i < lights.count; ++i)
+    frame_key |= static_cast<std::uint64_t>(lights.type[i]) << (key::kLightTypes + 2 * i);
+  // The per-frame uniforms, once for each program this draw uses.
+  auto set_frame_uniforms = [&](Variant& v) {
+    if (v.frame == frame) return;
+    v.frame = frame;
+    const Locations& L = v.loc;
+    gl.UniformMatrix4fv(L.view_proj, 1, GL_FALSE, glm::value_ptr(view_proj));
+    gl.Uniform3fv(L.eye, 1, glm::value_ptr(camera.eye));
+    gl.Uniform3fv(L.aberration_beta, 1, glm::value_ptr(camera.aberration_beta));
+    if (lights.count > 0) {
+      gl.Uniform3fv(L.light_pos, lights.count, lights.pos);
+      gl.Uniform3fv(L.light_dir, lights.count, lights.dir);
+      gl.Uniform3fv(L.light_color, lights.count, lights.color);
+      gl.Uniform1fv(L.light_range, lights.count, lights.range);
+      gl.Uniform2fv(L.light_cone, lights.count, lights.cone);
+    }
+    gl.Uniform3fv(L.ambient, 1, glm::value_ptr(lights.ambient));
+  };
 
   // Opaque and masked first; blended instances afterwards, back to front.
   struct Item {
@@ -347,7 +463,7 @@ void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& 
   // Primitives whose box lies outside the camera's frustum are not drawn (a face or atlas tile
   // sees a sixth of the sky or less; llvmpipe would shade and bin all their vertices). Not when
   // vertices are aberrated (method polygon): they move out of their boxes.
-  const bool cull = camera.aberration_beta == glm::vec3(0.0f);
+  const bool cull = !aberrate;
   const auto planes =
       physics::frustum_planes(glm::dmat4(camera.projection) * glm::dmat4(camera.view));
   for (const scene::Instance& inst : s.instances) {
@@ -369,24 +485,50 @@ void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& 
   std::stable_sort(blended.begin(), blended.end(),
                    [](const Item& a, const Item& b) { return a.distance > b.distance; });
 
-  auto bind_texture = [&](int slot, const scene::TextureRef& ref, bool srgb) {
-    gl.ActiveTexture(static_cast<GLenum>(GL_TEXTURE0 + slot));
-    GLuint id = 0;
-    if (ref.texture >= 0 && static_cast<std::size_t>(ref.texture) < gpu.textures.size()) {
-      const GpuTexture& t = gpu.textures[static_cast<std::size_t>(ref.texture)];
-      id = srgb ? t.srgb.id() : t.linear.id();
+  auto texture_of = [&](const scene::TextureRef& ref) -> const GpuTexture* {
+    if (ref.texture < 0 || static_cast<std::size_t>(ref.texture) >= gpu.textures.size())
+      return nullptr;
+    return &gpu.textures[static_cast<std::size_t>(ref.texture)];
+  };
+  auto texture_slots = [](const scene::Material& m) {
+    return std::array<const scene::TextureRef*, kTextureSlots>{
+        &m.base_color_texture, &m.metallic_roughness_texture, &m.normal_texture,
+        &m.occlusion_texture, &m.emissive_texture};
+  };
+  // Which variant draws a primitive with a material: the features it uses and nothing else.
+  auto key_of = [&](const Item& it) {
+    const scene::Material& m = *it.material;
+    std::uint64_t k = (m.unlit ? 1ull << key::kUnlit : 0) |
+                      (static_cast<std::uint64_t>(m.alpha_mode == scene::AlphaMode::opaque ? 0
+                                                  : m.alpha_mode == scene::AlphaMode::mask ? 1
+                                                                                           : 2)
+                       << key::kAlpha) |
+                      (it.prim->has_colors ? 1ull << key::kColors : 0);
+    const auto slots = texture_slots(m);
+    for (int i = 0; i < kTextureSlots; ++i) {
+      const bool lit_only = i == 1 || i == 2 || i == 3;  // unused by unlit materials
+      if (texture_of(*slots[i]) == nullptr || (m.unlit && lit_only)) continue;
+      k |= 1ull << (key::kTex + i);
+      if (slots[i]->texcoord == 1) k |= 1ull << (key::kTexUv1 + i);
+      if (!is_identity(slots[i]->transform)) k |= 1ull << (key::kTexXform + i);
     }
-    gl.Uniform1i(L.tex_on[slot], id != 0 ? 1 : 0);
-    gl.BindTexture(GL_TEXTURE_2D, id != 0 ? id : gpu.white.id());
-    if (id != 0) {
-      gl.Uniform1i(L.tex_set[slot], ref.texcoord);
-      const glm::mat3 xf = uv_matrix(ref.transform);
-      gl.UniformMatrix3fv(L.tex_xform[slot], 1, GL_FALSE, glm::value_ptr(xf));
+    if (!m.unlit) {
+      k |= frame_key & ~(1ull << key::kAberrate);
+      if (it.prim->has_normals) k |= 1ull << key::kNormals;
+      if (it.prim->has_tangents && (k & (1ull << (key::kTex + 2))) != 0)
+        k |= 1ull << key::kTangents;
     }
+    return k | (frame_key & (1ull << key::kAberrate));
   };
 
-  auto draw_items = [&](const std::vector<Item>& items) {
+  auto draw_items = [&](const std::vector<Item>& items) -> Status {
     for (const Item& it : items) {
+      auto v = variant(gl, key_of(it));
+      if (!v) return v.error();
+      Variant& var = **v;
+      gl.UseProgram(var.program.id());
+      set_frame_uniforms(var);
+      const Locations& L = var.loc;
       const scene::Material& m = *it.material;
       const glm::mat4& model = it.instance->world;
       const glm::mat3 normal_matrix = glm::transpose(glm::inverse(glm::mat3(model)));
@@ -399,19 +541,17 @@ void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& 
       gl.Uniform3fv(L.emissive, 1, glm::value_ptr(emissive));
       gl.Uniform1f(L.normal_scale, m.normal_scale);
       gl.Uniform1f(L.occlusion_strength, m.occlusion_strength);
-      gl.Uniform1i(L.alpha_mode, m.alpha_mode == scene::AlphaMode::opaque ? 0
-                                 : m.alpha_mode == scene::AlphaMode::mask ? 1
-                                                                          : 2);
       gl.Uniform1f(L.alpha_cutoff, m.alpha_cutoff);
-      gl.Uniform1i(L.unlit, m.unlit ? 1 : 0);
-      gl.Uniform1i(L.has_normals, it.prim->has_normals ? 1 : 0);
-      gl.Uniform1i(L.has_tangents, it.prim->has_tangents ? 1 : 0);
-      gl.Uniform1i(L.has_colors, it.prim->has_colors ? 1 : 0);
-      bind_texture(0, m.base_color_texture, true);
-      bind_texture(1, m.metallic_roughness_texture, false);
-      bind_texture(2, m.normal_texture, false);
-      bind_texture(3, m.occlusion_texture, false);
-      bind_texture(4, m.emissive_texture, true);
+      const auto slots = texture_slots(m);
+      for (int i = 0; i < kTextureSlots; ++i) {
+        const GpuTexture* t = texture_of(*slots[i]);
+        if (t == nullptr) continue;  // the variant does not sample this slot
+        gl.ActiveTexture(static_cast<GLenum>(GL_TEXTURE0 + i));
+        const bool srgb = i == 0 || i == 4;  // base colour and emissive are sRGB-encoded
+        gl.BindTexture(GL_TEXTURE_2D, srgb ? t->srgb.id() : t->linear.id());
+        const glm::mat3 xf = uv_matrix(slots[i]->transform);
+        gl.UniformMatrix3fv(L.tex_xform[i], 1, GL_FALSE, glm::value_ptr(xf));
+      }
       // A mirroring world matrix flips the winding of front faces.
       const bool mirrored = glm::determinant(glm::mat3(model)) < 0.0f;
       gl.FrontFace(mirrored ? GL_CW : GL_CCW);
@@ -427,20 +567,32 @@ void ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& 
         gl.DrawArrays(it.prim->mode, 0, it.prim->count);
       }
     }
+    return {};
   };
-  draw_items(opaque);
+  // Leaves the GL state as it found it whether the draw finished or not.
+  auto finish = [&]() {
+    gl.BindVertexArray(0);
+    gl.ActiveTexture(GL_TEXTURE0);
+    gl.FrontFace(GL_CCW);
+    gl.DepthMask(GL_TRUE);
+    gl.Disable(GL_BLEND);
+    gl.UseProgram(0);
+  };
+  if (auto st = draw_items(opaque); !st) {
+    finish();
+    return st;
+  }
   if (!blended.empty()) {
     gl.Enable(GL_BLEND);
     gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     gl.DepthMask(GL_FALSE);
-    draw_items(blended);
-    gl.DepthMask(GL_TRUE);
-    gl.Disable(GL_BLEND);
+    if (auto st = draw_items(blended); !st) {
+      finish();
+      return st;
+    }
   }
-  gl.BindVertexArray(0);
-  gl.ActiveTexture(GL_TEXTURE0);
-  gl.FrontFace(GL_CCW);
-  gl.UseProgram(0);
+  finish();
+  return {};
 }
 
 }  // namespace terrell::pipeline

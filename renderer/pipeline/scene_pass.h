@@ -3,6 +3,8 @@
 // the six cube faces and for the plain single-pass reference frame.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -39,16 +41,26 @@ class ScenePass {
   static Result<ScenePass> create(const gl::Api& gl);
 
   // Draws every instance with the camera into the bound framebuffer and viewport. Sets the
-  // whole GL state it needs (depth, culling, blending); does not clear.
+  // whole GL state it needs (depth, culling, blending); does not clear. Each material and
+  // primitive is drawn by a program compiled for the features it uses (made at its first use
+  // and kept); an error only if one of those cannot be compiled.
   // `meshes`, when given, replaces scene.meshes (same indices: the polygon method's
   // subdivided copies).
-  void draw(const gl::Api& gl, const GpuScene& scene, const SceneCamera& camera,
-            const std::vector<GpuMesh>* meshes = nullptr) const;
+  Status draw(const gl::Api& gl, const GpuScene& scene, const SceneCamera& camera,
+              const std::vector<GpuMesh>* meshes = nullptr) const;
+
+  // Programs kept (at most kMaxVariants: the least recently used goes first), and compiled
+  // so far, evicted ones included.
+  std::size_t variant_count() const;
+  std::size_t variants_compiled() const;
+  static constexpr std::size_t kMaxVariants = 64;
 
  private:
-  gl::Program program_;
   struct Locations;
-  std::shared_ptr<const Locations> loc_;
+  struct Variant;
+  struct Variants;
+  Result<Variant*> variant(const gl::Api& gl, std::uint64_t key) const;
+  std::shared_ptr<Variants> variants_;  // the pass's own: one context, one thread
 };
 
 // Near and far planes that hold the scene's bounds from `eye`.

@@ -978,7 +978,14 @@ TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
   rss_warm = rss_kib(s.pid());
   gl_warm = metric(s.port(), "terrell_gl_objects");
   const auto t0 = Clock::now();
-  run(warmup + renders);
+  // RSS after each tenth of the renders: the curve shows a leak (steady climb) apart from an
+  // allocator settling (steps that flatten).
+  std::string curve;
+  for (int tenth = 1; tenth <= 10; ++tenth) {
+    run(warmup + renders * tenth / 10);
+    curve += " " + std::to_string(rss_kib(s.pid()) / 1024);
+  }
+  std::printf("[ reliability ] soak RSS (MiB) after each tenth:%s\n", curve.c_str());
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
   const long rss_end = rss_kib(s.pid());
   const double gl_end = metric(s.port(), "terrell_gl_objects");

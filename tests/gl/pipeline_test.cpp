@@ -407,6 +407,43 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
   }
 }
 
+// Each material is drawn by a program compiled for its features, and a draw switches program
+// between primitives: every tile of the material grid (121 materials, more feature sets than the
+// program cache holds) must come out exactly as when that tile is drawn alone.
+TEST_F(PipelineTest, EachMaterialLooksTheSameAloneAndAmongOthers) {
+  constexpr int kN = 11, kCell = 20, kSize = kN * kCell;
+  pipeline::RenderSettings plain;
+  plain.method = Method::plain;
+  auto all = render(make_material_grid(kN), forward_view(kSize), plain);
+  ASSERT_TRUE(all) << all.error().message;
+  EXPECT_LE(renderer_->scene_programs(), pipeline::ScenePass::kMaxVariants);
+  EXPECT_GT(renderer_->scene_programs_compiled(), pipeline::ScenePass::kMaxVariants)
+      << "the grid should need more programs than are kept";
+  int lit_tiles = 0;
+  for (int k = 0; k < kN * kN; ++k) {
+    auto alone = render(make_material_grid(kN, k), forward_view(kSize), plain);
+    ASSERT_TRUE(alone) << alone.error().message;
+    const int i = k % kN, j = k / kN;  // column, row from the top (image rows are top-down)
+    int differing = 0, covered = 0;
+    for (int y = j * kCell; y < (j + 1) * kCell; ++y) {
+      for (int x = i * kCell; x < (i + 1) * kCell; ++x) {
+        const std::size_t o = (static_cast<std::size_t>(y) * kSize + x) * 4;
+        bool same = true, background = true;
+        for (int c = 0; c < 4; ++c) {
+          same = same && all->srgb.pixels[o + c] == alone->srgb.pixels[o + c];
+          background = background && alone->srgb.pixels[o + c] == alone->srgb.pixels[c];
+        }
+        differing += same ? 0 : 1;
+        covered += background ? 0 : 1;
+      }
+    }
+    EXPECT_EQ(differing, 0) << "tile " << k << " differs in " << differing << " pixels";
+    EXPECT_GT(covered, kCell * kCell / 5) << "tile " << k << " is not drawn";
+    lit_tiles += covered > 0 ? 1 : 0;
+  }
+  EXPECT_EQ(lit_tiles, kN * kN);
+}
+
 TEST_F(PipelineTest, NoGlObjectsLeak) {
   const long before = gl::live_objects();
   {

@@ -108,4 +108,86 @@ scene::Scene make_lit_plane(const glm::vec3& light_color, float distance, float 
   return s;
 }
 
+scene::Scene make_material_grid(int n, int only) {
+  scene::Scene s;
+  s.name = "material-grid";
+  // A 4x4 texture with varying colour and alpha (the mask tiles discard some texels).
+  scene::Image im;
+  im.width = im.height = 4;
+  for (int y = 0; y < 4; ++y) {
+    for (int x = 0; x < 4; ++x) {
+      const bool odd = ((x + y) & 1) != 0;
+      im.rgba8.insert(
+          im.rgba8.end(),
+          {static_cast<std::uint8_t>(60 * x + 40), odd ? std::uint8_t{220} : std::uint8_t{90},
+           static_cast<std::uint8_t>(60 * y + 40), odd ? std::uint8_t{255} : std::uint8_t{64}});
+    }
+  }
+  s.images.push_back(im);
+  s.samplers.push_back(scene::Sampler{0x2600, 0x2600, 0x2901, 0x2901});  // nearest, repeat
+  s.textures.push_back(scene::Texture{0, 0});
+  const float cell = 10.0f / static_cast<float>(n);  // the view spans x, y in [-5, 5] at z = -5
+  for (int k = 0; k < n * n; ++k) {
+    scene::Material m;
+    // The features: bits of a scrambled k, so that neighbours differ in many of them.
+    const std::uint32_t f = (static_cast<std::uint32_t>(k) * 2654435761u) >> 8;
+    m.unlit = (f & 7u) == 7u;                        // one tile in eight
+    const int alpha = static_cast<int>(f >> 3) & 3;  // 0 opaque, 1 mask, 2 blend, 3 opaque
+    m.alpha_mode = alpha == 1   ? scene::AlphaMode::mask
+                   : alpha == 2 ? scene::AlphaMode::blend
+                                : scene::AlphaMode::opaque;
+    m.base_color_factor = glm::vec4(0.3f + 0.1f * static_cast<float>(k % 7), 0.8f,
+                                    0.2f + 0.1f * static_cast<float>(k % 5), 0.7f);
+    m.metallic_factor = 0.1f * static_cast<float>(k % 10);
+    m.roughness_factor = 0.2f + 0.08f * static_cast<float>(k % 10);
+    m.emissive_factor = glm::vec3(0.05f * static_cast<float>(k % 3));
+    scene::TextureRef* slots[] = {&m.base_color_texture, &m.metallic_roughness_texture,
+                                  &m.normal_texture, &m.occlusion_texture, &m.emissive_texture};
+    const std::uint32_t texture_bits = f >> 5;
+    for (int t = 0; t < 5; ++t) {
+      if (((texture_bits >> t) & 1) == 0) continue;
+      slots[t]->texture = 0;
+      slots[t]->texcoord = static_cast<int>(f >> (10 + t)) & 1;
+      if (((f >> (15 - t)) & 1) != 0) slots[t]->transform = {{0.25f, 0.5f}, 0.3f, {2.0f, 1.5f}};
+    }
+    s.materials.push_back(m);
+
+    const int i = k % n, j = k / n;  // column, row from the top
+    const float x0 = -5.0f + cell * (static_cast<float>(i) + 0.1f);
+    const float y1 = 5.0f - cell * (static_cast<float>(j) + 0.1f);
+    const float x1 = x0 + 0.8f * cell, y0 = y1 - 0.8f * cell;
+    scene::Primitive p;
+    p.material = k;
+    p.positions = {{x0, y0, -5.0f}, {x1, y0, -5.0f}, {x1, y1, -5.0f}, {x0, y1, -5.0f}};
+    p.texcoords0 = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};
+    p.texcoords1 = {{0, 0.5f}, {2, 0.5f}, {2, 0}, {0, 0}};
+    if (((f >> 13) & 1) != 0) p.normals.assign(4, glm::vec3(0.2f, 0.1f, 1.0f) / 1.0247f);
+    if (((f >> 14) & 1) != 0)
+      p.colors0 = {{1, 0.5f, 0.5f, 1}, {0.5f, 1, 0.5f, 0.8f}, {0.5f, 0.5f, 1, 1}, {1, 1, 1, 0.9f}};
+    if (((f >> 16) & 1) != 0 && !p.normals.empty()) p.tangents.assign(4, glm::vec4(1, 0, 0, 1));
+    p.indices = {0, 1, 2, 0, 2, 3};
+    if (only >= 0 && k != only) continue;
+    scene::Mesh mesh;
+    mesh.primitives.push_back(std::move(p));
+    s.instances.push_back(scene::Instance{static_cast<int>(s.meshes.size()), glm::mat4(1.0f), -1});
+    s.meshes.push_back(std::move(mesh));
+  }
+  scene::Light point;
+  point.type = scene::Light::Type::point;
+  point.position = {-2.0f, 1.0f, -2.0f};
+  point.intensity = 20.0f;
+  point.range = 12.0f;
+  scene::Light spot;
+  spot.type = scene::Light::Type::spot;
+  spot.position = {2.0f, -1.0f, -1.0f};
+  spot.direction = glm::normalize(glm::vec3(0.0f, 0.2f, -1.0f));
+  spot.intensity = 30.0f;
+  spot.inner_cone_angle = 0.3f;
+  spot.outer_cone_angle = 0.9f;
+  s.lights = {point, spot};
+  s.ambient = glm::vec3(0.1f);
+  finish(s);
+  return s;
+}
+
 }  // namespace terrell::testing

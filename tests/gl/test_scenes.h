@@ -24,4 +24,12 @@ scene::Scene make_sky_box(const glm::vec3& linear_color, float half = 20.0f);
 scene::Scene make_lit_plane(const glm::vec3& light_color, float distance = 5.0f,
                             float half = 400.0f);
 
+// A grid of `n` x `n` square tiles in the plane z = -5 facing +Z (seen from the origin through
+// a 90-degree view, tile (i, j) fills most of cell (i, j) of an n x n split of the image, row 0
+// at the top), tile k with its own material and attributes: k's bits choose unlit, the alpha
+// mode, vertex colours, normals, and which of the five texture slots are bound, on which UV set
+// and with which transform, so that nearly every tile needs its own shader variant. Lit by a
+// point light and a spot light. `only` >= 0 keeps tile `only` alone (same material).
+scene::Scene make_material_grid(int n, int only = -1);
+
 }  // namespace terrell::testing
