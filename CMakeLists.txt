@@ -62,6 +62,7 @@ add_subdirectory(api)
 add_subdirectory(service)
 
 if(TERRELL_BUILD_TESTS)
+  find_package(ZLIB REQUIRED)  # the PNG tests read row filters out of IDAT
   enable_testing()
   add_subdirectory(tests)
 endif()

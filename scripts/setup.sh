@@ -13,7 +13,7 @@ packages=(
   libcivetweb-dev prometheus-cpp-dev libssl-dev
   # the README's curl example; tests
   curl
-  libgtest-dev libgmock-dev
+  libgtest-dev libgmock-dev zlib1g-dev
 )
 
 missing=()

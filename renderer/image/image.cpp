@@ -274,6 +274,10 @@ Error exception_error(const char* what_function, const std::exception& e) {
 
 }  // namespace
 
+namespace {
+constexpr int kPngFilterNone = 0x08;  // libpng's PNG_FILTER_NONE, as OIIO's "png:filter" takes it
+}  // namespace
+
 Result<std::vector<std::uint8_t>> encode_png(const Image8& image, const PngOptions& options) {
   try {
     if (Status s =
@@ -305,6 +309,10 @@ Result<std::vector<std::uint8_t>> encode_png(const Image8& image, const PngOptio
     OIIO::ImageSpec spec(image.width, image.height, out_channels, OIIO::TypeDesc::UINT8);
     if (out_channels == 4) spec.alpha_channel = 3;
     spec.attribute("png:compressionLevel", options.compression_level);
+    // Row filters: libpng tries all five on every row unless told otherwise. On rendered frames
+    // "none" was 2-3x faster at zlib levels 1-6 and smaller or within 1 % at 1-3 (box room and
+    // BoxTextured, 1024²); levels 6-9 keep libpng's adaptive choice, for those who ask for size.
+    if (options.compression_level < 6) spec.attribute("png:filter", kPngFilterNone);
     spec.attribute("oiio:UnassociatedAlpha", 1);  // our alpha is straight: no un-premultiply
     spec.attribute("oiio:ColorSpace", "sRGB");
     return encode_to_memory("png", "terrell-memory.png", spec, OIIO::TypeDesc::UINT8, data);

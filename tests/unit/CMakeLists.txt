@@ -15,7 +15,7 @@ add_executable(terrell_unit_tests
   batch_path_test.cpp)
 target_link_libraries(terrell_unit_tests PRIVATE terrell_api terrell_physics terrell_scene
                       terrell_image terrell_testsupport nlohmann_json::nlohmann_json
-                      GTest::gtest_main)
+                      ZLIB::ZLIB GTest::gtest_main)
 terrell_warnings(terrell_unit_tests)
 gtest_discover_tests(terrell_unit_tests DISCOVERY_TIMEOUT 60)
 

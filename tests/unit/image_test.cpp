@@ -3,6 +3,7 @@
 #include "renderer/image/image.h"
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <cmath>
 #include <cstdint>
@@ -124,6 +125,60 @@ TEST(ImagePng, CompressionLevelsDecodeIdentically) {
   ASSERT_TRUE(da && db);
   EXPECT_EQ(da->pixels, src.pixels);
   EXPECT_EQ(db->pixels, src.pixels);
+}
+
+// The filter-type byte in front of each row of a PNG (PNG spec 9.2), from its inflated IDAT
+// chunks; empty when the file cannot be read that way.
+std::vector<int> png_row_filters(const std::vector<std::uint8_t>& png, int width, int height,
+                                 int channels) {
+  auto be32 = [&](std::size_t at) {
+    return (std::uint32_t{png[at]} << 24) | (std::uint32_t{png[at + 1]} << 16) |
+           (std::uint32_t{png[at + 2]} << 8) | std::uint32_t{png[at + 3]};
+  };
+  std::vector<std::uint8_t> idat;
+  for (std::size_t at = 8; at + 8 <= png.size();) {
+    const std::size_t len = be32(at);
+    if (at + 12 + len > png.size()) return {};
+    if (std::string(png.begin() + static_cast<long>(at) + 4,
+                    png.begin() + static_cast<long>(at) + 8) == "IDAT")
+      idat.insert(idat.end(), png.begin() + static_cast<long>(at) + 8,
+                  png.begin() + static_cast<long>(at + 8 + len));
+    at += 12 + len;
+  }
+  const std::size_t stride =
+      1 + static_cast<std::size_t>(width) * static_cast<std::size_t>(channels);
+  std::vector<std::uint8_t> raw(stride * static_cast<std::size_t>(height));
+  uLongf raw_len = static_cast<uLongf>(raw.size());
+  if (uncompress(raw.data(), &raw_len, idat.data(), static_cast<uLong>(idat.size())) != Z_OK ||
+      raw_len != raw.size())
+    return {};
+  std::vector<int> filters;
+  for (int y = 0; y < height; ++y) filters.push_back(raw[static_cast<std::size_t>(y) * stride]);
+  return filters;
+}
+
+// Fast levels skip libpng's per-row trial of all five filters (the encode's largest cost on
+// rendered frames): every row is written unfiltered. Level 9 may filter.
+TEST(ImagePng, FastLevelsWriteUnfilteredRows) {
+  const Image8 src = gradient8(64, 48, 3);
+  for (int level : {0, 1, 5}) {
+    PngOptions o;
+    o.compression_level = level;
+    auto png = encode_png(src, o);
+    ASSERT_TRUE(png) << png.error().message;
+    const std::vector<int> filters = png_row_filters(*png, 64, 48, 3);
+    ASSERT_EQ(filters.size(), 48u) << "level " << level;
+    for (int f : filters) EXPECT_EQ(f, 0) << "level " << level;
+  }
+  PngOptions best;
+  best.compression_level = 9;
+  auto png = encode_png(src, best);
+  ASSERT_TRUE(png);
+  const std::vector<int> filters = png_row_filters(*png, 64, 48, 3);
+  ASSERT_EQ(filters.size(), 48u);
+  int filtered = 0;
+  for (int f : filters) filtered += f != 0 ? 1 : 0;
+  EXPECT_GT(filtered, 0) << "a gradient should get row filters from libpng's adaptive choice";
 }
 
 TEST(ImagePng, EncodingIsDeterministic) {
