@@ -1,5 +1,6 @@
-// Terrell pipeline: GLSL shared by the shaders (scene, sky, stars): the version line and the
-// aberration map of physics/relativity.cpp, so that every pass bends light the same way.
+// Terrell pipeline: GLSL shared by the shaders (scene, sky, stars, atlas lookup): the version
+// line, the aberration map of physics/relativity.cpp, so that every pass bends light the same
+// way, and the full-screen triangle.
 #pragma once
 
 namespace terrell::pipeline::glsl {
@@ -16,6 +17,15 @@ vec3 aberrate(vec3 n, vec3 beta, float s) {
   float np = dot(n, e);
   float g = inversesqrt(1.0 - b * b);
   return normalize(g * (np + s * b) * e + (n - np * e));
+}
+)";
+
+// A vertex shader for one triangle covering the viewport, from gl_VertexID alone (draw 3
+// vertices with any vertex array bound): the full-screen passes (sky, atlas lookup).
+inline constexpr const char* kFullScreenTriangle = R"(
+void main() {
+  vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
+  gl_Position = vec4(p, 0.0, 1.0);
 }
 )";
 

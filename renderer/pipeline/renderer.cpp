@@ -176,10 +176,12 @@ struct Renderer::State {
   ScenePass scene_pass;
   SkyPass sky_pass;
   StarPass star_pass;
-  Target face_target;       // the back buffer the six faces are rendered into
-  Target observed_target;   // the observer's picture before effects (or the final one)
-  Target final_target;      // after the sky pass: effects, tone mapping, projections
-  Target cube_face_target;  // panoramas: one observer-cube face at a time
+  AtlasLookupPass atlas_pass;
+  bool atlas_table_valid = false;  // atlas_pass holds the current plan's tiles
+  Target face_target;              // the back buffer the six faces are rendered into
+  Target observed_target;          // the observer's picture before effects (or the final one)
+  Target final_target;             // after the sky pass: effects, tone mapping, projections
+  Target cube_face_target;         // panoramas: one observer-cube face at a time
   std::array<gl::Texture, physics::kFaceCount> face_textures;
   std::array<int, physics::kFaceCount> face_texture_sizes{};
   GLenum face_texture_format = 0;
@@ -273,6 +275,9 @@ Result<Renderer> Renderer::create(const context::Context& context) {
   auto stars = StarPass::create(context.gl());
   if (!stars) return stars.error();
   r.s_->star_pass = std::move(*stars);
+  auto lookup = AtlasLookupPass::create(context.gl());
+  if (!lookup) return lookup.error();
+  r.s_->atlas_pass = std::move(*lookup);
   return r;
 }
 
@@ -528,6 +533,7 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
     atlas_options = o;
     atlas_view = view;
     atlas_valid = true;
+    atlas_table_valid = false;
   }
   const int w = std::max(1, atlas.width), h = std::max(1, atlas.height);
   // Capacity in steps of 256 texels (clamped to the limit), so that a moving view does not
@@ -544,6 +550,7 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
     allocate_texture(g, GL_TEXTURE_2D, atlas_texture.id(), work_format, atlas_texture_w,
                      atlas_texture_h);
     atlas_format = work_format;
+    atlas_table_valid = false;
   }
   const bool direct = settings.transfer == FaceTransfer::direct;
   if (direct) {
@@ -909,7 +916,13 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   //    tessellation: uniform (the paper's) when a tessellation is given, adaptive per face
   //    otherwise, which depends on the view too (panoramas: the six observer-cube views).
   const auto t_sphere = Clock::now();
-  if (method == Method::sphere || method == Method::cubemap) {
+  const bool per_pixel =
+      use_atlas && settings.atlas_lookup == AtlasLookup::per_pixel && settings.tessellation == 0;
+  if (per_pixel && !s.atlas_table_valid) {
+    s.atlas_pass.set_tiles(gl, s.atlas, s.atlas_texture_w, s.atlas_texture_h);
+    s.atlas_table_valid = true;
+  }
+  if ((method == Method::sphere || method == Method::cubemap) && !per_pixel) {
     const bool adaptive = settings.tessellation <= 0;
     const bool same_view = same_plan_view(s.sphere_view, view);
     if (!s.sphere_valid || s.sphere_adaptive != adaptive || s.sphere.beta != view.velocity ||
@@ -957,6 +970,19 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
 
   // 3. The observer's picture for a perspective camera into the bound framebuffer.
   auto draw_observed = [&](const SkyCamera& c) -> Status {
+    if (per_pixel) {
+      gl.Disable(GL_SCISSOR_TEST);
+      AtlasLookupParams p;
+      p.orientation = c.orientation;
+      p.fov_y = c.fov_y;
+      p.width = c.width;
+      p.height = c.height;
+      p.beta = view.velocity;
+      p.atlas = s.atlas_texture.id();
+      p.uncovered = settings.uncovered_color;
+      s.atlas_pass.draw(gl, p);
+      return {};
+    }
     if (method == Method::sphere || method == Method::cubemap) {
       gl.Disable(GL_SCISSOR_TEST);
       gl.ClearColor(settings.uncovered_color.r, settings.uncovered_color.g,

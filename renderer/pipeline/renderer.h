@@ -34,6 +34,7 @@
 #include "renderer/image/image.h"
 #include "renderer/physics/projection.h"
 #include "renderer/physics/sphere_mesh.h"
+#include "renderer/pipeline/atlas_pass.h"
 #include "renderer/pipeline/gpu_scene.h"
 #include "renderer/pipeline/scene_pass.h"
 #include "renderer/pipeline/sky_pass.h"
@@ -57,6 +58,11 @@ enum class SphereArrays { client, buffers };
 // point. Uniform faces (face_size > 0), the other methods, panoramas, environment and star
 // backgrounds use `faces`.
 enum class FaceLayout { faces, atlas };
+// How the atlas (layout atlas) reaches the output: `per_pixel` maps each output pixel's
+// direction to the rest frame exactly and looks its tile up (AtlasLookupPass: no triangles, no
+// interpolation error); `triangles`, the paper's textured sphere drawn tile by tile. An explicit
+// tessellation (> 0) draws the sphere.
+enum class AtlasLookup { per_pixel, triangles };
 Result<Method> parse_method(const std::string& name);
 const char* to_string(Method method);
 
@@ -103,6 +109,7 @@ struct RenderSettings {
   FaceTransfer transfer = FaceTransfer::direct;
   SphereArrays sphere_arrays = SphereArrays::buffers;
   FaceLayout layout = FaceLayout::atlas;
+  AtlasLookup atlas_lookup = AtlasLookup::per_pixel;
   // Face resolution for the 1/D rule (face_size = 0): texels per output pixel where the face
   // is most magnified; 1 keeps every output pixel its own texel, 0.5 halves each face's edge.
   double face_texels_per_pixel = 1.0;

@@ -32,14 +32,6 @@ const char* to_string(Tonemap tonemap) {
 
 namespace {
 
-// A triangle covering the viewport, from gl_VertexID alone.
-const char* const kVertexShader = R"(
-void main() {
-  vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
-  gl_Position = vec4(p, 0.0, 1.0);
-}
-)";
-
 const char* const kFragmentShader = R"(
 out vec4 o_color;
 uniform vec2 u_size;           // viewport, pixels
@@ -140,7 +132,7 @@ struct SkyPass::Locations {
 };
 
 Result<SkyPass> SkyPass::create(const gl::Api& gl) {
-  const std::string vs = std::string(glsl::kVersion) + kVertexShader;
+  const std::string vs = std::string(glsl::kVersion) + glsl::kFullScreenTriangle;
   const std::string fs = std::string(glsl::kVersion) + glsl::kAberrate + kFragmentShader;
   auto program = gl::make_program(gl, vs.c_str(), fs.c_str());
   if (!program) return program.error();

@@ -452,7 +452,10 @@ int main(int argc, char** argv) {
     c.settings.footprint = false;
     configs.push_back(c);
     c = deflt;
-    c.name = "default, client arrays";
+    c.name = "default, atlas drawn as the sphere's triangles (adaptive cells)";
+    c.settings.atlas_lookup = pipeline::AtlasLookup::triangles;
+    configs.push_back(c);
+    c.name = "default, atlas drawn as the sphere's triangles, client arrays";
     c.settings.sphere_arrays = pipeline::SphereArrays::client;
     configs.push_back(c);
     c = deflt;

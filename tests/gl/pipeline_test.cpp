@@ -344,6 +344,8 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
   faces.layout = pipeline::FaceLayout::faces;
   pipeline::RenderSettings atlas_copy = atlas;
   atlas_copy.transfer = pipeline::FaceTransfer::copy;
+  pipeline::RenderSettings atlas_triangles = atlas;  // the sphere drawn tile by tile
+  atlas_triangles.atlas_lookup = pipeline::AtlasLookup::triangles;
   pipeline::RenderSettings reference;
   reference.method = Method::exact;
   reference.face_texels_per_pixel = 2.0;
@@ -366,8 +368,11 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
       ASSERT_TRUE(f) << f.error().message;
       auto c = renderer_->render(*gpu, v, atlas_copy);
       ASSERT_TRUE(c) << c.error().message;
+      auto t = renderer_->render(*gpu, v, atlas_triangles);
+      ASSERT_TRUE(t) << t.error().message;
       const auto ca = image::compare(a->srgb, ref_small);
       const auto cf = image::compare(f->srgb, ref_small);
+      const auto ct = image::compare(t->srgb, ref_small);
       int holes = 0;
       for (int y = 0; y < a->height; ++y) {
         for (int x = 0; x < a->width; ++x) {
@@ -376,14 +381,15 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
         }
       }
       std::printf(
-          "[ atlas ] beta %.2f angle %.2f: atlas %d tiles %.3f Mtexels PSNR %.2f dB; faces %.3f "
-          "Mtexels PSNR %.2f dB\n",
+          "[ atlas ] beta %.2f angle %.2f: atlas %d tiles %.3f Mtexels PSNR %.2f dB (as "
+          "triangles %.2f dB); faces %.3f Mtexels PSNR %.2f dB\n",
           beta, angle, a->tiles_rendered, static_cast<double>(a->texels_rendered) * 1e-6,
-          ca.psnr_db, static_cast<double>(f->texels_rendered) * 1e-6, cf.psnr_db);
+          ca.psnr_db, ct.psnr_db, static_cast<double>(f->texels_rendered) * 1e-6, cf.psnr_db);
       const std::string tag = "atlas_" + std::to_string(index++);
       if (holes > 0 || ca.psnr_db < cf.psnr_db - 3.0) {
         save_for_review(a->srgb, tag + "_atlas");
         save_for_review(f->srgb, tag + "_faces");
+        save_for_review(t->srgb, tag + "_triangles");
         save_for_review(ref_small, tag + "_reference");
       }
       EXPECT_EQ(holes, 0) << "beta " << beta << ", angle " << angle;
@@ -393,6 +399,11 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
       EXPECT_TRUE(ca.psnr_db >= cf.psnr_db - 3.0 || ca.psnr_db >= 40.0)
           << "beta " << beta << ", angle " << angle << ": atlas " << ca.psnr_db << " dB, faces "
           << cf.psnr_db << " dB";
+      // The per-pixel lookup is T_mapping^-1 exactly; the triangles interpolate it (a quarter
+      // pixel off at most): per pixel must be at least as close to the reference.
+      EXPECT_GE(ca.psnr_db, ct.psnr_db - 0.25)
+          << "beta " << beta << ", angle " << angle << ": per pixel " << ca.psnr_db
+          << " dB, triangles " << ct.psnr_db << " dB";
       EXPECT_GT(a->tiles_rendered, 0);
       EXPECT_EQ(image::compare(c->srgb, a->srgb, 0).max_abs_diff, 0) << "copy != direct";
       // Looking along the motion at speed the whole sky crowds into the image and faces are

@@ -1,0 +1,158 @@
+// Terrell pipeline: the face atlas looked up per output pixel (see atlas_pass.h).
+#include "renderer/pipeline/atlas_pass.h"
+
+#include <string>
+#include <vector>
+
+#include <glm/gtc/type_ptr.hpp>
+
+#include "renderer/pipeline/glsl.h"
+
+namespace terrell::pipeline {
+
+namespace {
+
+// Tiles per face edge the table holds (FaceAtlasOptions::max_tiles is at most 16).
+constexpr int kMaxTiles = 16;
+
+const char* const kFragmentShader = R"(
+out vec4 o_color;
+uniform vec2 u_size;        // viewport, pixels
+uniform mat3 u_camera;      // camera-local -> world
+uniform vec2 u_tan_half;    // tan of half the field of view, x and y
+uniform vec3 u_beta;        // the observer's velocity
+uniform sampler2D u_atlas;
+uniform sampler2D u_table;  // texel (j T + i, face): tile (i, j)'s atlas transform; x <= 0: none
+uniform int u_tiles[6];     // T per face (0: no tile)
+uniform vec4 u_uncovered;
+
+// physics::atlas_tile_index: equi-angular tiles, boundaries at tan(pi/4 (2k/T - 1)).
+int tile_index(float s, int n) {
+  return clamp(int(floor((atan(s) * 1.2732395447351628 + 1.0) * 0.5 * float(n))), 0, n - 1);
+}
+
+void main() {
+  vec2 ndc = 2.0 * gl_FragCoord.xy / u_size - 1.0;
+  vec3 seen = normalize(u_camera * vec3(ndc * u_tan_half, -1.0));
+  vec3 n = aberrate(seen, u_beta, -1.0);
+  // physics::direction_to_face (ties broken the same way) and the face's (s, t): the bases of
+  // physics/cube.cpp (GL cube-map faces) as selects, m the component along the face's axis.
+  vec3 a = abs(n);
+  int f;
+  vec3 mst;  // (m, s m, t m)
+  if (a.x >= a.y && a.x >= a.z) {
+    f = n.x >= 0.0 ? 0 : 1;
+    mst = n.x >= 0.0 ? vec3(n.x, -n.z, -n.y) : vec3(-n.x, n.z, -n.y);
+  } else if (a.y >= a.z) {
+    f = n.y >= 0.0 ? 2 : 3;
+    mst = n.y >= 0.0 ? vec3(n.y, n.x, n.z) : vec3(-n.y, n.x, -n.z);
+  } else {
+    f = n.z >= 0.0 ? 4 : 5;
+    mst = n.z >= 0.0 ? vec3(n.z, n.x, -n.y) : vec3(-n.z, -n.x, -n.y);
+  }
+  float s = mst.y / mst.x, t = mst.z / mst.x;
+  int count = u_tiles[f];
+  vec4 xf = vec4(0.0);
+  if (count > 0) xf = texelFetch(u_table, ivec2(tile_index(t, count) * count + tile_index(s, count), f), 0);
+  if (xf.x <= 0.0) {
+    o_color = u_uncovered;
+  } else {
+    vec2 uv = 0.5 * vec2(s, t) + 0.5;
+    o_color = textureLod(u_atlas, vec2(xf.x * uv.x + xf.y, xf.z * uv.y + xf.w), 0.0);
+  }
+}
+)";
+
+}  // namespace
+
+struct AtlasLookupPass::Locations {
+  GLint size, camera, tan_half, beta, atlas, table, tiles, uncovered;
+};
+
+Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
+  const std::string vs = std::string(glsl::kVersion) + glsl::kFullScreenTriangle;
+  const std::string fs = std::string(glsl::kVersion) + glsl::kAberrate + kFragmentShader;
+  auto program = gl::make_program(gl, vs.c_str(), fs.c_str());
+  if (!program) return program.error();
+  AtlasLookupPass pass;
+  pass.program_ = std::move(*program);
+  pass.vao_ = gl::make_vertex_array(gl);
+  pass.table_ = gl::make_texture(gl);
+  auto loc = std::make_shared<Locations>();
+  const GLuint p = pass.program_.id();
+  auto u = [&](const char* name) { return gl.GetUniformLocation(p, name); };
+  loc->size = u("u_size");
+  loc->camera = u("u_camera");
+  loc->tan_half = u("u_tan_half");
+  loc->beta = u("u_beta");
+  loc->atlas = u("u_atlas");
+  loc->table = u("u_table");
+  loc->tiles = u("u_tiles");
+  loc->uncovered = u("u_uncovered");
+  gl.UseProgram(p);
+  gl.Uniform1i(loc->atlas, 0);
+  gl.Uniform1i(loc->table, 1);
+  gl.UseProgram(0);
+  // The table: RGBA32F, kMaxTiles^2 texels a row, a row per face, fetched exactly.
+  gl.BindTexture(GL_TEXTURE_2D, pass.table_.id());
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, kMaxTiles * kMaxTiles, physics::kFaceCount, 0,
+                GL_RGBA, GL_FLOAT, nullptr);
+  gl.BindTexture(GL_TEXTURE_2D, 0);
+  pass.loc_ = std::move(loc);
+  if (auto st = gl::check_errors(gl, "atlas lookup set-up"); !st) return st.error();
+  return pass;
+}
+
+void AtlasLookupPass::set_tiles(const gl::Api& gl, const physics::FaceAtlas& atlas, int atlas_width,
+                                int atlas_height) {
+  constexpr int kRow = kMaxTiles * kMaxTiles;
+  std::vector<glm::vec4> table(static_cast<std::size_t>(kRow * physics::kFaceCount),
+                               glm::vec4(0.0f));
+  tiles_per_face_ = {};
+  for (const physics::AtlasTile& t : atlas.tiles) {
+    if (t.tiles < 1 || t.tiles > kMaxTiles) continue;  // the planner keeps T <= 16
+    tiles_per_face_[static_cast<std::size_t>(t.face)] = t.tiles;
+    const glm::dvec4 a = physics::atlas_uv_transform(t, atlas.gutter, atlas_width, atlas_height);
+    table[static_cast<std::size_t>(t.face * kRow + t.j * t.tiles + t.i)] = glm::vec4(a);
+  }
+  gl.BindTexture(GL_TEXTURE_2D, table_.id());
+  gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, kRow, physics::kFaceCount, GL_RGBA, GL_FLOAT,
+                   table.data());
+  gl.BindTexture(GL_TEXTURE_2D, 0);
+}
+
+void AtlasLookupPass::draw(const gl::Api& gl, const AtlasLookupParams& p) const {
+  const Locations& l = *loc_;
+  gl.Disable(GL_DEPTH_TEST);
+  gl.DepthMask(GL_FALSE);
+  gl.Disable(GL_BLEND);
+  gl.Disable(GL_CULL_FACE);
+  gl.UseProgram(program_.id());
+  gl.Uniform2f(l.size, static_cast<float>(p.width), static_cast<float>(p.height));
+  const glm::mat3 camera(glm::mat3_cast(glm::quat(p.orientation)));
+  gl.UniformMatrix3fv(l.camera, 1, GL_FALSE, glm::value_ptr(camera));
+  const double t = std::tan(0.5 * p.fov_y);
+  const double aspect = static_cast<double>(p.width) / p.height;
+  gl.Uniform2f(l.tan_half, static_cast<float>(t * aspect), static_cast<float>(t));
+  const glm::vec3 beta(p.beta);
+  gl.Uniform3fv(l.beta, 1, glm::value_ptr(beta));
+  gl.Uniform1iv(l.tiles, physics::kFaceCount, tiles_per_face_.data());
+  gl.Uniform4fv(l.uncovered, 1, glm::value_ptr(p.uncovered));
+  gl.ActiveTexture(GL_TEXTURE1);
+  gl.BindTexture(GL_TEXTURE_2D, table_.id());
+  gl.ActiveTexture(GL_TEXTURE0);
+  gl.BindTexture(GL_TEXTURE_2D, p.atlas);
+  gl.BindVertexArray(vao_.id());
+  gl.DrawArrays(GL_TRIANGLES, 0, 3);
+  gl.BindVertexArray(0);
+  gl.UseProgram(0);
+  gl.BindTexture(GL_TEXTURE_2D, 0);
+  gl.ActiveTexture(GL_TEXTURE1);
+  gl.BindTexture(GL_TEXTURE_2D, 0);
+  gl.ActiveTexture(GL_TEXTURE0);
+  gl.DepthMask(GL_TRUE);
+}
+
+}  // namespace terrell::pipeline

@@ -1,0 +1,52 @@
+// Terrell pipeline: the face atlas looked up per output pixel. For each pixel of a perspective
+// camera it takes the seen direction, maps it exactly to the rest frame (T_mapping^-1, the
+// aberration of glsl.h), finds the rest-frame face, the atlas tile holding that direction and
+// the tile's place in the atlas texture (a small table texture), and samples the atlas there
+// (bilinear, no mipmaps, as the sphere's triangles do). The sphere's triangles give the same
+// picture up to their interpolation error (physics::measure_interpolation_error, a quarter
+// pixel at the adaptive tessellation), at the cost of ~10^5 small triangles that llvmpipe sets
+// up one by one; this pass has no triangles and no interpolation error.
+#pragma once
+
+#include <memory>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+#include "renderer/core/result.h"
+#include "renderer/gl/objects.h"
+#include "renderer/physics/face_atlas.h"
+
+namespace terrell::pipeline {
+
+struct AtlasLookupParams {
+  glm::dquat orientation{1.0, 0.0, 0.0, 0.0};  // camera-local -> world, as seen by the observer
+  double fov_y = 1.5707963267948966;           // radians
+  int width = 0, height = 0;                   // the viewport, pixels
+  glm::dvec3 beta{0.0};                        // the observer's velocity (world axes, c = 1)
+  GLuint atlas = 0;                            // the atlas texture
+  glm::vec4 uncovered{0.0f};                   // for a pixel whose tile is not in the plan
+};
+
+class AtlasLookupPass {
+ public:
+  static Result<AtlasLookupPass> create(const gl::Api& gl);
+
+  // The plan's tiles, for an atlas texture of atlas_width x atlas_height texels: uploads the
+  // table (face, tile) -> physics::atlas_uv_transform. Call when the plan or texture changes.
+  void set_tiles(const gl::Api& gl, const physics::FaceAtlas& atlas, int atlas_width,
+                 int atlas_height);
+
+  // Fills the bound framebuffer's viewport. Sets the GL state it needs (no depth, no blending).
+  void draw(const gl::Api& gl, const AtlasLookupParams& params) const;
+
+ private:
+  gl::Program program_;
+  gl::VertexArray vao_;
+  gl::Texture table_;
+  struct Locations;
+  std::shared_ptr<const Locations> loc_;
+  std::array<int, physics::kFaceCount> tiles_per_face_{};
+};
+
+}  // namespace terrell::pipeline
