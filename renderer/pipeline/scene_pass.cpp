@@ -109,7 +109,8 @@ vec3 shade(Surface s, vec3 l, vec3 e) {
   if (nl <= 0.0) return vec3(0.0);
   vec3 h = normalize(l + s.v);
   float nh = max(dot(s.n, h), 0.0), vh = max(dot(s.v, h), 0.0);
-  vec3 f = s.f0 + (1.0 - s.f0) * pow(1.0 - vh, 5.0);
+  float x = 1.0 - vh, x2 = x * x;  // Schlick's (1 - v.h)^5, without pow's exp2(log2)
+  vec3 f = s.f0 + (1.0 - s.f0) * (x2 * x2 * x);
   float dd = nh * nh * (s.a2 - 1.0) + 1.0;
   float dist = s.a2 / (PI * dd * dd);
   float k = s.a2 / 2.0;
@@ -120,12 +121,12 @@ vec3 shade(Surface s, vec3 l, vec3 e) {
 
 vec3 directional_light(Surface s, int i) { return shade(s, -u_light_dir[i], u_light_color[i]); }
 
-vec3 point_light(Surface s, int i, bool spot) {
+vec3 point_light(Surface s, int i, bool spot, bool ranged) {
   vec3 d = u_light_pos[i] - v_world;
   float dist2 = max(dot(d, d), 1e-8);
   vec3 l = d * inversesqrt(dist2);
   float attenuation = 1.0 / dist2;
-  if (u_light_range[i] > 0.0) {
+  if (ranged) {
     float r = sqrt(dist2) / u_light_range[i];
     attenuation *= clamp(1.0 - r * r * r * r, 0.0, 1.0);
   }
@@ -241,7 +242,8 @@ bool is_identity(const scene::TextureTransform& t) {
 namespace key {
 constexpr int kUnlit = 0, kAlpha = 1 /* 2 bits */, kNormals = 3, kTangents = 4, kColors = 5,
               kTex = 6 /* 5 bits */, kTexUv1 = 11 /* 5 bits */, kTexXform = 16 /* 5 bits */,
-              kAberrate = 21, kLightCount = 22 /* 4 bits */, kLightTypes = 26 /* 2 bits each */;
+              kAberrate = 21, kLightCount = 22 /* 4 bits */, kLightTypes = 26 /* 2 bits each */,
+              kLightRanged = 42 /* 1 bit each */;
 }  // namespace key
 
 std::string variant_defines(std::uint64_t k) {
@@ -270,9 +272,10 @@ std::string variant_defines(std::uint64_t k) {
   for (int i = 0; i < count; ++i) {
     const auto type = (k >> (key::kLightTypes + 2 * i)) & 3u;
     const std::string idx = std::to_string(i);
+    const std::string ranged = bit(key::kLightRanged + i) != 0 ? "true" : "false";
     lights += type == kDirectional ? "color += directional_light(sf, " + idx + "); "
-              : type == kPoint     ? "color += point_light(sf, " + idx + ", false); "
-                                   : "color += point_light(sf, " + idx + ", true); ";
+              : type == kPoint ? "color += point_light(sf, " + idx + ", false, " + ranged + "); "
+                               : "color += point_light(sf, " + idx + ", true, " + ranged + "); ";
   }
   def("LIGHTS", lights);
   return d;
@@ -430,8 +433,10 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
   const bool aberrate = camera.aberration_beta != glm::vec3(0.0f);
   std::uint64_t frame_key = (aberrate ? 1ull << key::kAberrate : 0) |
                             (static_cast<std::uint64_t>(lights.count) << key::kLightCount);
-  for (int i = 0; i < lights.count; ++i)
+  for (int i = 0; i < lights.count; ++i) {
     frame_key |= static_cast<std::uint64_t>(lights.type[i]) << (key::kLightTypes + 2 * i);
+    if (lights.range[i] > 0.0f) frame_key |= 1ull << (key::kLightRanged + i);
+  }
   // The per-frame uniforms, once for each program this draw uses.
   auto set_frame_uniforms = [&](Variant& v) {
     if (v.frame == frame) return;
