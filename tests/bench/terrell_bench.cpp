@@ -91,8 +91,7 @@ glm::dquat look_orientation(const std::string& look) {
 
 class Bench {
  public:
-  Bench(Options o, context::Context& ctx, pipeline::Renderer& r)
-      : o_(std::move(o)), ctx_(ctx), r_(r) {}
+  Bench(Options o, pipeline::Renderer& r) : o_(std::move(o)), r_(r) {}
 
   // The view of a run: the box room's eye, or outside a corpus scene's bounds on +Z.
   static pipeline::View view_for(const std::string& scene_name, const pipeline::GpuScene& gpu,
@@ -260,7 +259,6 @@ class Bench {
     return buf;
   }
   Options o_;
-  context::Context& ctx_;
   pipeline::Renderer& r_;
   std::vector<Row> rows_;
 };
@@ -360,7 +358,7 @@ int main(int argc, char** argv) {
       threads ? threads : "(unset)", o.warmup, o.frames);
   auto renderer = pipeline::Renderer::create(**ctx);
   if (!renderer) return 4;
-  Bench bench(o, **ctx, *renderer);
+  Bench bench(o, *renderer);
 
   const scene::Scene room = scene::make_box_room();
   auto gpu = pipeline::upload_scene((*ctx)->gl(), room);

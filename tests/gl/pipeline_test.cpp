@@ -110,7 +110,8 @@ glm::dvec2 measured_centroid(const image::Image8& img, const glm::dvec2& around,
     for (int x = static_cast<int>(around.x) - radius; x <= static_cast<int>(around.x) + radius;
          ++x) {
       if (x < 0 || y < 0 || x >= img.width || y >= img.height) continue;
-      const double v = image::srgb_to_linear(img.row(y)[x * img.channels + 1] / 255.0f);
+      const double v =
+          static_cast<double>(image::srgb_to_linear(img.row(y)[x * img.channels + 1] / 255.0f));
       sum += v * glm::dvec2(x + 0.5, y + 0.5);
       w += v;
     }
