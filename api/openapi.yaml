@@ -679,8 +679,11 @@ components:
           type: integer
           default: 0
           description: >-
-            0: adaptive (each face refined until the interpolation error is under 0.25 px).
-            Otherwise N x N cells on every face, N in [1, 512].
+            0: automatic. Method sphere with the face atlas (a perspective frame, face_size 0,
+            a plain background): no sphere, each output pixel looks the atlas up through the
+            exact inverse aberration map; otherwise an adaptive sphere (each face refined until
+            the interpolation error is under 0.25 px). N: the paper's sphere with N x N cells on
+            every face, N in [1, 512].
         effects:
           type: object
           additionalProperties: false
@@ -1038,7 +1041,7 @@ components:
           description: The largest face size used.
         tessellation:
           type: integer
-          description: The tessellation used.
+          description: The sphere's largest cell count per face edge (0 when no sphere was drawn).
         scene:
           type: string
           description: The scene's identity ("sha256:..." or "builtin:box-room").

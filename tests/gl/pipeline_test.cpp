@@ -330,6 +330,34 @@ TEST_F(PipelineTest, FastPathsMatchThePapersPath) {
   }
 }
 
+// The sentinel colour the atlas tests give uncovered pixels, and how many pixels show it.
+constexpr glm::vec4 kHoleColor{1.0f, 0.0f, 1.0f, 1.0f};
+int count_holes(const image::Image8& im) {
+  int holes = 0;
+  for (int y = 0; y < im.height; ++y) {
+    for (int x = 0; x < im.width; ++x) {
+      const std::uint8_t* p = im.row(y) + x * 4;
+      holes += (p[0] == 255 && p[1] == 0 && p[2] == 255) ? 1 : 0;
+    }
+  }
+  return holes;
+}
+
+// The exact reference for view v: method exact at 2 texels per pixel, rendered at 2x and
+// box-filtered to v's size.
+Result<image::Image8> exact_reference(pipeline::Renderer& r, const pipeline::GpuScene& gpu,
+                                      const pipeline::View& v) {
+  pipeline::RenderSettings reference;
+  reference.method = Method::exact;
+  reference.face_texels_per_pixel = 2.0;
+  pipeline::View big = v;
+  big.width *= 2;
+  big.height *= 2;
+  auto ref = r.render(gpu, big, reference);
+  if (!ref) return ref.error();
+  return image::downsample(ref->srgb, 2);
+}
+
 // The face atlas renders each tile at its own 1/D resolution instead of each face at its most
 // magnified point's, so its texels differ from the faces layout's; its picture must stay as
 // close to the exact reference (method exact at 2 texels per pixel, rendered at 2x and
@@ -340,16 +368,13 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
   auto gpu = pipeline::upload_scene(gl(), room);
   ASSERT_TRUE(gpu);
   pipeline::RenderSettings atlas;
-  atlas.uncovered_color = glm::vec4(1.0f, 0.0f, 1.0f, 1.0f);
+  atlas.uncovered_color = kHoleColor;
   pipeline::RenderSettings faces = atlas;
   faces.layout = pipeline::FaceLayout::faces;
   pipeline::RenderSettings atlas_copy = atlas;
   atlas_copy.transfer = pipeline::FaceTransfer::copy;
   pipeline::RenderSettings atlas_triangles = atlas;  // the sphere drawn tile by tile
   atlas_triangles.atlas_lookup = pipeline::AtlasLookup::triangles;
-  pipeline::RenderSettings reference;
-  reference.method = Method::exact;
-  reference.face_texels_per_pixel = 2.0;
   int index = 0;
   for (double beta : {0.0, 0.5, 0.9, 0.99}) {
     for (double angle : {0.0, 1.5707963267948966, 3.141592653589793, 0.7}) {
@@ -358,11 +383,9 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
       v.velocity = glm::dvec3(0.0, 0.0, -beta);
       const double tilt = angle == 0.7 ? 0.4 : 0.0;
       v.orientation = glm::angleAxis(angle, glm::normalize(glm::dvec3(0.0, 1.0, tilt)));
-      pipeline::View big = v;
-      big.width = big.height = 512;
-      auto ref = renderer_->render(*gpu, big, reference);
-      ASSERT_TRUE(ref) << ref.error().message;
-      const image::Image8 ref_small = image::downsample(ref->srgb, 2);
+      auto reference = exact_reference(*renderer_, *gpu, v);
+      ASSERT_TRUE(reference) << reference.error().message;
+      const image::Image8& ref_small = *reference;
       auto a = renderer_->render(*gpu, v, atlas);
       ASSERT_TRUE(a) << a.error().message;
       auto f = renderer_->render(*gpu, v, faces);
@@ -374,13 +397,7 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
       const auto ca = image::compare(a->srgb, ref_small);
       const auto cf = image::compare(f->srgb, ref_small);
       const auto ct = image::compare(t->srgb, ref_small);
-      int holes = 0;
-      for (int y = 0; y < a->height; ++y) {
-        for (int x = 0; x < a->width; ++x) {
-          const std::uint8_t* p = a->srgb.row(y) + x * 4;
-          holes += (p[0] == 255 && p[1] == 0 && p[2] == 255) ? 1 : 0;
-        }
-      }
+      const int holes = count_holes(a->srgb);
       std::printf(
           "[ atlas ] beta %.2f angle %.2f: atlas %d tiles %.3f Mtexels PSNR %.2f dB (as "
           "triangles %.2f dB); faces %.3f Mtexels PSNR %.2f dB\n",
@@ -416,6 +433,47 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
       }
       EXPECT_LE(a->texels_rendered, 2 * f->texels_rendered);
     }
+  }
+}
+
+// The per-pixel atlas lookup takes its rays from the camera's own aspect and field of view: on
+// wide and tall frames it must cover every pixel and match the exact reference at least as well
+// as the sphere's triangles.
+TEST_F(PipelineTest, AtlasLookupCoversWideAndTallFrames) {
+  const scene::Scene room = scene::make_box_room();
+  auto gpu = pipeline::upload_scene(gl(), room);
+  ASSERT_TRUE(gpu);
+  pipeline::RenderSettings lookup;
+  lookup.uncovered_color = kHoleColor;
+  pipeline::RenderSettings triangles = lookup;
+  triangles.atlas_lookup = pipeline::AtlasLookup::triangles;
+  struct Case {
+    int width, height;
+    double fov_deg, beta, yaw;
+  };
+  for (const Case& k : {Case{320, 180, 60.0, 0.9, 0.0}, Case{120, 200, 100.0, 0.9, 0.6},
+                        Case{300, 100, 120.0, 0.5, 2.5}}) {
+    pipeline::View v;
+    v.width = k.width;
+    v.height = k.height;
+    v.fov_y = glm::radians(k.fov_deg);
+    v.position = glm::dvec3(room.cameras[0].position);
+    v.velocity = glm::dvec3(0.0, 0.0, -k.beta);
+    v.orientation = glm::angleAxis(k.yaw, glm::dvec3(0.0, 1.0, 0.0));
+    auto ref_small = exact_reference(*renderer_, *gpu, v);
+    ASSERT_TRUE(ref_small) << ref_small.error().message;
+    auto a = renderer_->render(*gpu, v, lookup);
+    ASSERT_TRUE(a) << a.error().message;
+    auto t = renderer_->render(*gpu, v, triangles);
+    ASSERT_TRUE(t) << t.error().message;
+    const int holes = count_holes(a->srgb);
+    const double pa = image::compare(a->srgb, *ref_small).psnr_db;
+    const double pt = image::compare(t->srgb, *ref_small).psnr_db;
+    std::printf("[ atlas ] %dx%d fov %.0f beta %.1f: per pixel %.2f dB, triangles %.2f dB\n",
+                k.width, k.height, k.fov_deg, k.beta, pa, pt);
+    EXPECT_EQ(holes, 0) << k.width << "x" << k.height;
+    EXPECT_GE(pa, pt - 0.25) << k.width << "x" << k.height;
+    EXPECT_GE(pa, 30.0) << k.width << "x" << k.height;
   }
 }
 
