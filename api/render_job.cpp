@@ -103,8 +103,8 @@ Result<RenderedFrame> render_frame(pipeline::Renderer& renderer, const pipeline:
   RenderedFrame rendered;
   rendered.frame = std::move(*frame);
   rendered.format = request.image.format;
-  rendered.png_level = request.image.png_level;
-  rendered.exr_compression = request.image.exr_compression;
+  rendered.png.compression_level = request.image.png_level;
+  rendered.exr.compression = request.image.exr_compression;
   rendered.view = *view;
   return rendered;
 }
@@ -118,13 +118,9 @@ Result<RenderOutput> encode_frame(RenderedFrame&& rendered) {
   out.tessellation = frame.tessellation;
   out.timings = frame.timings;
   const auto t0 = std::chrono::steady_clock::now();
-  image::PngOptions png;
-  png.compression_level = rendered.png_level;
-  image::ExrOptions exr;
-  exr.compression = rendered.exr_compression;
   Result<std::vector<std::uint8_t>> bytes = out.format == ImageFormat::png
-                                                ? image::encode_png(frame.srgb, png)
-                                                : image::encode_exr(frame.linear, exr);
+                                                ? image::encode_png(frame.srgb, rendered.png)
+                                                : image::encode_exr(frame.linear, rendered.exr);
   if (!bytes) return bytes.error();
   out.bytes = std::move(*bytes);
   out.timings.encode =

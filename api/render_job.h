@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "api/render_request.h"
+#include "renderer/image/image.h"
 #include "renderer/pipeline/gpu_scene.h"
 #include "renderer/pipeline/renderer.h"
 
@@ -26,9 +27,9 @@ struct RenderOutput {
 struct RenderedFrame {
   pipeline::Frame frame;
   ImageFormat format = ImageFormat::png;
-  int png_level = 1;
-  std::string exr_compression = "zip";
-  pipeline::View view;  // the view actually rendered (defaults resolved)
+  image::PngOptions png;  // the request's image.png_level
+  image::ExrOptions exr;  // the request's image.exr_compression
+  pipeline::View view;    // the view actually rendered (defaults resolved)
 };
 
 // Validates, resolves and renders. The renderer's context must be current.

@@ -272,10 +272,8 @@ Error exception_error(const char* what_function, const std::exception& e) {
   return make_error(ErrorCode::internal, std::string(what_function) + ": " + e.what());
 }
 
-}  // namespace
-
-namespace {
 constexpr int kPngFilterNone = 0x08;  // libpng's PNG_FILTER_NONE, as OIIO's "png:filter" takes it
+
 }  // namespace
 
 Result<std::vector<std::uint8_t>> encode_png(const Image8& image, const PngOptions& options) {

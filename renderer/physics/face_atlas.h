@@ -50,6 +50,10 @@ struct FaceAtlasOptions {
   double margin_px = 2.0;  // output pixels around the image that count as seen
 };
 
+// The most tiles per face edge the renderer plans (FaceAtlasOptions::max_tiles), and so what
+// its per-pixel lookup table holds.
+inline constexpr int kMaxAtlasTiles = 16;
+
 // The probe grid: kAtlasProbeCells equi-angular cells per face edge, at whose corners the
 // magnification is measured (tiles are unions of probe cells).
 inline constexpr int kAtlasProbeCells = 64;

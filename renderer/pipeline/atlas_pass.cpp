@@ -12,9 +12,6 @@ namespace terrell::pipeline {
 
 namespace {
 
-// Tiles per face edge the table holds (FaceAtlasOptions::max_tiles is at most 16).
-constexpr int kMaxTiles = 16;
-
 const char* const kFragmentShader = R"(
 out vec4 o_color;
 uniform vec2 u_size;        // viewport, pixels
@@ -93,12 +90,12 @@ Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
   gl.Uniform1i(loc->atlas, 0);
   gl.Uniform1i(loc->table, 1);
   gl.UseProgram(0);
-  // The table: RGBA32F, kMaxTiles^2 texels a row, a row per face, fetched exactly.
+  // The table: RGBA32F, kMaxAtlasTiles^2 texels a row, a row per face, fetched exactly.
   gl.BindTexture(GL_TEXTURE_2D, pass.table_.id());
   gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
   gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, kMaxTiles * kMaxTiles, physics::kFaceCount, 0,
-                GL_RGBA, GL_FLOAT, nullptr);
+  gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, physics::kMaxAtlasTiles * physics::kMaxAtlasTiles,
+                physics::kFaceCount, 0, GL_RGBA, GL_FLOAT, nullptr);
   gl.BindTexture(GL_TEXTURE_2D, 0);
   pass.loc_ = std::move(loc);
   if (auto st = gl::check_errors(gl, "atlas lookup set-up"); !st) return st.error();
@@ -107,12 +104,12 @@ Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
 
 void AtlasLookupPass::set_tiles(const gl::Api& gl, const physics::FaceAtlas& atlas, int atlas_width,
                                 int atlas_height) {
-  constexpr int kRow = kMaxTiles * kMaxTiles;
+  constexpr int kRow = physics::kMaxAtlasTiles * physics::kMaxAtlasTiles;
   std::vector<glm::vec4> table(static_cast<std::size_t>(kRow * physics::kFaceCount),
                                glm::vec4(0.0f));
   tiles_per_face_ = {};
   for (const physics::AtlasTile& t : atlas.tiles) {
-    if (t.tiles < 1 || t.tiles > kMaxTiles) continue;  // the planner keeps T <= 16
+    if (t.tiles < 1 || t.tiles > physics::kMaxAtlasTiles) continue;  // the renderer plans fewer
     tiles_per_face_[static_cast<std::size_t>(t.face)] = t.tiles;
     const glm::dvec4 a = physics::atlas_uv_transform(t, atlas.gutter, atlas_width, atlas_height);
     table[static_cast<std::size_t>(t.face * kRow + t.j * t.tiles + t.i)] = glm::vec4(a);

@@ -176,12 +176,11 @@ struct Renderer::State {
   ScenePass scene_pass;
   SkyPass sky_pass;
   StarPass star_pass;
-  AtlasLookupPass atlas_pass;
-  bool atlas_table_valid = false;  // atlas_pass holds the current plan's tiles
-  Target face_target;              // the back buffer the six faces are rendered into
-  Target observed_target;          // the observer's picture before effects (or the final one)
-  Target final_target;             // after the sky pass: effects, tone mapping, projections
-  Target cube_face_target;         // panoramas: one observer-cube face at a time
+  AtlasLookupPass atlas_pass;  // holds the current atlas plan's tile table
+  Target face_target;          // the back buffer the six faces are rendered into
+  Target observed_target;      // the observer's picture before effects (or the final one)
+  Target final_target;         // after the sky pass: effects, tone mapping, projections
+  Target cube_face_target;     // panoramas: one observer-cube face at a time
   std::array<gl::Texture, physics::kFaceCount> face_textures;
   std::array<int, physics::kFaceCount> face_texture_sizes{};
   GLenum face_texture_format = 0;
@@ -521,8 +520,9 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
   o.tile_cost_texels = kAtlasTileCostTexels +
                        kAtlasTileCostPerTriangle * static_cast<double>(gpu.scene->stats.triangles);
   // Tiles must not split a sphere cell: at most the largest power of two dividing the cells.
-  o.max_tiles =
-      settings.tessellation > 0 ? std::min(16, settings.tessellation & -settings.tessellation) : 16;
+  o.max_tiles = settings.tessellation > 0 ? std::min(physics::kMaxAtlasTiles,
+                                                     settings.tessellation & -settings.tessellation)
+                                          : physics::kMaxAtlasTiles;
   const bool same = atlas_valid && same_plan_view(atlas_view, view) &&
                     atlas_options.texels_per_pixel == o.texels_per_pixel &&
                     atlas_options.max_size == o.max_size &&
@@ -533,7 +533,6 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
     atlas_options = o;
     atlas_view = view;
     atlas_valid = true;
-    atlas_table_valid = false;
   }
   const int w = std::max(1, atlas.width), h = std::max(1, atlas.height);
   // Capacity in steps of 256 texels (clamped to the limit), so that a moving view does not
@@ -550,8 +549,10 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
     allocate_texture(g, GL_TEXTURE_2D, atlas_texture.id(), work_format, atlas_texture_w,
                      atlas_texture_h);
     atlas_format = work_format;
-    atlas_table_valid = false;
   }
+  // The per-pixel lookup's table follows the plan and the texture's size.
+  if (!same || outgrown || oversized)
+    atlas_pass.set_tiles(g, atlas, atlas_texture_w, atlas_texture_h);
   const bool direct = settings.transfer == FaceTransfer::direct;
   if (direct) {
     if (!direct_fbo) direct_fbo = gl::make_framebuffer(g);
@@ -918,10 +919,6 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   const auto t_sphere = Clock::now();
   const bool per_pixel =
       use_atlas && settings.atlas_lookup == AtlasLookup::per_pixel && settings.tessellation == 0;
-  if (per_pixel && !s.atlas_table_valid) {
-    s.atlas_pass.set_tiles(gl, s.atlas, s.atlas_texture_w, s.atlas_texture_h);
-    s.atlas_table_valid = true;
-  }
   if ((method == Method::sphere || method == Method::cubemap) && !per_pixel) {
     const bool adaptive = settings.tessellation <= 0;
     const bool same_view = same_plan_view(s.sphere_view, view);
@@ -972,15 +969,13 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   auto draw_observed = [&](const SkyCamera& c) -> Status {
     if (per_pixel) {
       gl.Disable(GL_SCISSOR_TEST);
-      AtlasLookupParams p;
-      p.orientation = c.orientation;
-      p.fov_y = c.fov_y;
-      p.width = c.width;
-      p.height = c.height;
-      p.beta = view.velocity;
-      p.atlas = s.atlas_texture.id();
-      p.uncovered = settings.uncovered_color;
-      s.atlas_pass.draw(gl, p);
+      s.atlas_pass.draw(gl, {.orientation = c.orientation,
+                             .fov_y = c.fov_y,
+                             .width = c.width,
+                             .height = c.height,
+                             .beta = view.velocity,
+                             .atlas = s.atlas_texture.id(),
+                             .uncovered = settings.uncovered_color});
       return {};
     }
     if (method == Method::sphere || method == Method::cubemap) {

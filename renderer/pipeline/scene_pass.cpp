@@ -238,7 +238,7 @@ bool is_identity(const scene::TextureTransform& t) {
   return t.offset == glm::vec2(0.0f) && t.rotation == 0.0f && t.scale == glm::vec2(1.0f);
 }
 
-// The variant key's bits (ScenePass::variant_key): what the #defines of kFragmentShader say.
+// The variant key's bits (key_of in ScenePass::draw): what the #defines of the shaders say.
 namespace key {
 constexpr int kUnlit = 0, kAlpha = 1 /* 2 bits */, kNormals = 3, kTangents = 4, kColors = 5,
               kTex = 6 /* 5 bits */, kTexUv1 = 11 /* 5 bits */, kTexXform = 16 /* 5 bits */,
@@ -272,10 +272,11 @@ std::string variant_defines(std::uint64_t k) {
   for (int i = 0; i < count; ++i) {
     const auto type = (k >> (key::kLightTypes + 2 * i)) & 3u;
     const std::string idx = std::to_string(i);
+    const std::string spot = type == kSpot ? "true" : "false";
     const std::string ranged = bit(key::kLightRanged + i) != 0 ? "true" : "false";
-    lights += type == kDirectional ? "color += directional_light(sf, " + idx + "); "
-              : type == kPoint ? "color += point_light(sf, " + idx + ", false, " + ranged + "); "
-                               : "color += point_light(sf, " + idx + ", true, " + ranged + "); ";
+    lights += type == kDirectional
+                  ? "color += directional_light(sf, " + idx + "); "
+                  : "color += point_light(sf, " + idx + ", " + spot + ", " + ranged + "); ";
   }
   def("LIGHTS", lights);
   return d;
@@ -431,11 +432,11 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
   const glm::mat4 view_proj = camera.projection * camera.view;
   const LightBlock lights = gather_lights(s);
   const bool aberrate = camera.aberration_beta != glm::vec3(0.0f);
-  std::uint64_t frame_key = (aberrate ? 1ull << key::kAberrate : 0) |
-                            (static_cast<std::uint64_t>(lights.count) << key::kLightCount);
+  // The key bits this draw sets for every lit item: the lights' count, types and ranges.
+  std::uint64_t lights_key = static_cast<std::uint64_t>(lights.count) << key::kLightCount;
   for (int i = 0; i < lights.count; ++i) {
-    frame_key |= static_cast<std::uint64_t>(lights.type[i]) << (key::kLightTypes + 2 * i);
-    if (lights.range[i] > 0.0f) frame_key |= 1ull << (key::kLightRanged + i);
+    lights_key |= static_cast<std::uint64_t>(lights.type[i]) << (key::kLightTypes + 2 * i);
+    if (lights.range[i] > 0.0f) lights_key |= 1ull << (key::kLightRanged + i);
   }
   // The per-frame uniforms, once for each program this draw uses.
   auto set_frame_uniforms = [&](Variant& v) {
@@ -503,7 +504,8 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
   // Which variant draws a primitive with a material: the features it uses and nothing else.
   auto key_of = [&](const Item& it) {
     const scene::Material& m = *it.material;
-    std::uint64_t k = (m.unlit ? 1ull << key::kUnlit : 0) |
+    std::uint64_t k = (aberrate ? 1ull << key::kAberrate : 0) |
+                      (m.unlit ? 1ull << key::kUnlit : 0) |
                       (static_cast<std::uint64_t>(m.alpha_mode == scene::AlphaMode::opaque ? 0
                                                   : m.alpha_mode == scene::AlphaMode::mask ? 1
                                                                                            : 2)
@@ -518,12 +520,12 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
       if (!is_identity(slots[i]->transform)) k |= 1ull << (key::kTexXform + i);
     }
     if (!m.unlit) {
-      k |= frame_key & ~(1ull << key::kAberrate);
+      k |= lights_key;
       if (it.prim->has_normals) k |= 1ull << key::kNormals;
       if (it.prim->has_tangents && (k & (1ull << (key::kTex + 2))) != 0)
         k |= 1ull << key::kTangents;
     }
-    return k | (frame_key & (1ull << key::kAberrate));
+    return k;
   };
 
   auto draw_items = [&](const std::vector<Item>& items) -> Status {
@@ -574,30 +576,21 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
     }
     return {};
   };
-  // Leaves the GL state as it found it whether the draw finished or not.
-  auto finish = [&]() {
-    gl.BindVertexArray(0);
-    gl.ActiveTexture(GL_TEXTURE0);
-    gl.FrontFace(GL_CCW);
-    gl.DepthMask(GL_TRUE);
-    gl.Disable(GL_BLEND);
-    gl.UseProgram(0);
-  };
-  if (auto st = draw_items(opaque); !st) {
-    finish();
-    return st;
-  }
-  if (!blended.empty()) {
+  Status drawn = draw_items(opaque);
+  if (drawn && !blended.empty()) {
     gl.Enable(GL_BLEND);
     gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     gl.DepthMask(GL_FALSE);
-    if (auto st = draw_items(blended); !st) {
-      finish();
-      return st;
-    }
+    drawn = draw_items(blended);
   }
-  finish();
-  return {};
+  // Leaves the GL state as it found it whether the draw finished or not.
+  gl.BindVertexArray(0);
+  gl.ActiveTexture(GL_TEXTURE0);
+  gl.FrontFace(GL_CCW);
+  gl.DepthMask(GL_TRUE);
+  gl.Disable(GL_BLEND);
+  gl.UseProgram(0);
+  return drawn;
 }
 
 }  // namespace terrell::pipeline

@@ -957,18 +957,18 @@ TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
   std::atomic<int> next{0}, failures{0};
   long rss_warm = 0;
   double gl_warm = 0;
+  // Render i: request kind i mod kinds; a failure is reported (the first five).
+  auto render = [&](int i) {
+    const auto& [body, headers] = requests[static_cast<std::size_t>(i) % requests.size()];
+    const auto r = http_request(s.port(), "POST", "/v1/render", body, headers, 120000);
+    if (r.status != 200 && failures++ < 5)
+      ADD_FAILURE() << "render " << i << ": " << r.status << " " << r.body.substr(0, 300);
+  };
   auto run = [&](int until) {
     std::vector<std::thread> t;
     for (int c = 0; c < 2; ++c) {
       t.emplace_back([&] {
-        for (int i = next++; i < until; i = next++) {
-          const auto& [body, headers] = requests[static_cast<std::size_t>(i) % requests.size()];
-          const auto r = http_request(s.port(), "POST", "/v1/render", body, headers, 120000);
-          if (r.status != 200) {
-            if (failures++ < 5)
-              ADD_FAILURE() << "render " << i << ": " << r.status << " " << r.body.substr(0, 300);
-          }
-        }
+        for (int i = next++; i < until; i = next++) render(i);
       });
     }
     for (auto& th : t) th.join();
@@ -977,17 +977,10 @@ TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
   // Warm-up: first every kind on both workers at once, twice (the service's peak working set:
   // two renders of the heaviest scene at a time), then the mix.
   for (int round = 0; round < 2; ++round) {
-    for (std::size_t k = 0; k < requests.size(); ++k) {
-      std::vector<std::thread> t;
-      for (int c = 0; c < 2; ++c) {
-        t.emplace_back([&, k] {
-          const auto& [body, headers] = requests[k];
-          const auto r = http_request(s.port(), "POST", "/v1/render", body, headers, 120000);
-          if (r.status != 200 && failures++ < 5)
-            ADD_FAILURE() << "warm-up " << k << ": " << r.status << " " << r.body.substr(0, 300);
-        });
-      }
-      for (auto& th : t) th.join();
+    for (int k = 0; k < static_cast<int>(requests.size()); ++k) {
+      std::thread other([&, k] { render(k); });
+      render(k);
+      other.join();
     }
   }
   run(warmup);
@@ -1006,12 +999,12 @@ TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
     samples.push_back(rss_kib(s.pid()));
     curve += " " + std::to_string(samples.back() / 1024);
   }
-  auto median5 = [](std::vector<long> v) {
+  auto median = [](std::vector<long> v) {
     std::sort(v.begin(), v.end());
     return static_cast<double>(v[v.size() / 2]);
   };
-  const double first = median5({samples.begin(), samples.begin() + 5});
-  const double last = median5({samples.end() - 5, samples.end()});
+  const double first = median({samples.begin(), samples.begin() + 5});
+  const double last = median({samples.end() - 5, samples.end()});
   const double trend = 100.0 * (last - first) / first;
   std::printf(
       "[ reliability ] soak RSS (MiB) at each twentieth:%s; median of the last 5 vs the "
