@@ -2,7 +2,7 @@
 find_package(civetweb REQUIRED)
 find_package(prometheus-cpp REQUIRED)
 find_package(OpenSSL REQUIRED)
-add_library(terrell_service STATIC cli.cpp crash_report.cpp scene_files.cpp)
+add_library(terrell_service STATIC allocator.cpp cli.cpp crash_report.cpp scene_files.cpp)
 target_sources(terrell_service PRIVATE app.cpp config.cpp http_server.cpp metrics.cpp render_pool.cpp
                                        scene_store.cpp serve.cpp)
 target_sources(terrell_service PRIVATE batch_manager.cpp batch_cli.cpp)

@@ -2,10 +2,12 @@
 #include <exception>
 #include <iostream>
 
+#include "service/allocator.h"
 #include "service/cli.h"
 #include "service/crash_report.h"
 
 int main(int argc, char** argv) {
+  terrell::service::tune_allocator();
   terrell::service::install_crash_report();
   try {
     return terrell::service::run_cli(argc, argv);

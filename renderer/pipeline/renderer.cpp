@@ -174,6 +174,8 @@ struct Renderer::State {
   const gl::Api* gl = nullptr;
   int max_texture_size = 0;
   ScenePass scene_pass;
+  DriverQuirks quirks;
+  FenceBudget budget;  // this frame's: scene draws fence every quirks.fence_every_triangles
   SkyPass sky_pass;
   StarPass star_pass;
   AtlasLookupPass atlas_pass;  // holds the current atlas plan's tile table
@@ -260,11 +262,14 @@ Renderer::~Renderer() = default;
 const physics::SphereMesh& Renderer::sphere() const { return s_->sphere; }
 std::size_t Renderer::scene_programs() const { return s_->scene_pass.variant_count(); }
 std::size_t Renderer::scene_programs_compiled() const { return s_->scene_pass.variants_compiled(); }
+const DriverQuirks& Renderer::quirks() const { return s_->quirks; }
+void Renderer::set_quirks(const DriverQuirks& quirks) { s_->quirks = quirks; }
 
 Result<Renderer> Renderer::create(const context::Context& context) {
   Renderer r;
   r.s_->gl = &context.gl();
   r.s_->max_texture_size = context.info().max_texture_size;
+  r.s_->quirks = quirks_for(context.info().renderer);
   auto pass = ScenePass::create(context.gl());
   if (!pass) return pass.error();
   r.s_->scene_pass = std::move(*pass);
@@ -606,7 +611,7 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
     const glm::ivec4 rect(t.x, t.y, t.width + 2 * gut, t.height + 2 * gut);
     cam.scissor = rect;
     g.Viewport(rect.x, rect.y, rect.z, rect.w);
-    if (auto st = scene_pass.draw(g, gpu, cam); !st) {
+    if (auto st = scene_pass.draw(g, gpu, cam, nullptr, &budget); !st) {
       g.Disable(GL_SCISSOR_TEST);
       return st;
     }
@@ -645,6 +650,12 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   frame.width = view.width;
   frame.height = view.height;
   frame.is_float = settings.linear_float;
+  s.budget.begin(gl, s.quirks.fence_every_triangles);
+  // Whichever way the frame ends, its last fence goes with it.
+  struct BudgetEnd {
+    State& s;
+    ~BudgetEnd() { s.budget.end(*s.gl); }
+  } budget_end{s};
   if (!std::isfinite(settings.exposure_ev) || std::abs(settings.exposure_ev) > 64.0) {
     return make_error(ErrorCode::invalid_argument, "exposure must be a finite EV in [-64, 64]",
                       "image.exposure");
@@ -859,7 +870,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
       }
       cam.view = to_mat4(physics::face_view_matrix(f, view.position));
       cam.scissor = rect;
-      const Status drawn = s.scene_pass.draw(gl, gpu, cam);
+      const Status drawn = s.scene_pass.draw(gl, gpu, cam, nullptr, &s.budget);
       gl.Disable(GL_SCISSOR_TEST);
       if (!drawn) return drawn.error();
       gl.Finish();
@@ -1003,7 +1014,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
                                       depth.x, depth.y);
     cam.eye = eye;
     cam.aberration_beta = glm::vec3(beta);
-    if (auto st = s.scene_pass.draw(gl, gpu, cam, polygon_meshes); !st) return st;
+    if (auto st = s.scene_pass.draw(gl, gpu, cam, polygon_meshes, &s.budget); !st) return st;
     gl.Finish();
     frame.timings.faces_render += ms_since(t0);
     return {};
@@ -1143,6 +1154,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
     }
   }
   frame.timings.total = ms_since(t_start);
+  frame.quirk_fences = s.budget.fences();
   return frame;
 }
 

@@ -35,6 +35,7 @@
 #include "renderer/physics/projection.h"
 #include "renderer/physics/sphere_mesh.h"
 #include "renderer/pipeline/atlas_pass.h"
+#include "renderer/pipeline/driver_quirks.h"
 #include "renderer/pipeline/gpu_scene.h"
 #include "renderer/pipeline/scene_pass.h"
 #include "renderer/pipeline/sky_pass.h"
@@ -163,6 +164,7 @@ struct Frame {
   int faces_rendered = 0;
   long long texels_rendered = 0;
   int tiles_rendered = 0;  // layout atlas: tiles rendered (one scene draw each)
+  int quirk_fences = 0;    // fences placed by DriverQuirks::fence_every_triangles
   // RenderSettings::doppler_channel: the Doppler factor D of each pixel's viewing direction,
   // rows top to bottom (0 where the projection shows no sky).
   std::vector<float> doppler;
@@ -184,6 +186,9 @@ class Renderer {
   // so far (ScenePass::variant_count, variants_compiled).
   std::size_t scene_programs() const;
   std::size_t scene_programs_compiled() const;
+  // The driver quirks worked around: quirks_for(GL_RENDERER) from create(); tests set others.
+  const DriverQuirks& quirks() const;
+  void set_quirks(const DriverQuirks& quirks);
 
  private:
   Renderer();

@@ -411,7 +411,7 @@ LightBlock gather_lights(const scene::Scene& s) {
 }  // namespace
 
 Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& camera,
-                       const std::vector<GpuMesh>* meshes_override) const {
+                       const std::vector<GpuMesh>* meshes_override, FenceBudget* budget) const {
   const scene::Scene& s = *gpu.scene;
   const std::uint64_t frame = ++variants_->frame;
   gl.Enable(GL_DEPTH_TEST);
@@ -573,6 +573,7 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
       } else {
         gl.DrawArrays(it.prim->mode, 0, it.prim->count);
       }
+      if (budget != nullptr) budget->submitted(gl, primitive_count(it.prim->mode, it.prim->count));
     }
     return {};
   };

@@ -12,6 +12,7 @@
 
 #include "renderer/core/result.h"
 #include "renderer/gl/objects.h"
+#include "renderer/pipeline/driver_quirks.h"
 #include "renderer/pipeline/gpu_scene.h"
 
 namespace terrell::pipeline {
@@ -45,9 +46,10 @@ class ScenePass {
   // primitive is drawn by a program compiled for the features it uses (made at its first use
   // and kept); an error only if one of those cannot be compiled.
   // `meshes`, when given, replaces scene.meshes (same indices: the polygon method's
-  // subdivided copies).
+  // subdivided copies). `budget`, when given, counts each draw's primitives and fences the GL
+  // work when it fills (DriverQuirks::fence_every_triangles).
   Status draw(const gl::Api& gl, const GpuScene& scene, const SceneCamera& camera,
-              const std::vector<GpuMesh>* meshes = nullptr) const;
+              const std::vector<GpuMesh>* meshes = nullptr, FenceBudget* budget = nullptr) const;
 
   // Programs kept (at most kMaxVariants: the least recently used goes first), and compiled
   // so far, evicted ones included.

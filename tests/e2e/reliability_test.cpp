@@ -987,10 +987,11 @@ TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
   rss_warm = rss_kib(s.pid());
   gl_warm = metric(s.port(), "terrell_gl_objects");
   const auto t0 = Clock::now();
-  // RSS after each twentieth of the renders. One sample swings by several per cent as the
-  // allocator takes and returns large blocks (llvmpipe's per-draw scene data for a million
-  // triangles), so growth is judged on the trend: the median of the last five samples against
-  // the median of the first five. A leak of any size per render shows in it in full.
+  // RSS after each twentieth of the renders. Growth is judged on the trend, the median of the
+  // last five samples against the median of the first five, so that one sample's luck does not
+  // decide it; a leak of any size per render shows in it in full. (Before the llvmpipe fence
+  // quirk, DriverQuirks::fence_every_triangles, samples wandered 650-765 MiB with the scenes
+  // llvmpipe kept binned; README, "Memory".)
   constexpr int kSamples = 20;
   std::vector<long> samples;
   std::string curve;

@@ -514,6 +514,31 @@ TEST_F(PipelineTest, EachMaterialLooksTheSameAloneAndAmongOthers) {
   EXPECT_EQ(lit_tiles, kN * kN);
 }
 
+// DriverQuirks::fence_every_triangles (llvmpipe's bounded scene memory) only adds fences and
+// waits between draws: with a budget small enough to fence after every few primitives, every
+// method draws the same pixels as with none.
+TEST_F(PipelineTest, QuirkFencesKeepThePixels) {
+  const scene::Scene grid = make_material_grid(7);
+  const pipeline::DriverQuirks driver = renderer_->quirks();
+  for (const Method m : {Method::sphere, Method::plain, Method::polygon}) {
+    pipeline::RenderSettings st;
+    st.method = m;
+    pipeline::View v = forward_view(96);
+    v.velocity = glm::dvec3(0.0, 0.0, m == Method::plain ? 0.0 : -0.9);
+    renderer_->set_quirks({});
+    auto none = render(grid, v, st);
+    renderer_->set_quirks({.fence_every_triangles = 5});
+    auto often = render(grid, v, st);
+    ASSERT_TRUE(none && often);
+    EXPECT_EQ(none->quirk_fences, 0);
+    EXPECT_GT(often->quirk_fences, 10) << "method " << static_cast<int>(m);
+    const image::Comparison c = image::compare(often->srgb, none->srgb);
+    EXPECT_TRUE(c.same_size);
+    EXPECT_EQ(c.max_abs_diff, 0) << "method " << static_cast<int>(m);
+  }
+  renderer_->set_quirks(driver);
+}
+
 TEST_F(PipelineTest, NoGlObjectsLeak) {
   const long before = gl::live_objects();
   {

@@ -12,7 +12,8 @@ add_executable(terrell_unit_tests
   image_test.cpp
   api_test.cpp
   multipart_test.cpp
-  batch_path_test.cpp)
+  batch_path_test.cpp
+  driver_quirks_test.cpp)
 target_link_libraries(terrell_unit_tests PRIVATE terrell_api terrell_physics terrell_scene
                       terrell_image terrell_testsupport nlohmann_json::nlohmann_json
                       ZLIB::ZLIB GTest::gtest_main)

@@ -1,0 +1,48 @@
+// Terrell pipeline: driver quirks (see driver_quirks.h).
+#include "renderer/pipeline/driver_quirks.h"
+
+namespace terrell::pipeline {
+
+DriverQuirks quirks_for(std::string_view gl_renderer) {
+  DriverQuirks q;
+  if (gl_renderer.find("llvmpipe") != std::string_view::npos)
+    q.fence_every_triangles = kLlvmpipeFenceEveryTriangles;
+  return q;
+}
+
+void FenceBudget::begin(const gl::Api& gl, long every) {
+  if (last_ != nullptr) gl.DeleteSync(last_);
+  last_ = nullptr;
+  every_ = every;
+  pending_ = 0;
+  fences_ = 0;
+}
+
+void FenceBudget::submitted(const gl::Api& gl, long primitives) {
+  if (every_ <= 0) return;
+  pending_ += primitives;
+  if (pending_ < every_) return;
+  pending_ = 0;
+  GLsync fence = gl.FenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0);
+  if (last_ != nullptr) {
+    // A minute: a wait that long means the driver is stuck; the frame's glFinish then waits.
+    gl.ClientWaitSync(last_, GL_SYNC_FLUSH_COMMANDS_BIT, 60'000'000'000ull);
+    gl.DeleteSync(last_);
+  }
+  last_ = fence;
+  ++fences_;
+}
+
+long primitive_count(unsigned mode, long count) {
+  switch (mode) {
+    case GL_TRIANGLES: return count / 3;
+    case GL_TRIANGLE_STRIP:
+    case GL_TRIANGLE_FAN: return count > 2 ? count - 2 : 0;
+    case GL_LINES: return count / 2;
+    case GL_LINE_STRIP: return count > 1 ? count - 1 : 0;
+    case GL_LINE_LOOP: return count > 1 ? count : 0;
+    default: return count;  // points
+  }
+}
+
+}  // namespace terrell::pipeline

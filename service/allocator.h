@@ -1,0 +1,17 @@
+// Terrell service: the process's allocator policy (glibc malloc), set once at start-up before
+// any thread runs.
+#pragma once
+
+namespace terrell::service {
+
+// glibc only, and only for what the environment does not set (MALLOC_MMAP_THRESHOLD_,
+// MALLOC_TRIM_THRESHOLD_): blocks up to kMmapThresholdBytes come from the heap instead of a
+// fresh mapping each, and a heap's free top is returned to the system only past
+// kTrimThresholdBytes. A frame's buffers and llvmpipe's 64 KiB scene blocks are then reused
+// instead of faulted in anew each frame (page faults are dear on these VMs; README, "Memory").
+void tune_allocator();
+
+inline constexpr long kMmapThresholdBytes = 32L << 20;
+inline constexpr long kTrimThresholdBytes = 16L << 20;
+
+}  // namespace terrell::service
