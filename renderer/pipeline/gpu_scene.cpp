@@ -4,6 +4,8 @@
 #include <atomic>
 #include <cstring>
 
+#include "renderer/pipeline/driver_quirks.h"
+
 namespace terrell::pipeline {
 
 namespace {
@@ -129,6 +131,7 @@ Result<std::vector<GpuMesh>> upload_meshes(const gl::Api& gl,
       } else {
         g.count = static_cast<GLsizei>(n);
       }
+      g.primitives = primitive_count(g.mode, g.count);
       gl.BindVertexArray(0);
       out[m].primitives.push_back(std::move(g));
     }

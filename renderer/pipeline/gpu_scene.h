@@ -17,7 +17,8 @@ struct GpuPrimitive {
   gl::Buffer vertices;  // interleaved-free: one buffer, attribute blocks one after another
   gl::Buffer indices;
   GLenum mode = GL_TRIANGLES;
-  GLsizei count = 0;  // indices (indexed) or vertices (non-indexed)
+  GLsizei count = 0;    // indices (indexed) or vertices (non-indexed)
+  long primitives = 0;  // triangles (lines, points) one draw makes: primitive_count(mode, count)
   bool indexed = false;
   bool has_normals = false, has_tangents = false, has_uv0 = false, has_uv1 = false,
        has_colors = false;

@@ -573,7 +573,7 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
       } else {
         gl.DrawArrays(it.prim->mode, 0, it.prim->count);
       }
-      if (budget != nullptr) budget->submitted(gl, primitive_count(it.prim->mode, it.prim->count));
+      if (budget != nullptr) budget->submitted(gl, it.prim->primitives);
     }
     return {};
   };
