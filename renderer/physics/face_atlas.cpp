@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "renderer/physics/relativity.h"
 #include "renderer/physics/sphere_mesh.h"
@@ -360,13 +361,14 @@ FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
   const int g2 = 2 * atlas.gutter;
   const int max_tiles = std::clamp(o.max_tiles, 1, kMaxAtlasTiles);
   atlas.adaptive = o.adaptive;
-  KdPlanner kd(o.texels_per_pixel, max_tile, g2, o.tile_cost_texels);
+  std::optional<KdPlanner> kd;  // its node table (about 1.5 MB) only for adaptive plans
+  if (o.adaptive) kd.emplace(o.texels_per_pixel, max_tile, g2, o.tile_cost_texels);
   std::vector<TileNeed> needs;
   for (int f = 0; f < kFaceCount; ++f) {
     const FaceProbes& cells = probes[static_cast<std::size_t>(f)];
     std::vector<TileNeed> best;
     if (o.adaptive) {
-      kd.plan(f, cells, &best);
+      kd->plan(f, cells, &best);
       if (best.empty()) continue;
       atlas.tiles_per_face[static_cast<std::size_t>(f)] = kCells;
     } else {

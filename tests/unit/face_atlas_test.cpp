@@ -25,9 +25,10 @@ PerspectiveView view_of(int w, int h, double yaw_deg = 0.0) {
   return v;
 }
 
-// The tile holding face point (s, t), found as the per-pixel lookup finds it: by probe cell.
-const AtlasTile* find_tile(const FaceAtlas& a, int face, double s, double t) {
-  const std::vector<int> cells = atlas_cell_tiles(a);
+// The tile holding face point (s, t), found as the per-pixel lookup finds it: by probe cell
+// (cells = atlas_cell_tiles(a)).
+const AtlasTile* find_tile(const FaceAtlas& a, const std::vector<int>& cells, int face, double s,
+                           double t) {
   const int c = atlas_tile_index(s, kAtlasProbeCells), r = atlas_tile_index(t, kAtlasProbeCells);
   const int k =
       cells[static_cast<std::size_t>((face * kAtlasProbeCells + r) * kAtlasProbeCells + c)];
@@ -46,7 +47,7 @@ TEST(FaceAtlas, RestFrameForwardViewIsOneFaceAtItsPixelDensity) {
   const FaceAtlas a = plan_face_atlas(glm::dvec3(0.0), view_of(512, 512));
   EXPECT_EQ(a.tiles_per_face[kNegZ], 1);
   EXPECT_EQ(a.tiles_per_face[kPosZ], 0) << "the face behind is not seen";
-  const AtlasTile* t = find_tile(a, kNegZ, 0.0, 0.0);
+  const AtlasTile* t = find_tile(a, atlas_cell_tiles(a), kNegZ, 0.0, 0.0);
   ASSERT_NE(t, nullptr);
   EXPECT_EQ(t->width, 512);
   EXPECT_EQ(t->height, 512);
@@ -106,13 +107,14 @@ TEST_P(AtlasAtSpeed, EveryPixelLandsInATileFineEnoughForIt) {
   EXPECT_EQ(a.adaptive, c.adaptive);
   EXPECT_LE(a.width, 4096);
   EXPECT_LE(a.height, 4096);
+  const std::vector<int> cells = atlas_cell_tiles(a);
   double worst = 0.0;  // output pixels spanned by one texel step, largest seen
   for (int y = 0; y < view.height; y += 3) {
     for (int x = 0; x < view.width; x += 3) {
       const glm::dvec2 px(x + 0.5, y + 0.5);
       const FaceCoord fc = direction_to_face(aberrate_to_rest(pixel_to_direction(view, px), beta));
       const double s = 2.0 * fc.u - 1.0, t = 2.0 * fc.v - 1.0;
-      const AtlasTile* tile = find_tile(a, fc.face, s, t);
+      const AtlasTile* tile = find_tile(a, cells, fc.face, s, t);
       ASSERT_NE(tile, nullptr) << "pixel " << x << "," << y << " on face " << face_name(fc.face)
                                << " has no tile";
       EXPECT_TRUE(s >= tile->s0 - 1e-9 && s <= tile->s1 + 1e-9 && t >= tile->t0 - 1e-9 &&
