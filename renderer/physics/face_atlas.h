@@ -63,7 +63,8 @@ struct FaceAtlasOptions {
   int gutter = 1;
   int max_size = 4096;  // atlas edge limit (and so a tile's)
   // What one more tile costs, in texels: its scene draw and its sphere draw call. The planner
-  // picks per face the T in {1, 2, 4, ..., max_tiles} with the fewest texels + tiles x this.
+  // minimises texels + tiles x this per face: over T in {1, 2, 4, ..., max_tiles}, or over the
+  // k-d cuts (adaptive).
   double tile_cost_texels = 4096.0;
   int max_tiles = 16;  // a power of two <= kMaxAtlasTiles, at most the sphere's cells per face edge
   double margin_px = 2.0;  // output pixels around the image that count as seen
