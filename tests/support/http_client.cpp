@@ -173,6 +173,15 @@ int ServerProcess::terminate(int timeout_ms) {
     const pid_t r = ::waitpid(pid_, &status, WNOHANG);
     if (r == pid_) {
       pid_ = -1;
+      // What it wrote last (an abort's message, say) and how it ended, for the failure's log.
+      char rest[4096];
+      ssize_t n = 0;
+      while (out_fd_ >= 0 && (n = ::read(out_fd_, rest, sizeof rest)) > 0)
+        log_.append(rest, static_cast<std::size_t>(n));
+      if (WIFSIGNALED(status)) {
+        log_ += "[test] the server was ended by signal " + std::to_string(WTERMSIG(status)) + " (" +
+                ::strsignal(WTERMSIG(status)) + ")\n";
+      }
       return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     }
     char buf[4096];
