@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <optional>
 
 #include "renderer/physics/relativity.h"
 #include "renderer/physics/sphere_mesh.h"
@@ -63,185 +62,54 @@ int texels_for(double want, int max_texels) {
   return std::clamp(n, 2, std::max(2, max_texels));
 }
 
-// What a rectangle of probe cells saw: the cells' CellProbe merged, and the seen cells' box.
-struct RegionProbe {
-  CellProbe probe;
-  int ci0 = kCells, ci1 = -1, cj0 = kCells, cj1 = -1;  // seen cells, inclusive
-};
-
-RegionProbe merge(const RegionProbe& a, const RegionProbe& b) {
-  if (!a.probe.seen) return b;
-  if (!b.probe.seen) return a;
-  RegionProbe m;
-  m.probe.seen = true;
-  m.probe.ds = std::max(a.probe.ds, b.probe.ds);
-  m.probe.dt = std::max(a.probe.dt, b.probe.dt);
-  m.probe.s0 = std::min(a.probe.s0, b.probe.s0);
-  m.probe.s1 = std::max(a.probe.s1, b.probe.s1);
-  m.probe.t0 = std::min(a.probe.t0, b.probe.t0);
-  m.probe.t1 = std::max(a.probe.t1, b.probe.t1);
-  m.ci0 = std::min(a.ci0, b.ci0);
-  m.ci1 = std::max(a.ci1, b.ci1);
-  m.cj0 = std::min(a.cj0, b.cj0);
-  m.cj1 = std::max(a.cj1, b.cj1);
-  return m;
-}
-
-RegionProbe cell_region(const FaceProbes& cells, int ci, int cj) {
-  RegionProbe r;
-  r.probe = cells[static_cast<std::size_t>(cj * kCells + ci)];
-  if (r.probe.seen) {
-    r.ci0 = r.ci1 = ci;
-    r.cj0 = r.cj1 = cj;
-  }
-  return r;
-}
-
-// What probe cells [ci0, ci1) x [cj0, cj1) of face f, which saw `r`, need as one tile.
-TileNeed region_need(int f, const RegionProbe& r, int ci0, int ci1, int cj0, int cj1,
-                     double quality) {
-  TileNeed n;
-  n.tile.face = f;
-  n.tile.c0 = ci0;
-  n.tile.c1 = ci1;
-  n.tile.r0 = cj0;
-  n.tile.r1 = cj1;
-  const CellProbe& c = r.probe;
-  // The seen points' box padded by two texels (the grown image's margin already covers the
-  // pixels between samples), within the seen cells' box: where the view is magnified far
-  // beyond a probe cell, the points are what bound it.
-  const double pad_s = 2.0 / (c.ds * quality), pad_t = 2.0 / (c.dt * quality);
-  n.tile.s0 = std::max(grid_coordinate(r.ci0, kCells), c.s0 - pad_s);
-  n.tile.s1 = std::min(grid_coordinate(r.ci1 + 1, kCells), c.s1 + pad_s);
-  n.tile.t0 = std::max(grid_coordinate(r.cj0, kCells), c.t0 - pad_t);
-  n.tile.t1 = std::min(grid_coordinate(r.cj1 + 1, kCells), c.t1 + pad_t);
-  n.want_w = c.ds * (n.tile.s1 - n.tile.s0) * quality;
-  n.want_h = c.dt * (n.tile.t1 - n.tile.t0) * quality;
-  return n;
-}
-
 // The tiles of face f split T x T, with what they need; only tiles some probe cell sees.
 std::vector<TileNeed> face_tiles(int f, const FaceProbes& cells, int tiles, double quality) {
   std::vector<TileNeed> out;
   const int per = kCells / tiles;
   for (int j = 0; j < tiles; ++j) {
     for (int i = 0; i < tiles; ++i) {
-      RegionProbe r;
-      for (int cj = j * per; cj < (j + 1) * per; ++cj)
-        for (int ci = i * per; ci < (i + 1) * per; ++ci) r = merge(r, cell_region(cells, ci, cj));
-      if (!r.probe.seen) continue;
-      TileNeed n = region_need(f, r, i * per, (i + 1) * per, j * per, (j + 1) * per, quality);
+      bool seen = false;
+      double ds = 0.0, dt = 0.0;
+      int ci0 = kCells, ci1 = -1, cj0 = kCells, cj1 = -1;   // the seen cells' bounding box
+      double ps0 = 2.0, ps1 = -2.0, pt0 = 2.0, pt1 = -2.0;  // the seen points' bounding box
+      for (int cj = j * per; cj < (j + 1) * per; ++cj) {
+        for (int ci = i * per; ci < (i + 1) * per; ++ci) {
+          const CellProbe& c = cells[static_cast<std::size_t>(cj * kCells + ci)];
+          if (!c.seen) continue;
+          seen = true;
+          ds = std::max(ds, c.ds);
+          dt = std::max(dt, c.dt);
+          ci0 = std::min(ci0, ci);
+          ci1 = std::max(ci1, ci);
+          cj0 = std::min(cj0, cj);
+          cj1 = std::max(cj1, cj);
+          ps0 = std::min(ps0, c.s0);
+          ps1 = std::max(ps1, c.s1);
+          pt0 = std::min(pt0, c.t0);
+          pt1 = std::max(pt1, c.t1);
+        }
+      }
+      if (!seen) continue;
+      TileNeed n;
+      n.tile.face = f;
       n.tile.tiles = tiles;
       n.tile.i = i;
       n.tile.j = j;
+      // The seen points' box padded by two texels (the grown image's margin already covers the
+      // pixels between samples), within the seen cells' box: where the view is magnified far
+      // beyond a probe cell, the points are what bound it.
+      const double pad_s = 2.0 / (ds * quality), pad_t = 2.0 / (dt * quality);
+      n.tile.s0 = std::max(grid_coordinate(ci0, kCells), ps0 - pad_s);
+      n.tile.s1 = std::min(grid_coordinate(ci1 + 1, kCells), ps1 + pad_s);
+      n.tile.t0 = std::max(grid_coordinate(cj0, kCells), pt0 - pad_t);
+      n.tile.t1 = std::min(grid_coordinate(cj1 + 1, kCells), pt1 + pad_t);
+      n.want_w = ds * (n.tile.s1 - n.tile.s0) * quality;
+      n.want_h = dt * (n.tile.t1 - n.tile.t0) * quality;
       out.push_back(n);
     }
   }
   return out;
 }
-
-// Texels + tile cost of rendering a need as one tile.
-double tile_cost(const TileNeed& n, int max_tile, int g2, double per_tile) {
-  return static_cast<double>(texels_for(n.want_w, max_tile) + g2) *
-             (texels_for(n.want_h, max_tile) + g2) +
-         per_tile;
-}
-
-// The adaptive split of a face: a k-d tree over the probe grid's dyadic rectangles, each one
-// tile or halved along s or t, whichever of the three costs least (texels + tiles x per_tile).
-// Every dyadic rectangle is visited once; its probe summary merges its two halves.
-class KdPlanner {
- public:
-  KdPlanner(double quality, int max_tile, int g2, double per_tile)
-      : quality_(quality),
-        max_tile_(max_tile),
-        g2_(g2),
-        per_tile_(per_tile),
-        nodes_(static_cast<std::size_t>(kIds * kIds)) {}
-
-  void plan(int f, const FaceProbes& cells, std::vector<TileNeed>* out) {
-    f_ = f;
-    cells_ = &cells;
-    std::fill(nodes_.begin(), nodes_.end(), Node{});
-    solve(0, 0, 0, 0);
-    collect(0, 0, 0, 0, out);
-  }
-
- private:
-  static constexpr int kLevels = 6;  // 2^6 = kCells probe cells an edge
-  static_assert((1 << kLevels) == kCells);
-  static constexpr int kIds = 2 * kCells - 1;  // dyadic intervals of the probe grid's edge
-  // A dyadic interval: level l (2^l intervals an edge), index k.
-  static int id(int l, int k) { return (1 << l) - 1 + k; }
-  struct Node {
-    bool done = false;
-    RegionProbe region;
-    double cost = 0.0;
-    int choice = -1;  // -1 unseen, 0 one tile, 1 halves along s, 2 halves along t
-  };
-  Node& node(int ls, int ks, int lt, int kt) {
-    return nodes_[static_cast<std::size_t>(id(ls, ks) * kIds + id(lt, kt))];
-  }
-  TileNeed need(const Node& n, int ls, int ks, int lt, int kt) const {
-    const int ws = kCells >> ls, wt = kCells >> lt;
-    return region_need(f_, n.region, ks * ws, (ks + 1) * ws, kt * wt, (kt + 1) * wt, quality_);
-  }
-
-  // Fills the node's region summary and cheapest cost (and those of every node below it).
-  const Node& solve(int ls, int ks, int lt, int kt) {
-    Node& n = node(ls, ks, lt, kt);
-    if (n.done) return n;
-    n.done = true;
-    double split_s = -1.0, split_t = -1.0;
-    if (ls < kLevels) {
-      const Node& a = solve(ls + 1, 2 * ks, lt, kt);
-      const Node& b = solve(ls + 1, 2 * ks + 1, lt, kt);
-      n.region = merge(a.region, b.region);
-      split_s = a.cost + b.cost;
-    }
-    if (lt < kLevels) {
-      const Node& a = solve(ls, ks, lt + 1, 2 * kt);
-      const Node& b = solve(ls, ks, lt + 1, 2 * kt + 1);
-      if (ls == kLevels) n.region = merge(a.region, b.region);
-      split_t = a.cost + b.cost;
-    }
-    if (ls == kLevels && lt == kLevels) n.region = cell_region(*cells_, ks, kt);
-    if (!n.region.probe.seen) return n;  // cost 0, no tile
-    n.choice = 0;
-    n.cost = tile_cost(need(n, ls, ks, lt, kt), max_tile_, g2_, per_tile_);
-    if (split_s >= 0.0 && split_s < n.cost) {
-      n.cost = split_s;
-      n.choice = 1;
-    }
-    if (split_t >= 0.0 && split_t < n.cost) {
-      n.cost = split_t;
-      n.choice = 2;
-    }
-    return n;
-  }
-
-  void collect(int ls, int ks, int lt, int kt, std::vector<TileNeed>* out) {
-    const Node& n = node(ls, ks, lt, kt);
-    if (n.choice == 0) {
-      TileNeed t = need(n, ls, ks, lt, kt);
-      t.tile.tiles = 0;
-      out->push_back(t);
-    } else if (n.choice == 1) {
-      collect(ls + 1, 2 * ks, lt, kt, out);
-      collect(ls + 1, 2 * ks + 1, lt, kt, out);
-    } else if (n.choice == 2) {
-      collect(ls, ks, lt + 1, 2 * kt, out);
-      collect(ls, ks, lt + 1, 2 * kt + 1, out);
-    }
-  }
-
-  double quality_;
-  int max_tile_, g2_;
-  double per_tile_;
-  int f_ = 0;
-  const FaceProbes* cells_ = nullptr;
-  std::vector<Node> nodes_;
-};
 
 // Shelf packing, tallest first, into rows `width` texels wide; returns the height used.
 int pack(std::vector<AtlasTile>& tiles, int gutter, int width) {
@@ -276,22 +144,6 @@ long long FaceAtlas::texels() const {
     n += static_cast<long long>(t.width + 2 * gutter) * (t.height + 2 * gutter);
   }
   return n;
-}
-
-std::vector<int> atlas_cell_tiles(const FaceAtlas& atlas) {
-  constexpr int kFace = kAtlasProbeCells * kAtlasProbeCells;
-  std::vector<int> cells(static_cast<std::size_t>(kFaceCount * kFace), -1);
-  for (std::size_t k = 0; k < atlas.tiles.size(); ++k) {
-    const AtlasTile& t = atlas.tiles[k];
-    if (t.face < 0 || t.face >= kFaceCount) continue;
-    for (int r = std::max(0, t.r0); r < std::min(kAtlasProbeCells, t.r1); ++r) {
-      for (int c = std::max(0, t.c0); c < std::min(kAtlasProbeCells, t.c1); ++c) {
-        cells[static_cast<std::size_t>(t.face * kFace + r * kAtlasProbeCells + c)] =
-            static_cast<int>(k);
-      }
-    }
-  }
-  return cells;
 }
 
 int atlas_tile_index(double s, int tiles) {
@@ -355,37 +207,30 @@ FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
   };
   for_each_border_point(view, o.margin_px, border);
 
-  // 3. Per face, the split with the fewest texels + tiles x tile cost: T x T for the best T,
-  //    or the adaptive k-d split.
+  // 3. Per face, the split with the fewest texels + tiles x tile cost.
   const int max_tile = std::max(2, o.max_size - 2 * atlas.gutter);
   const int g2 = 2 * atlas.gutter;
-  const int max_tiles = std::clamp(o.max_tiles, 1, kMaxAtlasTiles);
-  atlas.adaptive = o.adaptive;
-  std::optional<KdPlanner> kd;  // its node table (about 1.5 MB) only for adaptive plans
-  if (o.adaptive) kd.emplace(o.texels_per_pixel, max_tile, g2, o.tile_cost_texels);
   std::vector<TileNeed> needs;
   for (int f = 0; f < kFaceCount; ++f) {
-    const FaceProbes& cells = probes[static_cast<std::size_t>(f)];
     std::vector<TileNeed> best;
-    if (o.adaptive) {
-      kd->plan(f, cells, &best);
-      if (best.empty()) continue;
-      atlas.tiles_per_face[static_cast<std::size_t>(f)] = kCells;
-    } else {
-      double best_cost = 0.0;
-      for (int tiles = 1; tiles <= max_tiles; tiles *= 2) {
-        std::vector<TileNeed> cand = face_tiles(f, cells, tiles, o.texels_per_pixel);
-        if (cand.empty()) break;  // the face is not seen at all
-        double cost = 0.0;
-        for (const TileNeed& n : cand) cost += tile_cost(n, max_tile, g2, o.tile_cost_texels);
-        if (best.empty() || cost < best_cost) {
-          best = std::move(cand);
-          best_cost = cost;
-        }
+    double best_cost = 0.0;
+    for (int tiles = 1; tiles <= std::min(o.max_tiles, kCells); tiles *= 2) {
+      std::vector<TileNeed> cand =
+          face_tiles(f, probes[static_cast<std::size_t>(f)], tiles, o.texels_per_pixel);
+      if (cand.empty()) break;  // the face is not seen at all
+      double cost = 0.0;
+      for (const TileNeed& n : cand) {
+        cost += static_cast<double>(texels_for(n.want_w, max_tile) + g2) *
+                    (texels_for(n.want_h, max_tile) + g2) +
+                o.tile_cost_texels;
       }
-      if (best.empty()) continue;
-      atlas.tiles_per_face[static_cast<std::size_t>(f)] = best.front().tile.tiles;
+      if (best.empty() || cost < best_cost) {
+        best = std::move(cand);
+        best_cost = cost;
+      }
     }
+    if (best.empty()) continue;
+    atlas.tiles_per_face[static_cast<std::size_t>(f)] = best.front().tile.tiles;
     needs.insert(needs.end(), best.begin(), best.end());
   }
 

@@ -33,8 +33,7 @@ class AtlasLookupPass {
   static Result<AtlasLookupPass> create(const gl::Api& gl);
 
   // The plan's tiles, for an atlas texture of atlas_width x atlas_height texels: uploads the
-  // table (face, probe cell) -> its tile's physics::atlas_uv_transform (uniform and adaptive
-  // plans alike). Call when the plan or texture changes.
+  // table (face, tile) -> physics::atlas_uv_transform. Call when the plan or texture changes.
   void set_tiles(const gl::Api& gl, const physics::FaceAtlas& atlas, int atlas_width,
                  int atlas_height);
 
@@ -47,6 +46,7 @@ class AtlasLookupPass {
   gl::Texture table_;
   struct Locations;
   std::shared_ptr<const Locations> loc_;
+  std::array<int, physics::kFaceCount> tiles_per_face_{};
 };
 
 }  // namespace terrell::pipeline

@@ -135,11 +135,6 @@ bool same_plan_view(const View& a, const View& b) {
          a.width == b.width && a.height == b.height && a.projection == b.projection;
 }
 
-// Whether the atlas is looked up per output pixel (else through the sphere's triangles).
-bool per_pixel_lookup(const RenderSettings& settings) {
-  return settings.atlas_lookup == AtlasLookup::per_pixel && settings.tessellation == 0;
-}
-
 // A face footprint (u, v box) as a texel rectangle (x, y, width, height) of a size^2 face,
 // grown by one probe cell and one texel (bilinear filtering) on every side.
 glm::ivec4 footprint_rect(const physics::FaceFootprint& fp, int size) {
@@ -533,14 +528,11 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
   o.max_tiles = settings.tessellation > 0 ? std::min(physics::kMaxAtlasTiles,
                                                      settings.tessellation & -settings.tessellation)
                                           : physics::kMaxAtlasTiles;
-  // The per-pixel lookup finds tiles by probe cell, so its tiles may follow the magnification
-  // (adaptive); the sphere's triangles are grouped by a uniform T x T split.
-  o.adaptive = per_pixel_lookup(settings) && settings.atlas_split == AtlasSplit::adaptive;
   const bool same = atlas_valid && same_plan_view(atlas_view, view) &&
                     atlas_options.texels_per_pixel == o.texels_per_pixel &&
                     atlas_options.max_size == o.max_size &&
                     atlas_options.tile_cost_texels == o.tile_cost_texels &&
-                    atlas_options.max_tiles == o.max_tiles && atlas_options.adaptive == o.adaptive;
+                    atlas_options.max_tiles == o.max_tiles;
   if (!same) {
     atlas = physics::plan_face_atlas(view.velocity, pv, o);
     atlas_options = o;
@@ -936,7 +928,8 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   //    tessellation: uniform (the paper's) when a tessellation is given, adaptive per face
   //    otherwise, which depends on the view too (panoramas: the six observer-cube views).
   const auto t_sphere = Clock::now();
-  const bool per_pixel = use_atlas && per_pixel_lookup(settings);
+  const bool per_pixel =
+      use_atlas && settings.atlas_lookup == AtlasLookup::per_pixel && settings.tessellation == 0;
   if ((method == Method::sphere || method == Method::cubemap) && !per_pixel) {
     const bool adaptive = settings.tessellation <= 0;
     const bool same_view = same_plan_view(s.sphere_view, view);

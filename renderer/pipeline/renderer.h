@@ -64,10 +64,6 @@ enum class FaceLayout { faces, atlas };
 // interpolation error); `triangles`, the paper's textured sphere drawn tile by tile. An explicit
 // tessellation (> 0) draws the sphere.
 enum class AtlasLookup { per_pixel, triangles };
-// How the atlas cuts each face into tiles (physics::FaceAtlasOptions::adaptive): `adaptive`, a
-// k-d tree of halvings wherever a cut saves more texels than a tile costs (per-pixel lookup
-// only); `uniform`, T x T tiles for the best T per face (what the triangles always use).
-enum class AtlasSplit { adaptive, uniform };
 Result<Method> parse_method(const std::string& name);
 const char* to_string(Method method);
 
@@ -115,7 +111,6 @@ struct RenderSettings {
   SphereArrays sphere_arrays = SphereArrays::buffers;
   FaceLayout layout = FaceLayout::atlas;
   AtlasLookup atlas_lookup = AtlasLookup::per_pixel;
-  AtlasSplit atlas_split = AtlasSplit::adaptive;
   // Face resolution for the 1/D rule (face_size = 0): texels per output pixel where the face
   // is most magnified; 1 keeps every output pixel its own texel, 0.5 halves each face's edge.
   double face_texels_per_pixel = 1.0;

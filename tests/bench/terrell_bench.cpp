@@ -16,7 +16,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <initializer_list>
 #include <iostream>
 #include <map>
 #include <string>
@@ -439,9 +438,7 @@ int main(int argc, char** argv) {
   }
 
   if (want("ablation")) {
-    bench.header(
-        "Ablation: beta = 0.9 forward, one optimisation off (or changed) at a time (and the "
-        "tiles' split at beta = 0.99)");
+    bench.header("Ablation: beta = 0.9 forward, one optimisation off (or changed) at a time");
     std::vector<Config> configs;
     configs.push_back(deflt);
     Config c = deflt;
@@ -452,11 +449,6 @@ int main(int argc, char** argv) {
     c.name = "default, footprint off";
     c.settings.footprint = false;
     configs.push_back(c);
-    c = deflt;
-    c.name = "default, uniform tiles (T x T per face)";
-    c.settings.atlas_split = pipeline::AtlasSplit::uniform;
-    configs.push_back(c);
-    const Config uniform_tiles = c;
     c = deflt;
     c.name = "default, atlas drawn as the sphere's triangles (adaptive cells)";
     c.settings.atlas_lookup = pipeline::AtlasLookup::triangles;
@@ -486,11 +478,6 @@ int main(int argc, char** argv) {
     for (int size : {512, 1024}) {
       for (const Config& k : configs)
         ok = ok && bench.run("ablation", "box_room", *gpu, k, size, 0.9, "forward");
-    }
-    // Where the tiles' split matters most: the magnified rear of the sky at beta = 0.99.
-    for (int size : {512, 1024}) {
-      for (const Config* k : std::initializer_list<const Config*>{&deflt, &uniform_tiles})
-        ok = ok && bench.run("ablation", "box_room", *gpu, *k, size, 0.99, "forward");
     }
   }
 

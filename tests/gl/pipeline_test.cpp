@@ -375,8 +375,6 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
   atlas_copy.transfer = pipeline::FaceTransfer::copy;
   pipeline::RenderSettings atlas_triangles = atlas;  // the sphere drawn tile by tile
   atlas_triangles.atlas_lookup = pipeline::AtlasLookup::triangles;
-  pipeline::RenderSettings atlas_uniform = atlas;  // per pixel, the triangles' T x T tiles
-  atlas_uniform.atlas_split = pipeline::AtlasSplit::uniform;
   int index = 0;
   for (double beta : {0.0, 0.5, 0.9, 0.99}) {
     for (double angle : {0.0, 1.5707963267948966, 3.141592653589793, 0.7}) {
@@ -396,20 +394,15 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
       ASSERT_TRUE(c) << c.error().message;
       auto t = renderer_->render(*gpu, v, atlas_triangles);
       ASSERT_TRUE(t) << t.error().message;
-      auto u = renderer_->render(*gpu, v, atlas_uniform);
-      ASSERT_TRUE(u) << u.error().message;
       const auto ca = image::compare(a->srgb, ref_small);
       const auto cf = image::compare(f->srgb, ref_small);
       const auto ct = image::compare(t->srgb, ref_small);
-      const auto cu = image::compare(u->srgb, ref_small);
-      const int holes = count_holes(a->srgb) + count_holes(u->srgb);
+      const int holes = count_holes(a->srgb);
       std::printf(
-          "[ atlas ] beta %.2f angle %.2f: adaptive %d tiles %.3f Mtexels PSNR %.2f dB; uniform "
-          "%d tiles %.3f Mtexels PSNR %.2f dB (as triangles %.2f dB); faces %.3f Mtexels PSNR "
-          "%.2f dB\n",
+          "[ atlas ] beta %.2f angle %.2f: atlas %d tiles %.3f Mtexels PSNR %.2f dB (as "
+          "triangles %.2f dB); faces %.3f Mtexels PSNR %.2f dB\n",
           beta, angle, a->tiles_rendered, static_cast<double>(a->texels_rendered) * 1e-6,
-          ca.psnr_db, u->tiles_rendered, static_cast<double>(u->texels_rendered) * 1e-6, cu.psnr_db,
-          ct.psnr_db, static_cast<double>(f->texels_rendered) * 1e-6, cf.psnr_db);
+          ca.psnr_db, ct.psnr_db, static_cast<double>(f->texels_rendered) * 1e-6, cf.psnr_db);
       const std::string tag = "atlas_" + std::to_string(index++);
       if (holes > 0 || ca.psnr_db < cf.psnr_db - 3.0) {
         save_for_review(a->srgb, tag + "_atlas");
@@ -425,17 +418,10 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
           << "beta " << beta << ", angle " << angle << ": atlas " << ca.psnr_db << " dB, faces "
           << cf.psnr_db << " dB";
       // The per-pixel lookup is T_mapping^-1 exactly; the triangles interpolate it (a quarter
-      // pixel off at most): per pixel, on the same (uniform) tiles, must be at least as close
-      // to the reference.
-      EXPECT_GE(cu.psnr_db, ct.psnr_db - 0.25)
-          << "beta " << beta << ", angle " << angle << ": per pixel " << cu.psnr_db
+      // pixel off at most): per pixel must be at least as close to the reference.
+      EXPECT_GE(ca.psnr_db, ct.psnr_db - 0.25)
+          << "beta " << beta << ", angle " << angle << ": per pixel " << ca.psnr_db
           << " dB, triangles " << ct.psnr_db << " dB";
-      // Adaptive tiles meet the same 1/D rule with fewer texels where the uniform split
-      // overshoots it, so they may lose a little of that overshoot's sharpness, never more
-      // than 1 dB.
-      EXPECT_GE(ca.psnr_db, cu.psnr_db - 1.0)
-          << "beta " << beta << ", angle " << angle << ": adaptive " << ca.psnr_db
-          << " dB, uniform " << cu.psnr_db << " dB";
       EXPECT_GT(a->tiles_rendered, 0);
       EXPECT_EQ(image::compare(c->srgb, a->srgb, 0).max_abs_diff, 0) << "copy != direct";
       // Looking along the motion at speed the whole sky crowds into the image and faces are
@@ -461,8 +447,6 @@ TEST_F(PipelineTest, AtlasLookupCoversWideAndTallFrames) {
   lookup.uncovered_color = kHoleColor;
   pipeline::RenderSettings triangles = lookup;
   triangles.atlas_lookup = pipeline::AtlasLookup::triangles;
-  pipeline::RenderSettings uniform = lookup;  // per pixel on the triangles' T x T tiles
-  uniform.atlas_split = pipeline::AtlasSplit::uniform;
   struct Case {
     int width, height;
     double fov_deg, beta, yaw;
@@ -482,19 +466,13 @@ TEST_F(PipelineTest, AtlasLookupCoversWideAndTallFrames) {
     ASSERT_TRUE(a) << a.error().message;
     auto t = renderer_->render(*gpu, v, triangles);
     ASSERT_TRUE(t) << t.error().message;
-    auto u = renderer_->render(*gpu, v, uniform);
-    ASSERT_TRUE(u) << u.error().message;
+    const int holes = count_holes(a->srgb);
     const double pa = image::compare(a->srgb, *ref_small).psnr_db;
-    const double pu = image::compare(u->srgb, *ref_small).psnr_db;
     const double pt = image::compare(t->srgb, *ref_small).psnr_db;
-    std::printf(
-        "[ atlas ] %dx%d fov %.0f beta %.1f: per pixel %.2f dB (uniform tiles %.2f dB), "
-        "triangles %.2f dB\n",
-        k.width, k.height, k.fov_deg, k.beta, pa, pu, pt);
-    EXPECT_EQ(count_holes(a->srgb), 0) << k.width << "x" << k.height;
-    EXPECT_EQ(count_holes(u->srgb), 0) << k.width << "x" << k.height << " uniform tiles";
-    EXPECT_GE(pu, pt - 0.25) << k.width << "x" << k.height;
-    EXPECT_GE(pa, pu - 1.0) << k.width << "x" << k.height << " adaptive vs uniform tiles";
+    std::printf("[ atlas ] %dx%d fov %.0f beta %.1f: per pixel %.2f dB, triangles %.2f dB\n",
+                k.width, k.height, k.fov_deg, k.beta, pa, pt);
+    EXPECT_EQ(holes, 0) << k.width << "x" << k.height;
+    EXPECT_GE(pa, pt - 0.25) << k.width << "x" << k.height;
     EXPECT_GE(pa, 30.0) << k.width << "x" << k.height;
   }
 }

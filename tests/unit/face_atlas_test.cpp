@@ -6,7 +6,6 @@
 #include <cmath>
 #include <set>
 #include <tuple>
-#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -25,19 +24,14 @@ PerspectiveView view_of(int w, int h, double yaw_deg = 0.0) {
   return v;
 }
 
-// The tile holding face point (s, t), found as the per-pixel lookup finds it: by probe cell
-// (cells = atlas_cell_tiles(a)).
-const AtlasTile* find_tile(const FaceAtlas& a, const std::vector<int>& cells, int face, double s,
-                           double t) {
-  const int c = atlas_tile_index(s, kAtlasProbeCells), r = atlas_tile_index(t, kAtlasProbeCells);
-  const int k =
-      cells[static_cast<std::size_t>((face * kAtlasProbeCells + r) * kAtlasProbeCells + c)];
-  return k < 0 ? nullptr : &a.tiles[static_cast<std::size_t>(k)];
-}
-
-// What the planner minimises: texels (gutters included) + tiles x the tile cost.
-double plan_cost(const FaceAtlas& a, const FaceAtlasOptions& o) {
-  return static_cast<double>(a.texels()) + o.tile_cost_texels * static_cast<double>(a.tiles.size());
+const AtlasTile* find_tile(const FaceAtlas& a, int face, double s, double t) {
+  const int n = a.tiles_per_face[static_cast<std::size_t>(face)];
+  if (n == 0) return nullptr;
+  const int i = atlas_tile_index(s, n), j = atlas_tile_index(t, n);
+  for (const AtlasTile& tile : a.tiles) {
+    if (tile.face == face && tile.i == i && tile.j == j) return &tile;
+  }
+  return nullptr;
 }
 
 TEST(FaceAtlas, RestFrameForwardViewIsOneFaceAtItsPixelDensity) {
@@ -47,7 +41,7 @@ TEST(FaceAtlas, RestFrameForwardViewIsOneFaceAtItsPixelDensity) {
   const FaceAtlas a = plan_face_atlas(glm::dvec3(0.0), view_of(512, 512));
   EXPECT_EQ(a.tiles_per_face[kNegZ], 1);
   EXPECT_EQ(a.tiles_per_face[kPosZ], 0) << "the face behind is not seen";
-  const AtlasTile* t = find_tile(a, atlas_cell_tiles(a), kNegZ, 0.0, 0.0);
+  const AtlasTile* t = find_tile(a, kNegZ, 0.0, 0.0);
   ASSERT_NE(t, nullptr);
   EXPECT_EQ(t->width, 512);
   EXPECT_EQ(t->height, 512);
@@ -87,14 +81,7 @@ TEST(FaceAtlas, TileIndexInvertsTheEquiAngularGrid) {
 struct Case {
   double beta;
   double yaw;  // 0 forward (motion along -Z), 90 sideways, 180 backward
-  bool adaptive = false;
 };
-
-FaceAtlasOptions options_of(const Case& c) {
-  FaceAtlasOptions o;
-  o.adaptive = c.adaptive;
-  return o;
-}
 
 class AtlasAtSpeed : public ::testing::TestWithParam<Case> {};
 
@@ -102,19 +89,17 @@ TEST_P(AtlasAtSpeed, EveryPixelLandsInATileFineEnoughForIt) {
   const Case c = GetParam();
   const glm::dvec3 beta(0.0, 0.0, -c.beta);
   const PerspectiveView view = view_of(256, 192, c.yaw);
-  const FaceAtlas a = plan_face_atlas(beta, view, options_of(c));
+  const FaceAtlas a = plan_face_atlas(beta, view);
   ASSERT_FALSE(a.tiles.empty());
-  EXPECT_EQ(a.adaptive, c.adaptive);
   EXPECT_LE(a.width, 4096);
   EXPECT_LE(a.height, 4096);
-  const std::vector<int> cells = atlas_cell_tiles(a);
   double worst = 0.0;  // output pixels spanned by one texel step, largest seen
   for (int y = 0; y < view.height; y += 3) {
     for (int x = 0; x < view.width; x += 3) {
       const glm::dvec2 px(x + 0.5, y + 0.5);
       const FaceCoord fc = direction_to_face(aberrate_to_rest(pixel_to_direction(view, px), beta));
       const double s = 2.0 * fc.u - 1.0, t = 2.0 * fc.v - 1.0;
-      const AtlasTile* tile = find_tile(a, cells, fc.face, s, t);
+      const AtlasTile* tile = find_tile(a, fc.face, s, t);
       ASSERT_NE(tile, nullptr) << "pixel " << x << "," << y << " on face " << face_name(fc.face)
                                << " has no tile";
       EXPECT_TRUE(s >= tile->s0 - 1e-9 && s <= tile->s1 + 1e-9 && t >= tile->t0 - 1e-9 &&
@@ -142,8 +127,7 @@ TEST_P(AtlasAtSpeed, EveryPixelLandsInATileFineEnoughForIt) {
 
 TEST_P(AtlasAtSpeed, TilesDoNotOverlapAndFitTheAtlas) {
   const Case c = GetParam();
-  const FaceAtlas a =
-      plan_face_atlas(glm::dvec3(0.0, 0.0, -c.beta), view_of(256, 192, c.yaw), options_of(c));
+  const FaceAtlas a = plan_face_atlas(glm::dvec3(0.0, 0.0, -c.beta), view_of(256, 192, c.yaw));
   const int g = a.gutter;
   for (std::size_t p = 0; p < a.tiles.size(); ++p) {
     const AtlasTile& t = a.tiles[p];
@@ -160,74 +144,10 @@ TEST_P(AtlasAtSpeed, TilesDoNotOverlapAndFitTheAtlas) {
   }
 }
 
-TEST_P(AtlasAtSpeed, EveryProbeCellBelongsToOneTileAtMost) {
-  const Case c = GetParam();
-  const FaceAtlas a =
-      plan_face_atlas(glm::dvec3(0.0, 0.0, -c.beta), view_of(256, 192, c.yaw), options_of(c));
-  std::vector<int> claims(
-      static_cast<std::size_t>(kFaceCount * kAtlasProbeCells * kAtlasProbeCells));
-  for (const AtlasTile& t : a.tiles) {
-    ASSERT_TRUE(t.c0 >= 0 && t.c0 < t.c1 && t.c1 <= kAtlasProbeCells && t.r0 >= 0 && t.r0 < t.r1 &&
-                t.r1 <= kAtlasProbeCells);
-    // The rendered part lies inside the tile's cells.
-    EXPECT_GE(t.s0, grid_coordinate(t.c0, kAtlasProbeCells) - 1e-12);
-    EXPECT_LE(t.s1, grid_coordinate(t.c1, kAtlasProbeCells) + 1e-12);
-    EXPECT_GE(t.t0, grid_coordinate(t.r0, kAtlasProbeCells) - 1e-12);
-    EXPECT_LE(t.t1, grid_coordinate(t.r1, kAtlasProbeCells) + 1e-12);
-    for (int r = t.r0; r < t.r1; ++r)
-      for (int q = t.c0; q < t.c1; ++q)
-        ++claims[static_cast<std::size_t>((t.face * kAtlasProbeCells + r) * kAtlasProbeCells + q)];
-  }
-  EXPECT_LE(*std::max_element(claims.begin(), claims.end()), 1) << "two tiles claim one cell";
-}
-
 INSTANTIATE_TEST_SUITE_P(Views, AtlasAtSpeed,
                          ::testing::Values(Case{0.5, 0.0}, Case{0.9, 0.0}, Case{0.99, 0.0},
                                            Case{0.9, 90.0}, Case{0.9, 180.0}, Case{0.99, 90.0},
-                                           Case{0.99, 180.0}, Case{0.0, 0.0}, Case{0.0, 45.0},
-                                           Case{0.5, 0.0, true}, Case{0.9, 0.0, true},
-                                           Case{0.99, 0.0, true}, Case{0.9, 90.0, true},
-                                           Case{0.99, 180.0, true}, Case{0.0, 45.0, true}));
-
-TEST(FaceAtlas, UniformTilesCoverTheirTByTCells) {
-  // A uniform plan's tile (i, j) of T covers probe cells [i N/T, (i + 1) N/T) and so on.
-  const FaceAtlas a = plan_face_atlas(glm::dvec3(0.0, 0.0, -0.9), view_of(512, 512));
-  ASSERT_FALSE(a.adaptive);
-  for (const AtlasTile& t : a.tiles) {
-    const int per = kAtlasProbeCells / t.tiles;
-    EXPECT_EQ(t.c0, t.i * per);
-    EXPECT_EQ(t.c1, (t.i + 1) * per);
-    EXPECT_EQ(t.r0, t.j * per);
-    EXPECT_EQ(t.r1, (t.j + 1) * per);
-  }
-}
-
-TEST(FaceAtlas, AdaptiveSplitCostsNoMoreThanTheBestUniformOne) {
-  // The k-d tree's choices include every uniform T x T split (T <= 64 >= max_tiles), so what it
-  // minimises can only fall; at speed it falls a lot: tiles follow the magnification.
-  for (const double beta : {0.5, 0.9, 0.99}) {
-    for (const double yaw : {0.0, 90.0}) {
-      FaceAtlasOptions uniform;
-      FaceAtlasOptions adaptive;
-      adaptive.adaptive = true;
-      const PerspectiveView view = view_of(512, 512, yaw);
-      const FaceAtlas u = plan_face_atlas(glm::dvec3(0.0, 0.0, -beta), view, uniform);
-      const FaceAtlas k = plan_face_atlas(glm::dvec3(0.0, 0.0, -beta), view, adaptive);
-      EXPECT_LE(plan_cost(k, adaptive), plan_cost(u, uniform) * (1.0 + 1e-9))
-          << "beta " << beta << " yaw " << yaw;
-      EXPECT_TRUE(std::all_of(k.tiles.begin(), k.tiles.end(),
-                              [](const AtlasTile& t) { return t.tiles == 0; }));
-    }
-  }
-  FaceAtlasOptions adaptive;
-  adaptive.adaptive = true;
-  const FaceAtlas u = plan_face_atlas(glm::dvec3(0.0, 0.0, -0.99), view_of(512, 512));
-  const FaceAtlas k = plan_face_atlas(glm::dvec3(0.0, 0.0, -0.99), view_of(512, 512), adaptive);
-  // 729,287 vs 852,141 texels when written (default tile cost): the magnified rear of the sky
-  // at the image's corners gets small tiles, the rest large ones.
-  EXPECT_LT(static_cast<double>(k.texels()), 0.9 * static_cast<double>(u.texels()))
-      << "adaptive " << k.texels() << " vs uniform " << u.texels() << " texels at beta 0.99";
-}
+                                           Case{0.99, 180.0}, Case{0.0, 0.0}, Case{0.0, 45.0}));
 
 TEST(FaceAtlas, RendersFarFewerTexelsThanWholeFacesAtSpeed) {
   // beta = 0.9 forward, 512^2: the per-face rule sizes each face for its most magnified spot;
