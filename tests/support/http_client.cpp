@@ -164,6 +164,13 @@ ServerProcess::~ServerProcess() {
   if (out_fd_ >= 0) ::close(out_fd_);
 }
 
+void ServerProcess::drain_output() {
+  char buf[4096];
+  ssize_t n = 0;
+  while (out_fd_ >= 0 && (n = ::read(out_fd_, buf, sizeof buf)) > 0)
+    log_.append(buf, static_cast<std::size_t>(n));
+}
+
 int ServerProcess::terminate(int timeout_ms) {
   if (pid_ <= 0) return -1;
   ::kill(pid_, SIGTERM);
@@ -174,22 +181,14 @@ int ServerProcess::terminate(int timeout_ms) {
     if (r == pid_) {
       pid_ = -1;
       // What it wrote last (an abort's message, say) and how it ended, for the failure's log.
-      char rest[4096];
-      ssize_t n = 0;
-      while (out_fd_ >= 0 && (n = ::read(out_fd_, rest, sizeof rest)) > 0)
-        log_.append(rest, static_cast<std::size_t>(n));
+      drain_output();
       if (WIFSIGNALED(status)) {
         log_ += "[test] the server was ended by signal " + std::to_string(WTERMSIG(status)) + " (" +
                 ::strsignal(WTERMSIG(status)) + ")\n";
       }
       return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     }
-    char buf[4096];
-    while (out_fd_ >= 0) {
-      const ssize_t n = ::read(out_fd_, buf, sizeof buf);
-      if (n <= 0) break;
-      log_.append(buf, static_cast<std::size_t>(n));
-    }
+    drain_output();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   kill_now();

@@ -53,6 +53,7 @@ class ServerProcess {
   void kill_now();
 
  private:
+  void drain_output();  // what the server has written so far (non-blocking) into log_
   int pid_ = -1;
   int port_ = 0;
   int out_fd_ = -1;
