@@ -146,6 +146,15 @@ long long FaceAtlas::texels() const {
   return n;
 }
 
+double FaceAtlas::max_texel_angle() const {
+  double a = 0.0;
+  for (const AtlasTile& t : tiles) {
+    if (t.width > 0) a = std::max(a, (t.s1 - t.s0) / t.width);
+    if (t.height > 0) a = std::max(a, (t.t1 - t.t0) / t.height);
+  }
+  return a;
+}
+
 int atlas_tile_index(double s, int tiles) {
   const double k = std::floor(0.5 * (std::atan(s) / 0.7853981633974483 + 1.0) * tiles);
   return std::clamp(static_cast<int>(k), 0, tiles - 1);

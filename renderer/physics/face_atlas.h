@@ -37,6 +37,10 @@ struct FaceAtlas {
   int gutter = 1;                                // rendered texels around every tile
   double scale = 1.0;        // < 1 when every tile was shrunk by this factor to fit max_size
   long long texels() const;  // texels rendered: every tile with its gutter
+  // An upper bound on the angle one texel subtends at the eye, radians: the largest extent of
+  // a texel in face-plane units (the face plane lies at unit distance or farther, so an extent
+  // there is at least the angle it subtends). 0 without tiles.
+  double max_texel_angle() const;
 };
 
 struct FaceAtlasOptions {
