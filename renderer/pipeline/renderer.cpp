@@ -5,12 +5,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
 #include "renderer/physics/camera.h"
 #include "renderer/physics/cube.h"
+#include "renderer/physics/direction_cap.h"
 #include "renderer/physics/doppler_color.h"
 #include "renderer/physics/face_atlas.h"
 #include "renderer/physics/relativity.h"
@@ -976,10 +978,37 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
     }
   }
 
+  // Where the per-pixel lookup can see the scene (RenderSettings::scene_footprint): nullopt,
+  // everywhere; else the pixels of the scene box's aberrated cap of directions.
+  std::optional<physics::PixelRect> scene_rect;
+  if (per_pixel && settings.scene_footprint) {
+    const scene::Bounds& b = gpu.scene->bounds;
+    if (b.empty) {
+      scene_rect = physics::PixelRect{};
+    } else if (auto cap = physics::box_direction_cap(view.position, glm::dvec3(b.min),
+                                                     glm::dvec3(b.max))) {
+      cap->radius += kSceneFootprintMarginTexels * s.atlas.max_texel_angle() + 1e-6;
+      scene_rect =
+          physics::cap_pixel_rect(pv, physics::aberrate_cap_to_observer(*cap, view.velocity));
+    }
+  }
+
   // 3. The observer's picture for a perspective camera into the bound framebuffer.
   auto draw_observed = [&](const SkyCamera& c) -> Status {
     if (per_pixel) {
       gl.Disable(GL_SCISSOR_TEST);
+      if (scene_rect) {
+        // The background outside the scene's rectangle: the colour the atlas was cleared to.
+        gl.ClearColor(sky4.r, sky4.g, sky4.b, sky4.a);
+        gl.Clear(GL_COLOR_BUFFER_BIT);
+        frame.lookup_pixels = scene_rect->area();
+        if (scene_rect->empty()) return {};
+        gl.Enable(GL_SCISSOR_TEST);
+        gl.Scissor(scene_rect->x0, c.height - scene_rect->y1, scene_rect->x1 - scene_rect->x0,
+                   scene_rect->y1 - scene_rect->y0);
+      } else {
+        frame.lookup_pixels = static_cast<long long>(c.width) * c.height;
+      }
       s.atlas_pass.draw(gl, {.orientation = c.orientation,
                              .fov_y = c.fov_y,
                              .width = c.width,
@@ -987,6 +1016,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
                              .beta = view.velocity,
                              .atlas = s.atlas_texture.id(),
                              .uncovered = settings.uncovered_color});
+      gl.Disable(GL_SCISSOR_TEST);
       return {};
     }
     if (method == Method::sphere || method == Method::cubemap) {

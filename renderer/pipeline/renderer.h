@@ -111,6 +111,11 @@ struct RenderSettings {
   SphereArrays sphere_arrays = SphereArrays::buffers;
   FaceLayout layout = FaceLayout::atlas;
   AtlasLookup atlas_lookup = AtlasLookup::per_pixel;
+  // The per-pixel atlas lookup shades only the output rectangle where the scene's bounding box
+  // can be seen (physics/direction_cap.h: the box's cap of rest directions, aberrated, on the
+  // image); every other pixel is cleared to the background colour, which is what the lookup
+  // would have sampled there. Off: every pixel is looked up.
+  bool scene_footprint = true;
   // Face resolution for the 1/D rule (face_size = 0): texels per output pixel where the face
   // is most magnified; 1 keeps every output pixel its own texel, 0.5 halves each face's edge.
   double face_texels_per_pixel = 1.0;
@@ -138,6 +143,11 @@ inline constexpr int kMaxFaceSize = 4096;
 // "Face atlas").
 inline constexpr double kAtlasTileCostTexels = 1024.0;
 inline constexpr double kAtlasTileCostPerTriangle = 1.0;
+// RenderSettings::scene_footprint: the scene's cap of rest directions is widened by this many
+// atlas texels (FaceAtlas::max_texel_angle) before it is mapped to pixels. A texel is drawn when
+// its centre is covered (points are 3 texels wide: up to 2.2 texels from their direction) and a
+// bilinear sample reads texels up to 1.5 texels from where it samples, so 4 is enough.
+inline constexpr double kSceneFootprintMarginTexels = 4.0;
 
 // Per-stage wall-clock times of one frame in milliseconds, each stage closed by glFinish so
 // that GL work is charged to the stage that issued it (the paper's Table 1 portions).
@@ -164,7 +174,10 @@ struct Frame {
   int faces_rendered = 0;
   long long texels_rendered = 0;
   int tiles_rendered = 0;  // layout atlas: tiles rendered (one scene draw each)
-  int quirk_fences = 0;    // fences placed by DriverQuirks::fence_every_triangles
+  // Per-pixel atlas lookup: output pixels looked up (RenderSettings::scene_footprint: those in
+  // the scene's rectangle); 0 when the frame has no per-pixel lookup.
+  long long lookup_pixels = 0;
+  int quirk_fences = 0;  // fences placed by DriverQuirks::fence_every_triangles
   // RenderSettings::doppler_channel: the Doppler factor D of each pixel's viewing direction,
   // rows top to bottom (0 where the projection shows no sky).
   std::vector<float> doppler;

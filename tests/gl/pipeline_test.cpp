@@ -477,6 +477,98 @@ TEST_F(PipelineTest, AtlasLookupCoversWideAndTallFrames) {
   }
 }
 
+// RenderSettings::scene_footprint looks the atlas up only inside the rectangle where the scene's
+// box can be seen and clears the rest to the background: it must change no pixel, in 8-bit,
+// through the effects' half-float path and in float output, and it must actually shrink the
+// lookup where the scene is small in the picture (flying at it) and empty it where the scene
+// is out of view.
+TEST_F(PipelineTest, SceneFootprintChangesNoPixel) {
+  // Textured, lit, alpha-blended tiles in a plane 5 m ahead, and a single small marker off to
+  // one side: two scenes seen from outside their boxes.
+  const scene::Scene grid = make_material_grid(4);
+  const scene::Scene marker =
+      make_marker_scene({glm::normalize(glm::dvec3(0.5, 0.2, -1.0))}, {0.05}, 20.0);
+  pipeline::RenderSettings on;
+  on.uncovered_color = kHoleColor;
+  pipeline::RenderSettings doppler = on;
+  doppler.effects.doppler = true;
+  pipeline::RenderSettings linear = on;
+  linear.linear_float = true;
+  int shrunk = 0, emptied = 0, cases = 0;
+  for (const scene::Scene* sc : {&grid, &marker}) {
+    auto gpu = pipeline::upload_scene(gl(), *sc);
+    ASSERT_TRUE(gpu);
+    for (double beta : {0.0, 0.5, 0.9, 0.99}) {
+      for (const glm::dvec3& motion :
+           {glm::dvec3(0, 0, -1), glm::dvec3(1, 0, 0), glm::normalize(glm::dvec3(0, 1, 1))}) {
+        for (double yaw : {0.0, 0.6, 3.14159}) {
+          pipeline::View v = forward_view(160);
+          v.velocity = beta * motion;
+          v.orientation = glm::angleAxis(yaw, glm::dvec3(0.0, 1.0, 0.0));
+          for (pipeline::RenderSettings settings : {on, doppler, linear}) {
+            auto a = renderer_->render(*gpu, v, settings);
+            ASSERT_TRUE(a) << a.error().message;
+            settings.scene_footprint = false;
+            auto b = renderer_->render(*gpu, v, settings);
+            ASSERT_TRUE(b) << b.error().message;
+            ++cases;
+            const std::string what = sc->name + " beta " + std::to_string(beta) + " yaw " +
+                                     std::to_string(yaw) + (settings.linear_float ? " float" : "") +
+                                     (settings.effects.doppler ? " doppler" : "");
+            EXPECT_EQ(b->lookup_pixels, 160 * 160) << what;
+            if (settings.linear_float) {
+              EXPECT_EQ(a->linear.pixels, b->linear.pixels) << what;
+            } else {
+              const auto cmp = image::compare(a->srgb, b->srgb, 0);
+              EXPECT_EQ(cmp.max_abs_diff, 0) << what << ": " << cmp.fraction_over << " differ";
+              if (cmp.max_abs_diff != 0) {
+                save_for_review(a->srgb, "scene_footprint_" + std::to_string(cases) + "_on");
+                save_for_review(b->srgb, "scene_footprint_" + std::to_string(cases) + "_off");
+              }
+              EXPECT_EQ(count_holes(a->srgb), 0) << what;
+            }
+            if (a->lookup_pixels == 0) ++emptied;
+            if (a->lookup_pixels > 0 && a->lookup_pixels < 160 * 160 / 4) ++shrunk;
+          }
+        }
+      }
+    }
+  }
+  // Tight: a square whose corners are its box's corners, seen head-on with the camera rolled
+  // 45 degrees, so that the corners sit on the cap's rim at the rectangle's very edges.
+  scene::Scene square = make_marker_scene({}, {}, 1.0);
+  square.name = "square";
+  scene::Primitive q;
+  q.material = 0;
+  for (int k = 0; k < 4; ++k)
+    q.positions.emplace_back((k & 1) ? 3.0f : -3.0f, (k & 2) ? 3.0f : -3.0f, -10.0f);
+  q.indices = {0, 1, 3, 0, 3, 2};
+  square.meshes[0].primitives.push_back(std::move(q));
+  square.bounds = scene::compute_bounds(square);
+  scene::compute_stats(square);
+  auto gpu_square = pipeline::upload_scene(gl(), square);
+  ASSERT_TRUE(gpu_square);
+  for (double beta : {0.0, 0.5, 0.9, 0.99}) {
+    pipeline::View v = forward_view(160);
+    v.velocity = glm::dvec3(0.0, 0.0, -beta);
+    v.orientation = glm::angleAxis(glm::radians(45.0), glm::dvec3(0.0, 0.0, 1.0));
+    pipeline::RenderSettings settings = on;
+    auto a = renderer_->render(*gpu_square, v, settings);
+    ASSERT_TRUE(a) << a.error().message;
+    settings.scene_footprint = false;
+    auto b = renderer_->render(*gpu_square, v, settings);
+    ASSERT_TRUE(b) << b.error().message;
+    const auto cmp = image::compare(a->srgb, b->srgb, 0);
+    EXPECT_EQ(cmp.max_abs_diff, 0) << "square, beta " << beta;
+    EXPECT_GT(a->lookup_pixels, 0);
+    EXPECT_LT(a->lookup_pixels, 160 * 160 / 2);
+  }
+  std::printf("[ scene footprint ] %d views: lookup shrunk under a quarter in %d, empty in %d\n",
+              cases, shrunk, emptied);
+  EXPECT_GT(shrunk, cases / 8) << "the lookup shrank in too few views";
+  EXPECT_GT(emptied, 0) << "no view had the scene wholly out of sight";
+}
+
 // Each material is drawn by a program compiled for its features, and a draw switches program
 // between primitives: every tile of the material grid (121 materials, more feature sets than the
 // program cache holds) must come out exactly as when that tile is drawn alone.
