@@ -15,13 +15,7 @@ namespace {
 constexpr int kCells = kAtlasProbeCells;
 constexpr double kStep = 1e-4;  // face-coordinate step of the finite differences
 
-// What the probes found in one probe cell of one face.
-struct CellProbe {
-  bool seen = false;
-  double ds = 0.0, dt = 0.0;  // largest output pixels per unit of s and of t
-  // The seen points' bounding box (corners inside the grown image, border samples).
-  double s0 = 2.0, s1 = -2.0, t0 = 2.0, t1 = -2.0;
-};
+using CellProbe = AtlasProbeCell;
 using FaceProbes = std::vector<CellProbe>;  // kCells x kCells, row j (t) major
 
 struct TileNeed {
@@ -169,19 +163,18 @@ glm::dvec4 atlas_uv_transform(const AtlasTile& tile, int gutter, int atlas_width
           (tile.y + gutter - (1.0 + tile.t0) * ky) / ah};
 }
 
-FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
-                          const FaceAtlasOptions& o) {
-  FaceAtlas atlas;
-  atlas.gutter = std::max(0, o.gutter);
-  const double x0 = -o.margin_px, y0 = -o.margin_px;
-  const double x1 = view.width + o.margin_px, y1 = view.height + o.margin_px;
+FaceAtlasProbes probe_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
+                                 double margin_px) {
+  const double x0 = -margin_px, y0 = -margin_px;
+  const double x1 = view.width + margin_px, y1 = view.height + margin_px;
   auto inside = [&](const glm::dvec2& p) {
     return p.x >= x0 && p.y >= y0 && p.x <= x1 && p.y <= y1;
   };
 
   // 1. Probes at every probe-cell corner: the magnification there, given to the (up to four)
   //    cells around it when the corner is seen.
-  std::array<FaceProbes, kFaceCount> probes;
+  FaceAtlasProbes result;
+  std::array<FaceProbes, kFaceCount>& probes = result.cells;
   std::vector<double> grid(kCells + 1);
   for (int i = 0; i <= kCells; ++i) grid[static_cast<std::size_t>(i)] = grid_coordinate(i, kCells);
   for (int f = 0; f < kFaceCount; ++f) {
@@ -214,7 +207,19 @@ FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
     mark(probes[static_cast<std::size_t>(c.face)], atlas_tile_index(s, kCells),
          atlas_tile_index(t, kCells), s, t, ds, dt);
   };
-  for_each_border_point(view, o.margin_px, border);
+  for_each_border_point(view, margin_px, border);
+  return result;
+}
+
+FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
+                          const FaceAtlasOptions& o) {
+  return plan_face_atlas(probe_face_atlas(beta, view, o.margin_px), o);
+}
+
+FaceAtlas plan_face_atlas(const FaceAtlasProbes& seen_probes, const FaceAtlasOptions& o) {
+  FaceAtlas atlas;
+  atlas.gutter = std::max(0, o.gutter);
+  const std::array<FaceProbes, kFaceCount>& probes = seen_probes.cells;
 
   // 3. Per face, the split with the fewest texels + tiles x tile cost.
   const int max_tile = std::max(2, o.max_size - 2 * atlas.gutter);
@@ -243,6 +248,33 @@ FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
     needs.insert(needs.end(), best.begin(), best.end());
   }
 
+  // The scene's cap: tiles whose rendered part lies wholly farther from it than the margin are
+  // dropped; the others keep the split and extent they have without the cap (so they render the
+  // same texels). The margin is scene_margin_texels of the coarsest texel of any tile at full
+  // scale: no texel is coarser unless the atlas is shrunk (checked at the end).
+  double nearest_dropped = 4.0;  // radians, more than pi: none dropped
+  if (o.scene_cap) {
+    double coarsest = 0.0;
+    for (const TileNeed& n : needs) {
+      coarsest = std::max({coarsest, (n.tile.s1 - n.tile.s0) / texels_for(n.want_w, max_tile),
+                           (n.tile.t1 - n.tile.t0) / texels_for(n.want_h, max_tile)});
+    }
+    const double keep_within =
+        o.scene_cap->radius + o.scene_margin_texels * coarsest + 2.0 * kSceneCapSlack;
+    std::vector<TileNeed> kept;
+    for (const TileNeed& n : needs) {
+      const double away = angle_to_face_rect(o.scene_cap->axis, n.tile.face, n.tile.s0, n.tile.s1,
+                                             n.tile.t0, n.tile.t1);
+      if (away <= keep_within) {
+        kept.push_back(n);
+      } else {
+        ++atlas.tiles_dropped;
+        nearest_dropped = std::min(nearest_dropped, away);
+      }
+    }
+    needs = std::move(kept);
+  }
+
   // 4. Pack; shrink every tile alike until the atlas fits max_size.
   for (int attempt = 0; attempt < 32; ++attempt) {
     atlas.tiles.clear();
@@ -263,6 +295,19 @@ FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
     atlas.height = height;
     if (height <= o.max_size) break;
     atlas.scale *= std::max(0.5, 0.98 * std::sqrt(static_cast<double>(o.max_size) / height));
+  }
+  if (o.scene_cap) {
+    // The lookup's cap: the scene's widened by the margin the final texels need. Dropped tiles
+    // must lie beyond it (by the slack), else the plan keeps them all.
+    DirectionCap lookup = *o.scene_cap;
+    lookup.radius += o.scene_margin_texels * atlas.max_texel_angle();
+    if (atlas.tiles_dropped > 0 && !(lookup.radius + kSceneCapSlack < nearest_dropped)) {
+      FaceAtlasOptions keep = o;
+      keep.scene_cap.reset();
+      atlas = plan_face_atlas(seen_probes, keep);
+      lookup.radius = o.scene_cap->radius + o.scene_margin_texels * atlas.max_texel_angle();
+    }
+    atlas.scene_cap = lookup;
   }
   return atlas;
 }

@@ -10,12 +10,14 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <vector>
 
 #include <glm/glm.hpp>
 
 #include "renderer/physics/camera.h"
 #include "renderer/physics/cube.h"
+#include "renderer/physics/direction_cap.h"
 
 namespace terrell::physics {
 
@@ -35,7 +37,13 @@ struct FaceAtlas {
   std::vector<AtlasTile> tiles;                  // the tiles to render, any order
   int width = 0, height = 0;                     // atlas texels used
   int gutter = 1;                                // rendered texels around every tile
-  double scale = 1.0;        // < 1 when every tile was shrunk by this factor to fit max_size
+  double scale = 1.0;     // < 1 when every tile was shrunk by this factor to fit max_size
+  int tiles_dropped = 0;  // tiles dropped outside FaceAtlasOptions::scene_cap
+  // With FaceAtlasOptions::scene_cap: that cap widened by scene_margin_texels of this plan's
+  // coarsest texel (max_texel_angle). A pixel whose rest direction lies outside it shows the
+  // background: no scene texel is within a bilinear sample of it, and every dropped tile lies
+  // beyond it by kSceneCapSlack.
+  std::optional<DirectionCap> scene_cap;
   long long texels() const;  // texels rendered: every tile with its gutter
   // An upper bound on the angle one texel subtends at the eye, radians: the largest extent of
   // a texel in face-plane units (the face plane lies at unit distance or farther, so an extent
@@ -52,7 +60,19 @@ struct FaceAtlasOptions {
   double tile_cost_texels = 4096.0;
   int max_tiles = 16;      // a power of two, at most the sphere's cells per face edge
   double margin_px = 2.0;  // output pixels around the image that count as seen
+  // The rest-frame cap of directions the scene lies in (box_direction_cap), when known. Tiles
+  // whose rendered part lies farther from it than scene_margin_texels of the coarsest texel
+  // are dropped: no output pixel sees the scene through them, so their pixels show the
+  // background (the lookup tests the cap). The tiles kept are those of the plan without the
+  // cap, split and sized alike, so they render the same texels. All are kept when the plan's
+  // texels come out coarser than that estimate (an atlas shrunk to fit max_size).
+  std::optional<DirectionCap> scene_cap;
+  double scene_margin_texels = 4.0;
 };
+
+// Radians between the lookup's cap (FaceAtlas::scene_cap) and the nearest dropped tile:
+// room for the float rounding of the per-pixel lookup's own test against the cap.
+inline constexpr double kSceneCapSlack = 1e-5;
 
 // The most tiles per face edge the renderer plans (FaceAtlasOptions::max_tiles), and so what
 // its per-pixel lookup table holds.
@@ -62,6 +82,24 @@ inline constexpr int kMaxAtlasTiles = 16;
 // magnification is measured (tiles are unions of probe cells).
 inline constexpr int kAtlasProbeCells = 64;
 
+// What the probes found in one probe cell of one face: whether some output pixel sees it, the
+// largest output pixels per unit of s and of t there, and the seen points' face-plane box.
+struct AtlasProbeCell {
+  bool seen = false;
+  double ds = 0.0, dt = 0.0;
+  double s0 = 2.0, s1 = -2.0, t0 = 2.0, t1 = -2.0;
+};
+// The probe grids of all six faces (kAtlasProbeCells^2 cells each, row t major): the costly
+// part of planning, which depends on beta, the view and FaceAtlasOptions::margin_px only.
+struct FaceAtlasProbes {
+  std::array<std::vector<AtlasProbeCell>, kFaceCount> cells;
+};
+
+FaceAtlasProbes probe_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
+                                 double margin_px = FaceAtlasOptions{}.margin_px);
+// The plan from probes (every option but margin_px, which the probes already used).
+FaceAtlas plan_face_atlas(const FaceAtlasProbes& probes, const FaceAtlasOptions& options);
+// Both steps.
 FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
                           const FaceAtlasOptions& options = {});
 

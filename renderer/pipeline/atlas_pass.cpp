@@ -1,6 +1,8 @@
 // Terrell pipeline: the face atlas looked up per output pixel (see atlas_pass.h).
 #include "renderer/pipeline/atlas_pass.h"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -22,6 +24,9 @@ uniform sampler2D u_atlas;
 uniform sampler2D u_table;  // texel (j T + i, face): tile (i, j)'s atlas transform; x <= 0: none
 uniform int u_tiles[6];     // T per face (0: no tile)
 uniform vec4 u_uncovered;
+uniform vec3 u_cap_axis;     // the scene's cap of rest directions (unit axis)
+uniform float u_cap_chord2;  // its radius as a squared chord, 4 sin^2(r / 2); 5: no cap
+uniform vec4 u_background;   // outside the cap
 
 // physics::atlas_tile_index: equi-angular tiles, boundaries at tan(pi/4 (2k/T - 1)).
 int tile_index(float s, int n) {
@@ -51,7 +56,10 @@ void main() {
   int count = u_tiles[f];
   vec4 xf = vec4(0.0);
   if (count > 0) xf = texelFetch(u_table, ivec2(tile_index(t, count) * count + tile_index(s, count), f), 0);
-  if (xf.x <= 0.0) {
+  vec3 off = n - u_cap_axis;  // a chord, not an angle: exact enough in float for small caps
+  if (dot(off, off) > u_cap_chord2) {
+    o_color = u_background;
+  } else if (xf.x <= 0.0) {
     o_color = u_uncovered;
   } else {
     vec2 uv = 0.5 * vec2(s, t) + 0.5;
@@ -63,7 +71,8 @@ void main() {
 }  // namespace
 
 struct AtlasLookupPass::Locations {
-  GLint size, camera, tan_half, beta, atlas, table, tiles, uncovered;
+  GLint size, camera, tan_half, beta, atlas, table, tiles, uncovered, cap_axis, cap_chord2,
+      background;
 };
 
 Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
@@ -86,6 +95,9 @@ Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
   loc->table = u("u_table");
   loc->tiles = u("u_tiles");
   loc->uncovered = u("u_uncovered");
+  loc->cap_axis = u("u_cap_axis");
+  loc->cap_chord2 = u("u_cap_chord2");
+  loc->background = u("u_background");
   gl.UseProgram(p);
   gl.Uniform1i(loc->atlas, 0);
   gl.Uniform1i(loc->table, 1);
@@ -137,6 +149,12 @@ void AtlasLookupPass::draw(const gl::Api& gl, const AtlasLookupParams& p) const 
   gl.Uniform3fv(l.beta, 1, glm::value_ptr(beta));
   gl.Uniform1iv(l.tiles, physics::kFaceCount, tiles_per_face_.data());
   gl.Uniform4fv(l.uncovered, 1, glm::value_ptr(p.uncovered));
+  const glm::vec3 cap_axis(p.scene_cap ? p.scene_cap->axis : glm::dvec3(0.0, 0.0, -1.0));
+  const double chord =
+      p.scene_cap ? 2.0 * std::sin(0.5 * std::min(p.scene_cap->radius, 3.14159)) : 0.0;
+  gl.Uniform3fv(l.cap_axis, 1, glm::value_ptr(cap_axis));
+  gl.Uniform1f(l.cap_chord2, p.scene_cap ? static_cast<float>(chord * chord) : 5.0f);
+  gl.Uniform4fv(l.background, 1, glm::value_ptr(p.background));
   gl.ActiveTexture(GL_TEXTURE1);
   gl.BindTexture(GL_TEXTURE_2D, table_.id());
   gl.ActiveTexture(GL_TEXTURE0);

@@ -5,16 +5,20 @@
 // (bilinear, no mipmaps, as the sphere's triangles do). The sphere's triangles give the same
 // picture up to their interpolation error (physics::measure_interpolation_error, a quarter
 // pixel at the adaptive tessellation), at the cost of ~10^5 small triangles that llvmpipe sets
-// up one by one; this pass has no triangles and no interpolation error.
+// up one by one; this pass has no triangles and no interpolation error. With the plan's scene
+// cap (physics::FaceAtlas::scene_cap), a pixel whose rest direction lies outside it shows the
+// background without reading the atlas's tiles (the plan may have dropped them).
 #pragma once
 
 #include <memory>
+#include <optional>
 
 #include <glm/glm.hpp>
 #include <glm/gtc/quaternion.hpp>
 
 #include "renderer/core/result.h"
 #include "renderer/gl/objects.h"
+#include "renderer/physics/direction_cap.h"
 #include "renderer/physics/face_atlas.h"
 
 namespace terrell::pipeline {
@@ -26,6 +30,10 @@ struct AtlasLookupParams {
   glm::dvec3 beta{0.0};                        // the observer's velocity (world axes, c = 1)
   GLuint atlas = 0;                            // the atlas texture
   glm::vec4 uncovered{0.0f};                   // for a pixel whose tile is not in the plan
+  // physics::FaceAtlas::scene_cap: a pixel whose rest direction lies outside it shows
+  // `background` (linear RGBA), whether or not its tile is in the plan.
+  std::optional<physics::DirectionCap> scene_cap;
+  glm::vec4 background{0.0f};
 };
 
 class AtlasLookupPass {

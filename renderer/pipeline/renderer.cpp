@@ -211,6 +211,9 @@ struct Renderer::State {
   physics::FaceAtlas atlas;
   bool atlas_valid = false;
   View atlas_view;
+  physics::FaceAtlasProbes atlas_probes;  // the plan's costly part, cached with the view alone
+  bool atlas_probes_valid = false;
+  View atlas_probes_view;
   physics::FaceAtlasOptions atlas_options;
   gl::Texture atlas_texture;
   int atlas_texture_w = 0, atlas_texture_h = 0;
@@ -251,8 +254,9 @@ struct Renderer::State {
   void draw_sphere(const RenderSettings& settings, const SkyCamera& camera,
                    const std::array<glm::ivec4, physics::kFaceCount>& rects, SphereSource source);
   Status render_atlas(const GpuScene& gpu, const View& view, const RenderSettings& settings,
-                      const physics::PerspectiveView& pv, int limit, GLenum work_format,
-                      glm::vec2 depth, glm::vec4 clear, Frame* frame);
+                      const physics::PerspectiveView& pv,
+                      const std::optional<physics::DirectionCap>& scene_cap, int limit,
+                      GLenum work_format, glm::vec2 depth, glm::vec4 clear, Frame* frame);
   Status prepare_doppler(const View& view, const RenderSettings& settings);
 };
 
@@ -512,14 +516,16 @@ Status Renderer::State::prepare_doppler(const View& view, const RenderSettings& 
   return gl::check_errors(*gl, "Doppler table upload");
 }
 
-// Layout atlas: plans the tiles for this view (cached), renders each seen tile of each face
-// into its place in the atlas texture (directly, or through the back buffer and one copy), and
-// fills the frame's face statistics.
+// Layout atlas: plans the tiles for this view (cached; with the scene's cap of rest directions
+// when given, dropping the tiles no pixel sees the scene through), renders each seen tile of each
+// face into its place in the atlas texture (directly, or through the back buffer and one copy),
+// and fills the frame's face statistics.
 Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
                                      const RenderSettings& settings,
-                                     const physics::PerspectiveView& pv, int limit,
-                                     GLenum work_format, glm::vec2 depth, glm::vec4 clear,
-                                     Frame* frame) {
+                                     const physics::PerspectiveView& pv,
+                                     const std::optional<physics::DirectionCap>& scene_cap,
+                                     int limit, GLenum work_format, glm::vec2 depth,
+                                     glm::vec4 clear, Frame* frame) {
   const gl::Api& g = *gl;
   physics::FaceAtlasOptions o;
   o.texels_per_pixel = settings.face_texels_per_pixel;
@@ -530,13 +536,21 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
   o.max_tiles = settings.tessellation > 0 ? std::min(physics::kMaxAtlasTiles,
                                                      settings.tessellation & -settings.tessellation)
                                           : physics::kMaxAtlasTiles;
+  o.scene_cap = scene_cap;
+  o.scene_margin_texels = kSceneFootprintMarginTexels;
   const bool same = atlas_valid && same_plan_view(atlas_view, view) &&
+                    atlas_options.scene_cap == o.scene_cap &&
                     atlas_options.texels_per_pixel == o.texels_per_pixel &&
                     atlas_options.max_size == o.max_size &&
                     atlas_options.tile_cost_texels == o.tile_cost_texels &&
                     atlas_options.max_tiles == o.max_tiles;
   if (!same) {
-    atlas = physics::plan_face_atlas(view.velocity, pv, o);
+    if (!atlas_probes_valid || !same_plan_view(atlas_probes_view, view)) {
+      atlas_probes = physics::probe_face_atlas(view.velocity, pv, o.margin_px);
+      atlas_probes_view = view;
+      atlas_probes_valid = true;
+    }
+    atlas = physics::plan_face_atlas(atlas_probes, o);
     atlas_options = o;
     atlas_view = view;
     atlas_valid = true;
@@ -730,8 +744,21 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
     return make_error(ErrorCode::invalid_argument, "face_texels_per_pixel must be in (0, 16]",
                       "render.face_texels_per_pixel");
   }
+  // The atlas looked up per pixel (else the sphere's triangles sample it).
+  const bool per_pixel =
+      use_atlas && settings.atlas_lookup == AtlasLookup::per_pixel && settings.tessellation == 0;
+  // RenderSettings::scene_footprint: the rest directions the scene's box lies in, from outside
+  // it (none from inside: it is seen all around). The plan drops the tiles outside them and
+  // the lookup shades only their pixels.
+  std::optional<physics::DirectionCap> scene_cap;
+  const scene::Bounds& bounds = gpu.scene->bounds;
+  if (per_pixel && settings.scene_footprint && !bounds.empty) {
+    scene_cap =
+        physics::box_direction_cap(view.position, glm::dvec3(bounds.min), glm::dvec3(bounds.max));
+  }
   if (use_atlas) {
-    if (auto st = s.render_atlas(gpu, view, settings, pv, limit, work_format, depth, sky4, &frame);
+    if (auto st = s.render_atlas(gpu, view, settings, pv, scene_cap, limit, work_format, depth,
+                                 sky4, &frame);
         !st) {
       return st.error();
     }
@@ -930,8 +957,6 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   //    tessellation: uniform (the paper's) when a tessellation is given, adaptive per face
   //    otherwise, which depends on the view too (panoramas: the six observer-cube views).
   const auto t_sphere = Clock::now();
-  const bool per_pixel =
-      use_atlas && settings.atlas_lookup == AtlasLookup::per_pixel && settings.tessellation == 0;
   if ((method == Method::sphere || method == Method::cubemap) && !per_pixel) {
     const bool adaptive = settings.tessellation <= 0;
     const bool same_view = same_plan_view(s.sphere_view, view);
@@ -979,17 +1004,14 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   }
 
   // Where the per-pixel lookup can see the scene (RenderSettings::scene_footprint): nullopt,
-  // everywhere; else the pixels of the scene box's aberrated cap of directions.
+  // everywhere; else the pixels of the plan's lookup cap, aberrated (none for an empty scene).
   std::optional<physics::PixelRect> scene_rect;
   if (per_pixel && settings.scene_footprint) {
-    const scene::Bounds& b = gpu.scene->bounds;
-    if (b.empty) {
+    if (bounds.empty) {
       scene_rect = physics::PixelRect{};
-    } else if (auto cap = physics::box_direction_cap(view.position, glm::dvec3(b.min),
-                                                     glm::dvec3(b.max))) {
-      cap->radius += kSceneFootprintMarginTexels * s.atlas.max_texel_angle() + 1e-6;
-      scene_rect =
-          physics::cap_pixel_rect(pv, physics::aberrate_cap_to_observer(*cap, view.velocity));
+    } else if (s.atlas.scene_cap) {
+      scene_rect = physics::cap_pixel_rect(
+          pv, physics::aberrate_cap_to_observer(*s.atlas.scene_cap, view.velocity));
     }
   }
 
@@ -1015,7 +1037,9 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
                              .height = c.height,
                              .beta = view.velocity,
                              .atlas = s.atlas_texture.id(),
-                             .uncovered = settings.uncovered_color});
+                             .uncovered = settings.uncovered_color,
+                             .scene_cap = s.atlas.scene_cap,
+                             .background = sky4});
       gl.Disable(GL_SCISSOR_TEST);
       return {};
     }

@@ -111,10 +111,11 @@ struct RenderSettings {
   SphereArrays sphere_arrays = SphereArrays::buffers;
   FaceLayout layout = FaceLayout::atlas;
   AtlasLookup atlas_lookup = AtlasLookup::per_pixel;
-  // The per-pixel atlas lookup shades only the output rectangle where the scene's bounding box
-  // can be seen (physics/direction_cap.h: the box's cap of rest directions, aberrated, on the
-  // image); every other pixel is cleared to the background colour, which is what the lookup
-  // would have sampled there. Off: every pixel is looked up.
+  // Layout atlas, per-pixel lookup, a scene seen from outside its bounding box: the plan drops
+  // the tiles through which no pixel can see the box (physics/direction_cap.h: the box's cap of
+  // rest directions; FaceAtlasOptions::scene_cap), and the lookup shades only the output
+  // rectangle of that cap, aberrated, clearing the rest to the background colour, which is
+  // what those pixels would have shown. Off: every seen tile rendered, every pixel looked up.
   bool scene_footprint = true;
   // Face resolution for the 1/D rule (face_size = 0): texels per output pixel where the face
   // is most magnified; 1 keeps every output pixel its own texel, 0.5 halves each face's edge.

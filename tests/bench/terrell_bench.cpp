@@ -4,7 +4,8 @@
 // far wall; methods sphere (the paper's uniform faces with 32 x 32 cells and its GL 1.1 path,
 // and the defaults), cubemap, exact, polygon and plain; each method's error against a
 // high-resolution supersampled exact reference (section "methods"); ablations of each optimisation;
-// scaling against output size, face size and scene size; the relativistic overhead against plain.
+// scenes seen from outside with and without the scene footprint (section "footprint"); scaling
+// against output size, face size and scene size; the relativistic overhead against plain.
 // Medians over repeated frames after warm-up. Prints markdown and writes CSV. Not a test (ctest
 // does not run it).
 //
@@ -40,7 +41,7 @@ struct Options {
   bool quick = false;
   std::string csv = "terrell_bench.csv";
   std::string scenes_dir;  // corpus scenes for the scene-size rows (optional)
-  std::string only;  // run only the section with this name (table1, methods, ablation, scaling)
+  std::string only;        // run only this section (table1, methods, ablation, footprint, scaling)
   bool sphere_only = false;  // table1: method sphere (paper and default) and plain only
 };
 
@@ -314,7 +315,7 @@ bool load_corpus(const std::string& dir, const std::string& name, scene::Scene& 
 int usage() {
   std::cerr
       << "usage: terrell_bench [--quick] [--frames N] [--warmup N] [--csv FILE] [--scenes DIR]"
-         " [--only table1|methods|ablation|scaling] [--sphere-only]\n";
+         " [--only table1|methods|ablation|footprint|scaling] [--sphere-only]\n";
   return 2;
 }
 
@@ -478,6 +479,34 @@ int main(int argc, char** argv) {
     for (int size : {512, 1024}) {
       for (const Config& k : configs)
         ok = ok && bench.run("ablation", "box_room", *gpu, k, size, 0.9, "forward");
+    }
+  }
+
+  if (want("footprint")) {
+    bench.header(
+        "Scene footprint: scenes seen from outside their box, moving toward them (forward), "
+        "with RenderSettings::scene_footprint (default) and without");
+    std::vector<std::pair<std::string, scene::Scene>> scenes;
+    scenes.emplace_back("room_outside", scene::make_box_room());  // framed from outside
+    if (!o.scenes_dir.empty()) {
+      for (const char* name :
+           {"BoxTextured", "AlphaBlendModeTest", "MetalRoughSpheresNoTextures"}) {
+        scene::Scene sc;
+        if (load_corpus(o.scenes_dir, name, sc)) scenes.emplace_back(name, std::move(sc));
+      }
+    }
+    Config off = deflt;
+    off.name = "default, scene footprint off";
+    off.settings.scene_footprint = false;
+    for (auto& [name, sc] : scenes) {
+      auto g = pipeline::upload_scene((*ctx)->gl(), sc);
+      if (!g) return 4;
+      for (int size : {512, 1024}) {
+        for (double beta : betas) {
+          ok = ok && bench.run("footprint", name, *g, deflt, size, beta, "forward");
+          ok = ok && bench.run("footprint", name, *g, off, size, beta, "forward");
+        }
+      }
     }
   }
 

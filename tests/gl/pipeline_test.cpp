@@ -1,6 +1,7 @@
 // Terrell pipeline tests with a real headless context: method sphere against analytic
 // results (markers where the formula puts them, beta = 0 equals a plain render, a uniform sky
 // shows no seams or holes), EXR values, determinism and GL object leaks.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <ostream>
@@ -477,12 +478,48 @@ TEST_F(PipelineTest, AtlasLookupCoversWideAndTallFrames) {
   }
 }
 
-// RenderSettings::scene_footprint looks the atlas up only inside the rectangle where the scene's
-// box can be seen and clears the rest to the background: it must change no pixel, in 8-bit,
-// through the effects' half-float path and in float output, and it must actually shrink the
-// lookup where the scene is small in the picture (flying at it) and empty it where the scene
-// is out of view.
-TEST_F(PipelineTest, SceneFootprintChangesNoPixel) {
+// Pixels the scene covers in `full` (the pixel and its eight neighbours are not black) that are
+// black in `culled`: scene lost to RenderSettings::scene_footprint. Edge pixels are left out:
+// a different plan resamples edges a little differently, but never loses an inside pixel.
+int lost_pixels(const image::Image8& culled, const image::Image8& full) {
+  auto lit = [](const image::Image8& im, int x, int y, int threshold) {
+    const std::uint8_t* p = im.row(y) + x * 4;
+    return std::max({p[0], p[1], p[2]}) >= threshold;
+  };
+  int lost = 0;
+  for (int y = 1; y + 1 < full.height; ++y) {
+    for (int x = 1; x + 1 < full.width; ++x) {
+      bool inside = true;
+      for (int dy = -1; dy <= 1 && inside; ++dy)
+        for (int dx = -1; dx <= 1 && inside; ++dx) inside = lit(full, x + dx, y + dy, 16);
+      if (inside && !lit(culled, x, y, 3)) ++lost;
+    }
+  }
+  return lost;
+}
+
+image::Image8 to_srgb8(const image::ImageF& f) {
+  image::Image8 out;
+  out.width = f.width;
+  out.height = f.height;
+  out.channels = 4;
+  out.pixels.resize(f.pixels.size());
+  for (std::size_t i = 0; i < f.pixels.size(); ++i) {
+    const float v = i % 4 == 3 ? f.pixels[i] : image::linear_to_srgb(f.pixels[i]);
+    out.pixels[i] = static_cast<std::uint8_t>(std::lround(255.0f * std::clamp(v, 0.0f, 1.0f)));
+  }
+  return out;
+}
+
+// RenderSettings::scene_footprint drops the atlas cells through which no pixel sees the scene's
+// box, looks the atlas up only in the box's pixel rectangle and clears the rest to the
+// background. The tiles it keeps are the full plan's, packed into a smaller atlas, so the
+// picture must be the full plan's up to rasteriser rounding at other atlas offsets: almost no
+// pixel more than a level apart, no hole, no inside pixel lost, and in a sample of views no
+// further from the exact reference than the full plan by more than 1 dB (or at 40 dB and
+// above), in 8-bit, through the effects' half-float path and in float output. It must actually
+// shrink the work when flying at the scene and empty the lookup when the scene is out of view.
+TEST_F(PipelineTest, SceneFootprintKeepsThePicture) {
   // Textured, lit, alpha-blended tiles in a plane 5 m ahead, and a single small marker off to
   // one side: two scenes seen from outside their boxes.
   const scene::Scene grid = make_material_grid(4);
@@ -494,7 +531,8 @@ TEST_F(PipelineTest, SceneFootprintChangesNoPixel) {
   doppler.effects.doppler = true;
   pipeline::RenderSettings linear = on;
   linear.linear_float = true;
-  int shrunk = 0, emptied = 0, cases = 0;
+  int shrunk = 0, emptied = 0, cases = 0, referenced = 0;
+  double worst_db = 1e9;  // psnr(on) - psnr(off) against the reference, the least
   for (const scene::Scene* sc : {&grid, &marker}) {
     auto gpu = pipeline::upload_scene(gl(), *sc);
     ASSERT_TRUE(gpu);
@@ -516,19 +554,38 @@ TEST_F(PipelineTest, SceneFootprintChangesNoPixel) {
                                      std::to_string(yaw) + (settings.linear_float ? " float" : "") +
                                      (settings.effects.doppler ? " doppler" : "");
             EXPECT_EQ(b->lookup_pixels, 160 * 160) << what;
-            if (settings.linear_float) {
-              EXPECT_EQ(a->linear.pixels, b->linear.pixels) << what;
-            } else {
-              const auto cmp = image::compare(a->srgb, b->srgb, 0);
-              EXPECT_EQ(cmp.max_abs_diff, 0) << what << ": " << cmp.fraction_over << " differ";
-              if (cmp.max_abs_diff != 0) {
-                save_for_review(a->srgb, "scene_footprint_" + std::to_string(cases) + "_on");
-                save_for_review(b->srgb, "scene_footprint_" + std::to_string(cases) + "_off");
-              }
-              EXPECT_EQ(count_holes(a->srgb), 0) << what;
+            EXPECT_LE(a->texels_rendered, b->texels_rendered) << what;
+            const image::Image8 ia = settings.linear_float ? to_srgb8(a->linear) : a->srgb;
+            const image::Image8 ib = settings.linear_float ? to_srgb8(b->linear) : b->srgb;
+            EXPECT_EQ(count_holes(ia), 0) << what;
+            EXPECT_EQ(lost_pixels(ia, ib), 0) << what;
+            // The tiles kept are the full plan's, only packed elsewhere in a smaller atlas:
+            // the same picture up to the rasteriser's rounding at the new offsets (a level here
+            // and there; an edge texel at most where a whole scene shrinks into a few texels).
+            EXPECT_LE(image::compare(ia, ib, 1).fraction_over, 0.005) << what;
+            // Against the reference in a sample of the views (the reference is slow).
+            const bool sample = beta != 0.5 && beta != 0.99 && yaw != 3.14159 && motion.z == -1.0;
+            if (!settings.linear_float && !settings.effects.doppler && sample) {
+              auto ref = exact_reference(*renderer_, *gpu, v);
+              ASSERT_TRUE(ref) << ref.error().message;
+              const double pa = image::compare(ia, *ref).psnr_db;
+              const double pb = image::compare(ib, *ref).psnr_db;
+              ++referenced;
+              if (std::isfinite(pa) && std::isfinite(pb)) worst_db = std::min(worst_db, pa - pb);
+              std::printf("[ scene footprint ] %s: %.2f dB, full plan %.2f dB\n", what.c_str(), pa,
+                          pb);
+              EXPECT_TRUE(pa >= pb - 1.0 || pa >= 40.0) << what << ": " << pa << " dB vs " << pb;
+            }
+            if (::testing::Test::HasFailure()) {
+              save_for_review(ia, "scene_footprint_" + std::to_string(cases) + "_on");
+              save_for_review(ib, "scene_footprint_" + std::to_string(cases) + "_off");
+              return;
             }
             if (a->lookup_pixels == 0) ++emptied;
-            if (a->lookup_pixels > 0 && a->lookup_pixels < 160 * 160 / 4) ++shrunk;
+            if (a->lookup_pixels > 0 && a->lookup_pixels < 160 * 160 / 4 &&
+                a->texels_rendered * 4 < b->texels_rendered) {
+              ++shrunk;
+            }
           }
         }
       }
@@ -558,14 +615,16 @@ TEST_F(PipelineTest, SceneFootprintChangesNoPixel) {
     settings.scene_footprint = false;
     auto b = renderer_->render(*gpu_square, v, settings);
     ASSERT_TRUE(b) << b.error().message;
-    const auto cmp = image::compare(a->srgb, b->srgb, 0);
-    EXPECT_EQ(cmp.max_abs_diff, 0) << "square, beta " << beta;
+    EXPECT_EQ(lost_pixels(a->srgb, b->srgb), 0) << "square, beta " << beta;
+    EXPECT_EQ(count_holes(a->srgb), 0) << "square, beta " << beta;
     EXPECT_GT(a->lookup_pixels, 0);
     EXPECT_LT(a->lookup_pixels, 160 * 160 / 2);
   }
-  std::printf("[ scene footprint ] %d views: lookup shrunk under a quarter in %d, empty in %d\n",
-              cases, shrunk, emptied);
-  EXPECT_GT(shrunk, cases / 8) << "the lookup shrank in too few views";
+  std::printf(
+      "[ scene footprint ] %d views: lookup and texels under a quarter in %d, lookup empty in "
+      "%d; against the reference (%d views) at worst %.2f dB from the full plan\n",
+      cases, shrunk, emptied, referenced, worst_db);
+  EXPECT_GT(shrunk, cases / 8) << "the work shrank in too few views";
   EXPECT_GT(emptied, 0) << "no view had the scene wholly out of sight";
 }
 

@@ -4,11 +4,15 @@
 // tile whose texels are no coarser than the rule asks; tiles never overlap.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <optional>
+#include <ostream>
 #include <set>
 #include <tuple>
 
 #include <gtest/gtest.h>
 
+#include "renderer/physics/direction_cap.h"
 #include "renderer/physics/face_atlas.h"
 #include "renderer/physics/relativity.h"
 #include "renderer/physics/sphere_mesh.h"
@@ -85,23 +89,29 @@ struct Case {
 
 class AtlasAtSpeed : public ::testing::TestWithParam<Case> {};
 
-TEST_P(AtlasAtSpeed, EveryPixelLandsInATileFineEnoughForIt) {
-  const Case c = GetParam();
-  const glm::dvec3 beta(0.0, 0.0, -c.beta);
-  const PerspectiveView view = view_of(256, 192, c.yaw);
-  const FaceAtlas a = plan_face_atlas(beta, view);
-  ASSERT_FALSE(a.tiles.empty());
-  EXPECT_LE(a.width, 4096);
-  EXPECT_LE(a.height, 4096);
-  double worst = 0.0;  // output pixels spanned by one texel step, largest seen
-  for (int y = 0; y < view.height; y += 3) {
-    for (int x = 0; x < view.width; x += 3) {
+// Checks that every `step`-th output pixel lands in a planned tile, inside its rendered part,
+// and returns the most output pixels one texel step spans there. With `only`, pixels whose rest
+// direction lies outside that cap are skipped (they show the background); `checked` counts
+// the pixels checked.
+double check_pixels_in_tiles(const FaceAtlas& a, const PerspectiveView& view,
+                             const glm::dvec3& beta, int step,
+                             const std::optional<DirectionCap>& only = std::nullopt,
+                             int* checked = nullptr) {
+  double worst = 0.0;
+  for (int y = 0; y < view.height; y += step) {
+    for (int x = 0; x < view.width; x += step) {
       const glm::dvec2 px(x + 0.5, y + 0.5);
-      const FaceCoord fc = direction_to_face(aberrate_to_rest(pixel_to_direction(view, px), beta));
+      const glm::dvec3 rest = aberrate_to_rest(pixel_to_direction(view, px), beta);
+      if (only && !cap_contains(*only, rest)) continue;
+      if (checked != nullptr) ++*checked;
+      const FaceCoord fc = direction_to_face(rest);
       const double s = 2.0 * fc.u - 1.0, t = 2.0 * fc.v - 1.0;
       const AtlasTile* tile = find_tile(a, fc.face, s, t);
-      ASSERT_NE(tile, nullptr) << "pixel " << x << "," << y << " on face " << face_name(fc.face)
-                               << " has no tile";
+      if (tile == nullptr) {
+        ADD_FAILURE() << "pixel " << x << "," << y << " on face " << face_name(fc.face)
+                      << " has no tile";
+        return worst;
+      }
       EXPECT_TRUE(s >= tile->s0 - 1e-9 && s <= tile->s1 + 1e-9 && t >= tile->t0 - 1e-9 &&
                   t <= tile->t1 + 1e-9)
           << "pixel " << x << "," << y << " falls outside its tile's rendered part";
@@ -114,11 +124,26 @@ TEST_P(AtlasAtSpeed, EveryPixelLandsInATileFineEnoughForIt) {
           view, aberrate_to_observer(face_direction_st(fc.face, s + 1e-4, t), beta));
       const auto pt = project_to_pixel(
           view, aberrate_to_observer(face_direction_st(fc.face, s, t + 1e-4), beta));
-      ASSERT_TRUE(p0 && ps && pt);
+      if (!(p0 && ps && pt)) {
+        ADD_FAILURE() << "pixel " << x << "," << y << ": a neighbour falls behind the camera";
+        return worst;
+      }
       worst = std::max(worst, glm::length(*ps - *p0) / 1e-4 * hs);
       worst = std::max(worst, glm::length(*pt - *p0) / 1e-4 * ht);
     }
   }
+  return worst;
+}
+
+TEST_P(AtlasAtSpeed, EveryPixelLandsInATileFineEnoughForIt) {
+  const Case c = GetParam();
+  const glm::dvec3 beta(0.0, 0.0, -c.beta);
+  const PerspectiveView view = view_of(256, 192, c.yaw);
+  const FaceAtlas a = plan_face_atlas(beta, view);
+  ASSERT_FALSE(a.tiles.empty());
+  EXPECT_LE(a.width, 4096);
+  EXPECT_LE(a.height, 4096);
+  const double worst = check_pixels_in_tiles(a, view, beta, 3);
   // The rule is applied at the probe cells' corners (64 per face edge); between them the
   // magnification may rise a little.
   EXPECT_LE(worst, 1.1) << "a texel covers " << worst << " output pixels";
@@ -148,6 +173,68 @@ INSTANTIATE_TEST_SUITE_P(Views, AtlasAtSpeed,
                          ::testing::Values(Case{0.5, 0.0}, Case{0.9, 0.0}, Case{0.99, 0.0},
                                            Case{0.9, 90.0}, Case{0.9, 180.0}, Case{0.99, 90.0},
                                            Case{0.99, 180.0}, Case{0.0, 0.0}, Case{0.0, 45.0}));
+
+// A scene seen from outside its box (FaceAtlasOptions::scene_cap): the plan drops the tiles
+// through which no pixel can see it, yet every pixel whose rest direction is within the
+// lookup's cap still lands in a tile as fine as without the cap; flying at the scene, that is
+// a small part of the texels.
+struct SceneCase {
+  glm::dvec3 eye;
+  double half;       // the box [-half, half]^3
+  double beta;       // along the direction to the box
+  double look_turn;  // radians about +Y from the direction to the box
+  int max_size = 4096;
+};
+
+void PrintTo(const SceneCase& c, std::ostream* os) {
+  *os << "beta " << c.beta << " turn " << c.look_turn << " max_size " << c.max_size;
+}
+
+class AtlasSceneCap : public ::testing::TestWithParam<SceneCase> {};
+
+TEST_P(AtlasSceneCap, DropsOnlyTilesNoPixelSeesTheSceneThrough) {
+  const SceneCase c = GetParam();
+  const glm::dvec3 toward = glm::normalize(-c.eye);
+  const glm::dvec3 beta = c.beta * toward;
+  PerspectiveView view = view_of(192, 192);
+  const auto q = look_at_orientation(
+      c.eye, c.eye + glm::angleAxis(c.look_turn, glm::dvec3(0, 1, 0)) * toward, {0, 1, 0});
+  ASSERT_TRUE(q);
+  view.orientation = *q;
+  const auto cap = box_direction_cap(c.eye, glm::dvec3(-c.half), glm::dvec3(c.half));
+  ASSERT_TRUE(cap);
+  FaceAtlasOptions o;
+  o.max_size = c.max_size;
+  const FaceAtlas whole = plan_face_atlas(beta, view, o);
+  o.scene_cap = cap;
+  const FaceAtlas culled = plan_face_atlas(beta, view, o);
+  EXPECT_FALSE(whole.scene_cap);
+  ASSERT_TRUE(culled.scene_cap);
+  EXPECT_EQ(culled.scene_cap->axis, cap->axis);
+  EXPECT_NEAR(culled.scene_cap->radius, cap->radius + 4.0 * culled.max_texel_angle(), 1e-12);
+  EXPECT_LE(culled.texels(), whole.texels());
+  int checked = 0;
+  const double worst = check_pixels_in_tiles(culled, view, beta, 2, culled.scene_cap, &checked);
+  // (An atlas shrunk to fit max_size is coarser by its scale, with the cap or without.)
+  EXPECT_LE(worst, 1.1 / culled.scale) << "a texel covers " << worst << " output pixels";
+  std::printf("[ atlas cap ] beta %.2f turn %.2f: %d tiles dropped, %lld -> %lld texels, %d px\n",
+              c.beta, c.look_turn, culled.tiles_dropped, whole.texels(), culled.texels(), checked);
+  if (c.beta >= 0.9 && c.look_turn == 0.0 && c.max_size == 4096) {
+    EXPECT_GT(checked, 0);
+    EXPECT_GT(culled.tiles_dropped, 0);
+    EXPECT_LT(culled.texels() * 4, whole.texels()) << "flying at the box: a small part";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Views, AtlasSceneCap,
+                         ::testing::Values(SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.9, 0.0},
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.99, 0.0},
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.5, 0.0},
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.0, 0.0},
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.9, 0.5},
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.9, 3.14159},
+                                           SceneCase{{3.0, -1.0, 8.0}, 0.3, 0.9, 0.0},
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.9, 0.0, 200}));
 
 TEST(FaceAtlas, RendersFarFewerTexelsThanWholeFacesAtSpeed) {
   // beta = 0.9 forward, 512^2: the per-face rule sizes each face for its most magnified spot;
