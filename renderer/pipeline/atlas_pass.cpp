@@ -2,10 +2,12 @@
 #include "renderer/pipeline/atlas_pass.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 #include <vector>
 
+#include <glm/gtc/constants.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
 #include "renderer/pipeline/glsl.h"
@@ -24,9 +26,11 @@ uniform sampler2D u_atlas;
 uniform sampler2D u_table;  // texel (j T + i, face): tile (i, j)'s atlas transform; x <= 0: none
 uniform int u_tiles[6];     // T per face (0: no tile)
 uniform vec4 u_uncovered;
+#ifdef SCENE_CAP
 uniform vec3 u_cap_axis;     // the scene's cap of rest directions (unit axis)
-uniform float u_cap_chord2;  // its radius as a squared chord, 4 sin^2(r / 2); 5: no cap
+uniform float u_cap_chord2;  // its radius as a squared chord, 4 sin^2(r / 2)
 uniform vec4 u_background;   // outside the cap
+#endif
 
 // physics::atlas_tile_index: equi-angular tiles, boundaries at tan(pi/4 (2k/T - 1)).
 int tile_index(float s, int n) {
@@ -56,10 +60,14 @@ void main() {
   int count = u_tiles[f];
   vec4 xf = vec4(0.0);
   if (count > 0) xf = texelFetch(u_table, ivec2(tile_index(t, count) * count + tile_index(s, count), f), 0);
+#ifdef SCENE_CAP
   vec3 off = n - u_cap_axis;  // a chord, not an angle: exact enough in float for small caps
   if (dot(off, off) > u_cap_chord2) {
     o_color = u_background;
-  } else if (xf.x <= 0.0) {
+    return;
+  }
+#endif
+  if (xf.x <= 0.0) {
     o_color = u_uncovered;
   } else {
     vec2 uv = 0.5 * vec2(s, t) + 0.5;
@@ -76,32 +84,38 @@ struct AtlasLookupPass::Locations {
 };
 
 Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
-  const std::string vs = std::string(glsl::kVersion) + glsl::kFullScreenTriangle;
-  const std::string fs = std::string(glsl::kVersion) + glsl::kAberrate + kFragmentShader;
-  auto program = gl::make_program(gl, vs.c_str(), fs.c_str());
-  if (!program) return program.error();
   AtlasLookupPass pass;
-  pass.program_ = std::move(*program);
+  auto loc = std::make_shared<std::array<Locations, 2>>();
+  // Two variants: without the scene-cap test (llvmpipe pays for a branch everywhere, taken or
+  // not), and with it.
+  for (std::size_t k = 0; k < 2; ++k) {
+    const std::string vs = std::string(glsl::kVersion) + glsl::kFullScreenTriangle;
+    const std::string fs = std::string(glsl::kVersion) + (k == 1 ? "#define SCENE_CAP\n" : "") +
+                           glsl::kAberrate + kFragmentShader;
+    auto program = gl::make_program(gl, vs.c_str(), fs.c_str());
+    if (!program) return program.error();
+    pass.programs_[k] = std::move(*program);
+    Locations& l = (*loc)[k];
+    const GLuint p = pass.programs_[k].id();
+    auto u = [&](const char* name) { return gl.GetUniformLocation(p, name); };
+    l.size = u("u_size");
+    l.camera = u("u_camera");
+    l.tan_half = u("u_tan_half");
+    l.beta = u("u_beta");
+    l.atlas = u("u_atlas");
+    l.table = u("u_table");
+    l.tiles = u("u_tiles");
+    l.uncovered = u("u_uncovered");
+    l.cap_axis = u("u_cap_axis");
+    l.cap_chord2 = u("u_cap_chord2");
+    l.background = u("u_background");
+    gl.UseProgram(p);
+    gl.Uniform1i(l.atlas, 0);
+    gl.Uniform1i(l.table, 1);
+    gl.UseProgram(0);
+  }
   pass.vao_ = gl::make_vertex_array(gl);
   pass.table_ = gl::make_texture(gl);
-  auto loc = std::make_shared<Locations>();
-  const GLuint p = pass.program_.id();
-  auto u = [&](const char* name) { return gl.GetUniformLocation(p, name); };
-  loc->size = u("u_size");
-  loc->camera = u("u_camera");
-  loc->tan_half = u("u_tan_half");
-  loc->beta = u("u_beta");
-  loc->atlas = u("u_atlas");
-  loc->table = u("u_table");
-  loc->tiles = u("u_tiles");
-  loc->uncovered = u("u_uncovered");
-  loc->cap_axis = u("u_cap_axis");
-  loc->cap_chord2 = u("u_cap_chord2");
-  loc->background = u("u_background");
-  gl.UseProgram(p);
-  gl.Uniform1i(loc->atlas, 0);
-  gl.Uniform1i(loc->table, 1);
-  gl.UseProgram(0);
   // The table: RGBA32F, kMaxAtlasTiles^2 texels a row, a row per face, fetched exactly.
   gl.BindTexture(GL_TEXTURE_2D, pass.table_.id());
   gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
@@ -133,12 +147,13 @@ void AtlasLookupPass::set_tiles(const gl::Api& gl, const physics::FaceAtlas& atl
 }
 
 void AtlasLookupPass::draw(const gl::Api& gl, const AtlasLookupParams& p) const {
-  const Locations& l = *loc_;
+  const std::size_t variant = p.scene_cap ? 1 : 0;
+  const Locations& l = (*loc_)[variant];
   gl.Disable(GL_DEPTH_TEST);
   gl.DepthMask(GL_FALSE);
   gl.Disable(GL_BLEND);
   gl.Disable(GL_CULL_FACE);
-  gl.UseProgram(program_.id());
+  gl.UseProgram(programs_[variant].id());
   gl.Uniform2f(l.size, static_cast<float>(p.width), static_cast<float>(p.height));
   const glm::mat3 camera(glm::mat3_cast(glm::quat(p.orientation)));
   gl.UniformMatrix3fv(l.camera, 1, GL_FALSE, glm::value_ptr(camera));
@@ -149,12 +164,14 @@ void AtlasLookupPass::draw(const gl::Api& gl, const AtlasLookupParams& p) const 
   gl.Uniform3fv(l.beta, 1, glm::value_ptr(beta));
   gl.Uniform1iv(l.tiles, physics::kFaceCount, tiles_per_face_.data());
   gl.Uniform4fv(l.uncovered, 1, glm::value_ptr(p.uncovered));
-  const glm::vec3 cap_axis(p.scene_cap ? p.scene_cap->axis : glm::dvec3(0.0, 0.0, -1.0));
-  const double chord =
-      p.scene_cap ? 2.0 * std::sin(0.5 * std::min(p.scene_cap->radius, 3.14159)) : 0.0;
-  gl.Uniform3fv(l.cap_axis, 1, glm::value_ptr(cap_axis));
-  gl.Uniform1f(l.cap_chord2, p.scene_cap ? static_cast<float>(chord * chord) : 5.0f);
-  gl.Uniform4fv(l.background, 1, glm::value_ptr(p.background));
+  if (p.scene_cap) {
+    const glm::vec3 cap_axis(p.scene_cap->axis);
+    // A chord of 2 (radius pi) holds every direction.
+    const double chord = 2.0 * std::sin(0.5 * std::min(p.scene_cap->radius, glm::pi<double>()));
+    gl.Uniform3fv(l.cap_axis, 1, glm::value_ptr(cap_axis));
+    gl.Uniform1f(l.cap_chord2, static_cast<float>(chord * chord));
+    gl.Uniform4fv(l.background, 1, glm::value_ptr(p.background));
+  }
   gl.ActiveTexture(GL_TEXTURE1);
   gl.BindTexture(GL_TEXTURE_2D, table_.id());
   gl.ActiveTexture(GL_TEXTURE0);

@@ -10,6 +10,7 @@
 // background without reading the atlas's tiles (the plan may have dropped them).
 #pragma once
 
+#include <array>
 #include <memory>
 #include <optional>
 
@@ -49,11 +50,11 @@ class AtlasLookupPass {
   void draw(const gl::Api& gl, const AtlasLookupParams& params) const;
 
  private:
-  gl::Program program_;
+  std::array<gl::Program, 2> programs_;  // without, with the scene-cap test
   gl::VertexArray vao_;
   gl::Texture table_;
   struct Locations;
-  std::shared_ptr<const Locations> loc_;
+  std::shared_ptr<const std::array<Locations, 2>> loc_;
   std::array<int, physics::kFaceCount> tiles_per_face_{};
 };
 

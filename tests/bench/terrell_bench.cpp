@@ -240,11 +240,11 @@ class Bench {
          "faces_transfer_ms,sphere_ms,readback_ms,encode_ms,render_ms,total_ms,fps_render,fps_"
          "total,psnr_db,max_diff\n";
     for (const Row& r : rows_) {
-      f << r.section << ',' << r.scene << ',' << r.config << ',' << r.size << ',' << r.beta << ','
-        << r.look << ',' << r.faces << ',' << r.tiles << ',' << r.face_size << ',' << r.mtexels
-        << ',' << r.triangles << ',' << r.faces_render << ',' << r.faces_transfer << ',' << r.sphere
-        << ',' << r.readback << ',' << r.encode << ',' << r.render << ',' << r.total << ','
-        << 1000.0 / r.render << ',' << 1000.0 / r.total << ','
+      f << r.section << ',' << csv_field(r.scene) << ',' << csv_field(r.config) << ',' << r.size
+        << ',' << r.beta << ',' << r.look << ',' << r.faces << ',' << r.tiles << ',' << r.face_size
+        << ',' << r.mtexels << ',' << r.triangles << ',' << r.faces_render << ','
+        << r.faces_transfer << ',' << r.sphere << ',' << r.readback << ',' << r.encode << ','
+        << r.render << ',' << r.total << ',' << 1000.0 / r.render << ',' << 1000.0 / r.total << ','
         << (r.has_error ? std::to_string(r.psnr_db) : "") << ','
         << (r.has_error ? std::to_string(r.max_diff) : "") << '\n';
     }
@@ -254,6 +254,13 @@ class Bench {
   const Options& options() const { return o_; }
 
  private:
+  // A CSV field, quoted when it holds a comma or a quote (RFC 4180): config names have commas.
+  static std::string csv_field(const std::string& v) {
+    if (v.find_first_of(",\"") == std::string::npos) return v;
+    std::string q = "\"";
+    for (char ch : v) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    return q + "\"";
+  }
   static std::string fmt(double x) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%g", x);
