@@ -15,8 +15,7 @@ namespace {
 constexpr int kCells = kAtlasProbeCells;
 constexpr double kStep = 1e-4;  // face-coordinate step of the finite differences
 
-using CellProbe = AtlasProbeCell;
-using FaceProbes = std::vector<CellProbe>;  // kCells x kCells, row j (t) major
+using FaceProbes = std::vector<AtlasProbeCell>;  // kCells x kCells, row j (t) major
 
 struct TileNeed {
   AtlasTile tile;
@@ -40,7 +39,7 @@ bool magnification(const glm::dvec3& beta, const PerspectiveView& view, int f, d
 
 void mark(FaceProbes& cells, int ci, int cj, double s, double t, double ds, double dt) {
   if (ci < 0 || cj < 0 || ci >= kCells || cj >= kCells) return;
-  CellProbe& c = cells[static_cast<std::size_t>(cj * kCells + ci)];
+  AtlasProbeCell& c = cells[static_cast<std::size_t>(cj * kCells + ci)];
   c.seen = true;
   c.ds = std::max(c.ds, ds);
   c.dt = std::max(c.dt, dt);
@@ -68,7 +67,7 @@ std::vector<TileNeed> face_tiles(int f, const FaceProbes& cells, int tiles, doub
       double ps0 = 2.0, ps1 = -2.0, pt0 = 2.0, pt1 = -2.0;  // the seen points' bounding box
       for (int cj = j * per; cj < (j + 1) * per; ++cj) {
         for (int ci = i * per; ci < (i + 1) * per; ++ci) {
-          const CellProbe& c = cells[static_cast<std::size_t>(cj * kCells + ci)];
+          const AtlasProbeCell& c = cells[static_cast<std::size_t>(cj * kCells + ci)];
           if (!c.seen) continue;
           seen = true;
           ds = std::max(ds, c.ds);
@@ -179,7 +178,7 @@ FaceAtlasProbes probe_face_atlas(const glm::dvec3& beta, const PerspectiveView& 
   for (int i = 0; i <= kCells; ++i) grid[static_cast<std::size_t>(i)] = grid_coordinate(i, kCells);
   for (int f = 0; f < kFaceCount; ++f) {
     FaceProbes& cells = probes[static_cast<std::size_t>(f)];
-    cells.assign(static_cast<std::size_t>(kCells * kCells), CellProbe{});
+    cells.assign(static_cast<std::size_t>(kCells * kCells), AtlasProbeCell{});
     for (int b = 0; b <= kCells; ++b) {
       for (int a = 0; a <= kCells; ++a) {
         const double s = grid[static_cast<std::size_t>(a)], t = grid[static_cast<std::size_t>(b)];
@@ -297,16 +296,17 @@ FaceAtlas plan_face_atlas(const FaceAtlasProbes& seen_probes, const FaceAtlasOpt
     atlas.scale *= std::max(0.5, 0.98 * std::sqrt(static_cast<double>(o.max_size) / height));
   }
   if (o.scene_cap) {
-    // The lookup's cap: the scene's widened by the margin the final texels need. Dropped tiles
-    // must lie beyond it (by the slack), else the plan keeps them all.
-    DirectionCap lookup = *o.scene_cap;
-    lookup.radius += o.scene_margin_texels * atlas.max_texel_angle();
-    if (atlas.tiles_dropped > 0 && !(lookup.radius + kSceneCapSlack < nearest_dropped)) {
+    // Dropped tiles must lie beyond the margin the final texels need (by the slack), else the
+    // plan keeps them all. The lookup's cap: the scene's widened by that margin.
+    const double margin_now = o.scene_margin_texels * atlas.max_texel_angle();
+    if (atlas.tiles_dropped > 0 &&
+        !(o.scene_cap->radius + margin_now + kSceneCapSlack < nearest_dropped)) {
       FaceAtlasOptions keep = o;
       keep.scene_cap.reset();
       atlas = plan_face_atlas(seen_probes, keep);
-      lookup.radius = o.scene_cap->radius + o.scene_margin_texels * atlas.max_texel_angle();
     }
+    DirectionCap lookup = *o.scene_cap;
+    lookup.radius += o.scene_margin_texels * atlas.max_texel_angle();
     atlas.scene_cap = lookup;
   }
   return atlas;

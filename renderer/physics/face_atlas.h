@@ -51,6 +51,12 @@ struct FaceAtlas {
   double max_texel_angle() const;
 };
 
+// FaceAtlasOptions::scene_margin_texels: the scene's cap of rest directions is widened by this
+// many of the plan's coarsest texels. A texel is drawn when its centre is covered (points are 3
+// texels wide: up to 2.2 texels from their direction) and a bilinear sample reads texels up to
+// 1.5 texels from where it samples, so 4 is enough.
+inline constexpr double kSceneCapMarginTexels = 4.0;
+
 struct FaceAtlasOptions {
   double texels_per_pixel = 1.0;  // texels per output pixel where a tile is most magnified
   int gutter = 1;
@@ -67,7 +73,7 @@ struct FaceAtlasOptions {
   // cap, split and sized alike, so they render the same texels. All are kept when the plan's
   // texels come out coarser than that estimate (an atlas shrunk to fit max_size).
   std::optional<DirectionCap> scene_cap;
-  double scene_margin_texels = 4.0;
+  double scene_margin_texels = kSceneCapMarginTexels;
 };
 
 // Radians between the lookup's cap (FaceAtlas::scene_cap) and the nearest dropped tile:

@@ -536,8 +536,7 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
   o.max_tiles = settings.tessellation > 0 ? std::min(physics::kMaxAtlasTiles,
                                                      settings.tessellation & -settings.tessellation)
                                           : physics::kMaxAtlasTiles;
-  o.scene_cap = scene_cap;
-  o.scene_margin_texels = kSceneFootprintMarginTexels;
+  o.scene_cap = scene_cap;  // widened by FaceAtlasOptions::scene_margin_texels
   const bool same = atlas_valid && same_plan_view(atlas_view, view) &&
                     atlas_options.scene_cap == o.scene_cap &&
                     atlas_options.texels_per_pixel == o.texels_per_pixel &&

@@ -144,11 +144,6 @@ inline constexpr int kMaxFaceSize = 4096;
 // "Face atlas").
 inline constexpr double kAtlasTileCostTexels = 1024.0;
 inline constexpr double kAtlasTileCostPerTriangle = 1.0;
-// RenderSettings::scene_footprint: the scene's cap of rest directions is widened by this many
-// atlas texels (FaceAtlas::max_texel_angle) before it is mapped to pixels. A texel is drawn when
-// its centre is covered (points are 3 texels wide: up to 2.2 texels from their direction) and a
-// bilinear sample reads texels up to 1.5 texels from where it samples, so 4 is enough.
-inline constexpr double kSceneFootprintMarginTexels = 4.0;
 
 // Per-stage wall-clock times of one frame in milliseconds, each stage closed by glFinish so
 // that GL work is charged to the stage that issued it (the paper's Table 1 portions).
