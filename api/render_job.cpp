@@ -59,7 +59,8 @@ Result<std::shared_ptr<const image::ImageF>> decode_environment(
 }  // namespace
 
 Result<RenderedFrame> render_frame(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
-                                   const RenderRequest& request, const Limits& limits) {
+                                   const RenderRequest& request, const Limits& limits,
+                                   const StopToken& stop) {
   if (auto st = validate(request, limits); !st) return st.error();
   auto view = resolve_view(request, *scene.scene);
   if (!view) return view.error();
@@ -85,7 +86,7 @@ Result<RenderedFrame> render_frame(pipeline::Renderer& renderer, const pipeline:
     if (!env) return env.error();
     settings.background.environment = *env;
   }
-  auto frame = renderer.render(scene, *view, settings);
+  auto frame = renderer.render(scene, *view, settings, stop);
   if (!frame) return frame.error();
   if (!frame->doppler.empty() && frame->is_float) {
     // RGBA + D per pixel.

@@ -32,9 +32,11 @@ struct RenderedFrame {
   pipeline::View view;    // the view actually rendered (defaults resolved)
 };
 
-// Validates, resolves and renders. The renderer's context must be current.
+// Validates, resolves and renders. The renderer's context must be current. `stop` ends the
+// render early (deadline_exceeded) when it fires.
 Result<RenderedFrame> render_frame(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
-                                   const RenderRequest& request, const Limits& limits = {});
+                                   const RenderRequest& request, const Limits& limits = {},
+                                   const StopToken& stop = {});
 // Encodes a rendered frame (PNG or EXR); needs no GL context.
 Result<RenderOutput> encode_frame(RenderedFrame&& rendered);
 

@@ -10,12 +10,23 @@ DriverQuirks quirks_for(std::string_view gl_renderer) {
   return q;
 }
 
-void FenceBudget::begin(const gl::Api& gl, long every) {
+void FenceBudget::begin(const gl::Api& gl, long every, const StopToken* stop) {
   if (last_ != nullptr) gl.DeleteSync(last_);
   last_ = nullptr;
+  stop_ = stop != nullptr && stop->can_stop() ? stop : nullptr;
   every_ = every;
+  if (stop_ != nullptr && (every_ <= 0 || every_ > kStopCheckEveryTriangles)) {
+    every_ = kStopCheckEveryTriangles;
+  }
   pending_ = 0;
   fences_ = 0;
+  stopped_ = false;
+  check_stop();
+}
+
+bool FenceBudget::check_stop() {
+  if (!stopped_ && stop_ != nullptr && stop_->stop_requested()) stopped_ = true;
+  return stopped_;
 }
 
 void FenceBudget::submitted(const gl::Api& gl, long primitives) {
@@ -31,6 +42,7 @@ void FenceBudget::submitted(const gl::Api& gl, long primitives) {
   }
   last_ = fence;
   ++fences_;
+  check_stop();
 }
 
 long primitive_count(unsigned mode, long count) {

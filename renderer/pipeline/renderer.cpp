@@ -657,7 +657,7 @@ Status Renderer::State::render_atlas(const GpuScene& gpu, const View& view,
 }
 
 Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
-                               const RenderSettings& settings) {
+                               const RenderSettings& settings, const StopToken& stop) {
   const gl::Api& gl = *s_->gl;
   State& s = *s_;
   const auto t_start = Clock::now();
@@ -665,7 +665,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   frame.width = view.width;
   frame.height = view.height;
   frame.is_float = settings.linear_float;
-  s.budget.begin(gl, s.quirks.fence_every_triangles);
+  s.budget.begin(gl, s.quirks.fence_every_triangles, &stop);
   // Whichever way the frame ends, its last fence goes with it.
   struct BudgetEnd {
     State& s;
@@ -1158,7 +1158,11 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
     frame.timings.sphere = std::max(0.0, ms_since(t_sphere) - frame.timings.faces_render);
   }
 
-  // Read back, top row first.
+  // Read back, top row first (not for a frame that was stopped meanwhile).
+  if (s.budget.check_stop()) {
+    return make_error(ErrorCode::deadline_exceeded,
+                      "the render was stopped (its deadline passed or it was cancelled)");
+  }
   const auto t_read = Clock::now();
   gl.BindFramebuffer(GL_READ_FRAMEBUFFER, result->fbo.id());
   gl.ReadBuffer(GL_COLOR_ATTACHMENT0);

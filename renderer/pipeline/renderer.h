@@ -31,6 +31,7 @@
 
 #include "renderer/context/context.h"
 #include "renderer/core/result.h"
+#include "renderer/core/stop_token.h"
 #include "renderer/image/image.h"
 #include "renderer/physics/projection.h"
 #include "renderer/physics/sphere_mesh.h"
@@ -187,7 +188,10 @@ class Renderer {
   Renderer& operator=(Renderer&&) noexcept;
   ~Renderer();
 
-  Result<Frame> render(const GpuScene& scene, const View& view, const RenderSettings& settings);
+  // `stop`: when it fires, the frame ends at the next check (between draw chunks, tiles, faces
+  // and passes) with ErrorCode::deadline_exceeded; the GL state is left as after any frame.
+  Result<Frame> render(const GpuScene& scene, const View& view, const RenderSettings& settings,
+                       const StopToken& stop = {});
 
   // The sphere last used (for tests and for the interpolation-error report).
   const physics::SphereMesh& sphere() const;

@@ -410,6 +410,43 @@ LightBlock gather_lights(const scene::Scene& s) {
 
 }  // namespace
 
+namespace {
+
+// Draws one primitive's vertices. A frame that can be stopped (FenceBudget::chunk) draws a
+// primitive of independent triangles, lines or points in chunks, counting each and stopping
+// between them; strips, fans and loops are drawn whole. The same primitives in the same order
+// either way, so the same pixels.
+Status submit(const gl::Api& gl, const GpuPrimitive& p, FenceBudget* budget) {
+  const auto stopped = [] {
+    return make_error(ErrorCode::deadline_exceeded,
+                      "the render was stopped (its deadline passed or it was cancelled)");
+  };
+  if (budget != nullptr && budget->stopped()) return stopped();
+  const long per_primitive = p.mode == GL_TRIANGLES ? 3
+                             : p.mode == GL_LINES   ? 2
+                             : p.mode == GL_POINTS  ? 1
+                                                    : 0;
+  const long chunk = budget != nullptr ? budget->chunk() * per_primitive : 0;
+  const long count = p.count;
+  const long step = chunk > 0 ? chunk : count;
+  for (long first = 0; first < count; first += step) {
+    const long n = std::min(step, count - first);
+    if (p.indexed) {
+      const auto offset = static_cast<std::uintptr_t>(first) * sizeof(std::uint32_t);
+      gl.DrawElements(p.mode, static_cast<GLsizei>(n), GL_UNSIGNED_INT,
+                      reinterpret_cast<const void*>(offset));
+    } else {
+      gl.DrawArrays(p.mode, static_cast<GLint>(first), static_cast<GLsizei>(n));
+    }
+    if (budget == nullptr) continue;
+    budget->submitted(gl, chunk > 0 ? n / per_primitive : p.primitives);
+    if (budget->stopped()) return stopped();
+  }
+  return {};
+}
+
+}  // namespace
+
 Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& camera,
                        const std::vector<GpuMesh>* meshes_override, FenceBudget* budget) const {
   const scene::Scene& s = *gpu.scene;
@@ -568,12 +605,7 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
         gl.Enable(GL_CULL_FACE);
       gl.BindVertexArray(it.prim->vao.id());
       if (!it.prim->has_colors) gl.VertexAttrib4f(5, 1, 1, 1, 1);
-      if (it.prim->indexed) {
-        gl.DrawElements(it.prim->mode, it.prim->count, GL_UNSIGNED_INT, nullptr);
-      } else {
-        gl.DrawArrays(it.prim->mode, 0, it.prim->count);
-      }
-      if (budget != nullptr) budget->submitted(gl, it.prim->primitives);
+      if (auto st = submit(gl, *it.prim, budget); !st) return st;
     }
     return {};
   };

@@ -2,6 +2,7 @@
 // results (markers where the formula puts them, beta = 0 equals a plain render, a uniform sky
 // shows no seams or holes), EXR values, determinism and GL object leaks.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <ostream>
@@ -688,6 +689,42 @@ TEST_F(PipelineTest, QuirkFencesKeepThePixels) {
     EXPECT_EQ(c.max_abs_diff, 0) << "method " << static_cast<int>(m);
   }
   renderer_->set_quirks(driver);
+}
+
+// A frame whose stop token has fired ends with deadline_exceeded, leaks no GL object and leaves
+// the renderer as any frame does: the next frame is the same as before, bit for bit. A token
+// that can fire but does not (so draws are split into chunks and fenced) changes no pixel.
+TEST_F(PipelineTest, StoppedFrameEndsCleanlyAndChangesNothing) {
+  const scene::Scene grid = make_material_grid(7);
+  auto gpu = pipeline::upload_scene(gl(), grid);
+  ASSERT_TRUE(gpu);
+  for (const Method m : {Method::sphere, Method::exact, Method::plain, Method::polygon}) {
+    pipeline::RenderSettings st;
+    st.method = m;
+    pipeline::View v = forward_view(96);
+    v.velocity = glm::dvec3(0.0, 0.0, m == Method::plain ? 0.0 : -0.9);
+    auto before = renderer_->render(*gpu, v, st);
+    ASSERT_TRUE(before) << before.error().message;
+    const long objects = gl::live_objects();
+    std::atomic<bool> fired{true};
+    auto stopped =
+        renderer_->render(*gpu, v, st, StopToken{StopToken::Clock::time_point::max(), &fired});
+    ASSERT_FALSE(stopped) << "method " << static_cast<int>(m);
+    EXPECT_EQ(stopped.error().code, ErrorCode::deadline_exceeded);
+    auto past = renderer_->render(*gpu, v, st, StopToken{StopToken::Clock::now(), nullptr});
+    ASSERT_FALSE(past);
+    EXPECT_EQ(past.error().code, ErrorCode::deadline_exceeded);
+    EXPECT_EQ(gl::live_objects(), objects);
+    fired = false;
+    auto armed =
+        renderer_->render(*gpu, v, st, StopToken{StopToken::Clock::time_point::max(), &fired});
+    auto after = renderer_->render(*gpu, v, st);
+    ASSERT_TRUE(armed && after);
+    EXPECT_EQ(image::compare(after->srgb, before->srgb).max_abs_diff, 0)
+        << "method " << static_cast<int>(m);
+    EXPECT_EQ(image::compare(armed->srgb, before->srgb).max_abs_diff, 0)
+        << "method " << static_cast<int>(m);
+  }
 }
 
 TEST_F(PipelineTest, NoGlObjectsLeak) {
