@@ -2,6 +2,7 @@
 #include "renderer/physics/relativity.h"
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 namespace terrell::physics {
@@ -15,12 +16,14 @@ Status validate_velocity(const glm::dvec3& beta, const char* field) {
                         std::string(field) + " must be finite (got a NaN or infinity)", field);
     }
   }
+  // The bound is exclusive (gamma is already ~707 there); %.9g tells a refused speed apart
+  // from the bound (std::to_string prints 0.9999994 as "0.999999", the bound itself).
   const double speed = glm::length(beta);
   if (!(speed < kMaxSpeed)) {
-    return make_error(ErrorCode::invalid_argument,
-                      std::string(field) + " must have |beta| < 1 (got |beta| = " +
-                          std::to_string(speed) + "; at most " + std::to_string(kMaxSpeed) + ")",
-                      field);
+    char text[128];
+    std::snprintf(text, sizeof text, " must have |beta| < %.9g (got |beta| = %.9g)", kMaxSpeed,
+                  speed);
+    return make_error(ErrorCode::invalid_argument, std::string(field) + text, field);
   }
   return {};
 }

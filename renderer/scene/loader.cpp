@@ -19,6 +19,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <optional>
@@ -27,6 +28,7 @@
 #include <string_view>
 #include <utility>
 
+#include <glm/gtc/constants.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <nlohmann/json.hpp>
@@ -335,6 +337,83 @@ Result<MainFile> pick_main_file(const FileSet& files, const LoadOptions& options
 // ---------------------------------------------------------------------------------------------
 // JSON pre-scan (before tinygltf sees the document)
 // ---------------------------------------------------------------------------------------------
+
+// Finds the JSON path at a parse error; nlohmann reports only a byte offset. Used for numbers
+// that overflow a double (1e309 in a node's matrix), which nlohmann refuses while parsing, so
+// that the error can name the field as every later check does.
+class PathAtParseError final : public nlohmann::json_sax<json> {
+ public:
+  bool null() override { return value(); }
+  bool boolean(bool) override { return value(); }
+  bool number_integer(number_integer_t) override { return value(); }
+  bool number_unsigned(number_unsigned_t) override { return value(); }
+  bool number_float(number_float_t, const string_t&) override { return value(); }
+  bool string(string_t&) override { return value(); }
+  bool binary(binary_t&) override { return value(); }
+  bool start_object(std::size_t) override { return open(false); }
+  bool start_array(std::size_t) override { return open(true); }
+  bool key(string_t& k) override {
+    frames_.back().key = k;
+    return true;
+  }
+  bool end_object() override { return close(); }
+  bool end_array() override { return close(); }
+  bool parse_error(std::size_t, const std::string& token,
+                   const nlohmann::detail::exception& e) override {
+    overflow_ = e.id == 406;  // out_of_range.406: number overflow
+    token_ = token.substr(0, 64);
+    return false;
+  }
+
+  bool overflow() const { return overflow_; }
+  const std::string& token() const { return token_; }
+  std::string path() const {
+    std::string out;
+    for (const Frame& f : frames_) {
+      if (f.array) {
+        out += "[" + std::to_string(f.count) + "]";
+      } else if (!f.key.empty()) {
+        out += (out.empty() ? "" : ".") + f.key;
+      }
+    }
+    return out;
+  }
+
+ private:
+  struct Frame {
+    bool array = false;
+    std::size_t count = 0;  // elements of an array completed so far: the index being parsed
+    std::string key;        // the member of an object being parsed
+  };
+  bool value() {
+    if (!frames_.empty()) ++frames_.back().count;
+    return true;
+  }
+  bool open(bool array) {
+    // No glTF nests this deep; stopping early keeps a hostile "[[[[..." from costing memory.
+    if (frames_.size() >= 256) return false;
+    frames_.push_back({array, 0, {}});
+    return true;
+  }
+  bool close() {
+    frames_.pop_back();
+    return value();
+  }
+  std::vector<Frame> frames_;
+  bool overflow_ = false;
+  std::string token_;
+};
+
+Error json_parse_error(const std::string& text, const std::string& name) {
+  PathAtParseError at_error;
+  json::sax_parse(text, &at_error);
+  const std::string field = at_error.path();
+  if (at_error.overflow() && !field.empty()) {
+    return scene_error(field, at_error.token() + " overflows a double (JSON parse error)");
+  }
+  return make_error(ErrorCode::invalid_scene,
+                    name + ": not a glTF JSON document (JSON parse error)", name);
+}
 
 // An integer property, when present, must be a JSON integer within [0, max].
 Status check_uint(const json& obj, const char* key, const std::string& path, std::uint64_t max) {
@@ -798,6 +877,7 @@ bool fs_write_whole_file(std::string* err, const std::string&, const std::vector
 
 struct ImageContext {
   const LoadLimits* limits = nullptr;
+  const LoadOptions* options = nullptr;  // reserve_decoded, stop
   const tinygltf::Model* model = nullptr;  // the model tinygltf is filling (buffers come first)
   std::uint64_t decoded_bytes = 0;         // RGBA8 bytes over all images so far
   std::optional<Error> error;              // set when the callback refuses an image
@@ -893,6 +973,21 @@ bool load_image(tinygltf::Image* image, const int index, std::string* err, std::
                               ErrorCode::limit_exceeded));
   }
 
+  if (ctx->options->stop.stop_requested()) {
+    return refuse(make_error(ErrorCode::deadline_exceeded,
+                             "the request's deadline passed while the scene's images were decoded",
+                             field));
+  }
+  if (ctx->options->reserve_decoded) {
+    // stb's working image (up to a byte per pixel per channel it reads), then its RGBA8 result
+    // and the copy the model keeps, which convert_textures copies into the scene.
+    const std::uint64_t working = std::uint64_t(width) * std::uint64_t(height);
+    if (auto st = ctx->options->reserve_decoded(2 * rgba_bytes + working); !st) {
+      Error e = st.error();
+      e.field = field;
+      return refuse(std::move(e));
+    }
+  }
   int w = 0, h = 0, n = 0;
   stbi_uc* pixels = stbi_load_from_memory(bytes, size, &w, &h, &n, 4);
   if (pixels == nullptr) {
@@ -1627,6 +1722,19 @@ Result<std::vector<Light>> parse_lights(const json& doc) {
   return lights;
 }
 
+std::string number_text(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9g", value);
+  return text;
+}
+
+// Scene numbers are stored as float: finite in the JSON is not enough.
+Status check_float_range(double value, const std::string& field) {
+  if (std::abs(value) <= static_cast<double>(std::numeric_limits<float>::max())) return {};
+  return scene_error(field, "must be a finite number within the 32-bit float range (got " +
+                                number_text(value) + ")");
+}
+
 glm::mat4 local_matrix(const tinygltf::Node& n) {
   if (n.matrix.size() == 16) {
     glm::mat4 m(1.0f);
@@ -1639,50 +1747,182 @@ glm::mat4 local_matrix(const tinygltf::Node& n) {
   glm::mat4 m(1.0f);
   if (n.translation.size() == 3) m = glm::translate(m, to_vec3(n.translation, glm::vec3(0.0f)));
   if (n.rotation.size() == 4) {
-    const glm::quat q(static_cast<float>(n.rotation[3]), static_cast<float>(n.rotation[0]),
-                      static_cast<float>(n.rotation[1]), static_cast<float>(n.rotation[2]));
-    m = m * glm::mat4_cast(glm::normalize(q));
+    // Normalized in double after dividing by the largest component: in float, a quaternion
+    // like (0, 0, 1e-30, 1e-30) underflows to length 0 and glm quietly makes it the identity.
+    // check_node_transform has refused the zero quaternion and non-finite components.
+    double big = 0.0;
+    for (const double c : n.rotation) big = std::max(big, std::abs(c));
+    const glm::dquat q = glm::normalize(
+        glm::dquat(n.rotation[3] / big, n.rotation[0] / big, n.rotation[1] / big,
+                   n.rotation[2] / big));
+    m = m * glm::mat4_cast(glm::quat(q));
   }
   if (n.scale.size() == 3) m = glm::scale(m, to_vec3(n.scale, glm::vec3(1.0f)));
   return m;
 }
 
-// Rotation part of a world matrix (scale stripped) as a unit quaternion.
+// Rotation part of a world matrix (scale stripped) as a unit quaternion; in double, since the
+// length of a finite float column (scale 1e20) can overflow a float.
 glm::quat world_rotation(const glm::mat4& world) {
-  glm::mat3 r(world);
+  glm::dmat3 r{glm::mat3(world)};
   for (int c = 0; c < 3; ++c) {
-    const float len = glm::length(r[c]);
-    if (len > 0.0f) r[c] /= len;
+    const double len = glm::length(r[c]);
+    if (len > 0.0) r[c] /= len;
   }
-  if (glm::determinant(r) < 0.0f) r[2] = -r[2];  // mirrored: keep a proper rotation
-  return glm::normalize(glm::quat_cast(r));
+  if (glm::determinant(r) < 0.0) r[2] = -r[2];  // mirrored: keep a proper rotation
+  return glm::quat(glm::normalize(glm::quat_cast(r)));
 }
 
-Result<Camera> make_camera(const tinygltf::Camera& c, const std::string& path) {
-  Camera out;
-  out.name = c.name;
-  if (c.type == "perspective") {
-    out.perspective = true;
-    out.yfov = static_cast<float>(c.perspective.yfov);
-    out.aspect_ratio = static_cast<float>(c.perspective.aspectRatio);
-    out.znear = static_cast<float>(c.perspective.znear);
-    out.zfar = static_cast<float>(c.perspective.zfar);
-    if (!(out.yfov > 0.0f) || !(out.znear > 0.0f)) {
-      return scene_error(path + ".perspective", "yfov and znear must be positive");
-    }
-  } else if (c.type == "orthographic") {
-    out.perspective = false;
-    out.xmag = static_cast<float>(c.orthographic.xmag);
-    out.ymag = static_cast<float>(c.orthographic.ymag);
-    out.znear = static_cast<float>(c.orthographic.znear);
-    out.zfar = static_cast<float>(c.orthographic.zfar);
-    if (out.xmag == 0.0f || out.ymag == 0.0f || !(out.zfar > out.znear)) {
-      return scene_error(path + ".orthographic", "xmag, ymag must be non-zero and zfar > znear");
-    }
-  } else {
-    return scene_error(path + ".type", "camera type must be perspective or orthographic");
+// Camera numbers. What glTF 2.0 forbids is refused, not clamped: such a camera has no reading
+// its author could have meant, and a guess would render a view nobody asked for. Refused:
+// perspective yfov <= 0, znear <= 0, and aspectRatio <= 0 or zfar <= znear where given;
+// orthographic xmag or ymag = 0, znear < 0, zfar <= znear; anything beyond the float range.
+// yfov >= pi is refused as well (the spec says only SHOULD, but no perspective camera shows half
+// a sphere). The one clamp: yfov in [179, 180) degrees is legal glTF yet wider than a request's
+// fov_y may be (api/render_request.cpp), and the default view takes the scene camera's yfov, so
+// it is narrowed to that bound with a warning rather than refusing a valid file.
+
+// Converts a camera number after checking it is a finite float and that `ok` holds for it;
+// `rule` is how the error message states `ok`.
+template <class Ok>
+Result<float> camera_float(double value, const std::string& field, Ok ok, const std::string& rule) {
+  TERRELL_TRY(check_float_range(value, field));
+  const auto f = static_cast<float>(value);
+  if (!ok(f)) return scene_error(field, rule + " (got " + number_text(value) + ")");
+  return f;
+}
+
+// `pj` is the camera's "perspective" JSON object: tinygltf reads an absent zfar (infinite) or
+// aspectRatio (the image's own) as 0, which an explicit value may not be.
+Status read_perspective(const tinygltf::PerspectiveCamera& p, const json* pj,
+                        const std::string& base, Camera& out, std::vector<std::string>& warnings) {
+  auto yfov = camera_float(
+      p.yfov, base + ".yfov", [&](float f) { return f > 0.0f && p.yfov < glm::pi<double>(); },
+      "must be in (0, pi) radians");
+  if (!yfov) return yfov.error();
+  auto znear = camera_float(
+      p.znear, base + ".znear", [](float f) { return f > 0.0f; }, "must be greater than 0");
+  if (!znear) return znear.error();
+  out.yfov = *yfov;
+  out.znear = *znear;
+  const auto given = [&](const char* key, double value) {
+    return pj != nullptr ? member(*pj, key) != nullptr : value != 0.0;
+  };
+  if (given("zfar", p.zfar)) {
+    auto zfar = camera_float(
+        p.zfar, base + ".zfar", [&](float f) { return f > out.znear; },
+        "must be greater than znear = " + number_text(p.znear));
+    if (!zfar) return zfar.error();
+    out.zfar = *zfar;
   }
-  return out;
+  if (given("aspectRatio", p.aspectRatio)) {
+    auto aspect = camera_float(
+        p.aspectRatio, base + ".aspectRatio", [](float f) { return f > 0.0f; },
+        "must be greater than 0");
+    if (!aspect) return aspect.error();
+    out.aspect_ratio = *aspect;
+  }
+  const float widest = std::nextafter(static_cast<float>(glm::radians(179.0)), 0.0f);
+  if (out.yfov > widest) {
+    warnings.push_back(base + ".yfov: " + number_text(glm::degrees(p.yfov)) +
+                       " degrees is wider than a request's fov_y may be; narrowed to 179 degrees");
+    out.yfov = widest;
+  }
+  return {};
+}
+
+Status read_orthographic(const tinygltf::OrthographicCamera& o, const std::string& base,
+                         Camera& out) {
+  const auto nonzero = [](float f) { return f != 0.0f; };
+  auto xmag = camera_float(o.xmag, base + ".xmag", nonzero, "must not be 0");
+  if (!xmag) return xmag.error();
+  auto ymag = camera_float(o.ymag, base + ".ymag", nonzero, "must not be 0");
+  if (!ymag) return ymag.error();
+  auto znear = camera_float(
+      o.znear, base + ".znear", [](float f) { return f >= 0.0f; }, "must not be negative");
+  if (!znear) return znear.error();
+  auto zfar = camera_float(
+      o.zfar, base + ".zfar", [&](float f) { return f > *znear; },
+      "must be greater than znear = " + number_text(o.znear));
+  if (!zfar) return zfar.error();
+  out.xmag = *xmag;
+  out.ymag = *ymag;
+  out.znear = *znear;
+  out.zfar = *zfar;
+  return {};
+}
+
+// Every camera is checked, used by a node or not, as every accessor is: the file is invalid.
+Result<std::vector<Camera>> convert_cameras(const tinygltf::Model& model, const json& doc,
+                                            std::vector<std::string>& warnings) {
+  std::vector<Camera> cameras;
+  const json* arr = member(doc, "cameras");
+  for (std::size_t i = 0; i < model.cameras.size(); ++i) {
+    const tinygltf::Camera& c = model.cameras[i];
+    const std::string path = at("cameras", i);
+    const json* cj = (arr != nullptr && arr->is_array() && i < arr->size()) ? &(*arr)[i] : nullptr;
+    Camera out;
+    out.name = c.name;
+    if (c.type == "perspective") {
+      out.perspective = true;
+      TERRELL_TRY(read_perspective(c.perspective, cj ? member(*cj, "perspective") : nullptr,
+                                   path + ".perspective", out, warnings));
+    } else if (c.type == "orthographic") {
+      out.perspective = false;
+      TERRELL_TRY(read_orthographic(c.orthographic, path + ".orthographic", out));
+    } else {
+      return scene_error(path + ".type", "camera type must be perspective or orthographic");
+    }
+    cameras.push_back(out);
+  }
+  return cameras;
+}
+
+// A node's own numbers. World matrices are float, so each must be within float range: numbers
+// beyond a double (1e309) are refused while parsing, but 1e39 is a double that overflows the
+// cast. The zero quaternion is refused too: it names no rotation, and glm would quietly make it
+// the identity.
+Status check_node_transform(const tinygltf::Node& n, const std::string& path) {
+  const struct {
+    const char* name;
+    const std::vector<double>* values;
+    std::size_t size;
+  } parts[] = {{"matrix", &n.matrix, 16},
+               {"translation", &n.translation, 3},
+               {"rotation", &n.rotation, 4},
+               {"scale", &n.scale, 3}};
+  for (const auto& part : parts) {
+    if (part.values->empty()) continue;
+    const std::string field = path + "." + part.name;
+    if (part.values->size() != part.size) {
+      return scene_error(field, "must have " + std::to_string(part.size) + " numbers");
+    }
+    for (std::size_t k = 0; k < part.size; ++k) {
+      TERRELL_TRY(check_float_range((*part.values)[k], at(field, k)));
+    }
+  }
+  if (!n.rotation.empty() &&
+      std::all_of(n.rotation.begin(), n.rotation.end(), [](double c) { return c == 0.0; })) {
+    return scene_error(path + ".rotation", "must not be the zero quaternion [0, 0, 0, 0]");
+  }
+  return {};
+}
+
+// Finite local transforms can still overflow when composed (a 1e20 scale under another one);
+// a non-finite world matrix would put inf or NaN into vertices, bounds and camera poses.
+Result<glm::mat4> world_matrix(const glm::mat4& parent, const tinygltf::Node& n,
+                               std::size_t index) {
+  const glm::mat4 world = parent * local_matrix(n);
+  for (int c = 0; c < 4; ++c) {
+    for (int r = 0; r < 4; ++r) {
+      if (!std::isfinite(world[c][r])) {
+        return scene_error(at("nodes", index),
+                           "the world matrix (the node's transform composed with its ancestors') "
+                           "is not finite: it overflows the 32-bit float range");
+      }
+    }
+  }
+  return world;
 }
 
 // Which node is whose child; checks ranges, two parents, cycles and depth.
@@ -1746,7 +1986,8 @@ Result<std::vector<int>> node_parents(const tinygltf::Model& model, const LoadLi
 }
 
 Status build_hierarchy(const tinygltf::Model& model, const json& doc, const LoadOptions& options,
-                       const std::vector<Light>& lights, Scene& scene) {
+                       const std::vector<Light>& lights, const std::vector<Camera>& cameras,
+                       Scene& scene) {
   const LoadLimits& limits = options.limits;
   if (model.nodes.size() > limits.max_nodes) {
     return scene_error("nodes",
@@ -1773,14 +2014,7 @@ Status build_hierarchy(const tinygltf::Model& model, const json& doc, const Load
                                                " does not exist (" +
                                                std::to_string(model.cameras.size()) + " cameras)");
     }
-    if (!n.matrix.empty() && n.matrix.size() != 16)
-      return scene_error(path + ".matrix", "must have 16 numbers");
-    if (!n.translation.empty() && n.translation.size() != 3)
-      return scene_error(path + ".translation", "must have 3 numbers");
-    if (!n.rotation.empty() && n.rotation.size() != 4)
-      return scene_error(path + ".rotation", "must have 4 numbers");
-    if (!n.scale.empty() && n.scale.size() != 3)
-      return scene_error(path + ".scale", "must have 3 numbers");
+    TERRELL_TRY(check_node_transform(n, path));
     if (n.skin >= 0 && !warned_skin) {
       scene.warnings.push_back(path + ": skins are not supported; the bind pose is drawn");
       warned_skin = true;
@@ -1850,19 +2084,19 @@ Status build_hierarchy(const tinygltf::Model& model, const json& doc, const Load
     stack.pop_back();
     const auto ni = static_cast<std::size_t>(item.node);
     const tinygltf::Node& n = model.nodes[ni];
-    const glm::mat4 world = item.parent_world * local_matrix(n);
+    auto composed = world_matrix(item.parent_world, n, ni);
+    if (!composed) return composed.error();
+    const glm::mat4 world = *composed;
     if (n.mesh >= 0 && !scene.meshes[static_cast<std::size_t>(n.mesh)].primitives.empty()) {
       scene.instances.push_back({n.mesh, world, item.node});
     }
     if (n.camera >= 0) {
-      auto cam = make_camera(model.cameras[static_cast<std::size_t>(n.camera)],
-                             at("cameras", static_cast<std::size_t>(n.camera)));
-      if (!cam) return cam.error();
-      cam->position = glm::vec3(world[3]);
+      Camera cam = cameras[static_cast<std::size_t>(n.camera)];
+      cam.position = glm::vec3(world[3]);
       const glm::quat q = world_rotation(world);
-      cam->orientation = {q.x, q.y, q.z, q.w};
-      cam->node = item.node;
-      scene.cameras.push_back(*cam);
+      cam.orientation = {q.x, q.y, q.z, q.w};
+      cam.node = item.node;
+      scene.cameras.push_back(cam);
     }
     if (node_light[ni] >= 0) {
       Light light = lights[static_cast<std::size_t>(node_light[ni])];
@@ -1946,7 +2180,8 @@ Result<Scene> load_gltf(const FileSet& files, const LoadOptions& options) {
 
   // 1-2. JSON pre-scan.
   json doc = json::parse(main->json_text, nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded() || !doc.is_object()) {
+  if (doc.is_discarded()) return json_parse_error(main->json_text, main->name);
+  if (!doc.is_object()) {
     return make_error(ErrorCode::invalid_scene,
                       main->name + ": not a glTF JSON document (JSON parse error)", main->name);
   }
@@ -1962,6 +2197,7 @@ Result<Scene> load_gltf(const FileSet& files, const LoadOptions& options) {
   tinygltf::Model model;
   ImageContext image_ctx;
   image_ctx.limits = &limits;
+  image_ctx.options = &options;
   image_ctx.model = &model;
   tinygltf::TinyGLTF loader;
   loader.SetFsCallbacks(
@@ -1982,6 +2218,12 @@ Result<Scene> load_gltf(const FileSet& files, const LoadOptions& options) {
   append_lines(warn, "tinygltf: ", scene.warnings);
   scene.warnings.insert(scene.warnings.end(), image_ctx.warnings.begin(), image_ctx.warnings.end());
 
+  const auto stopped = [&] {
+    return make_error(ErrorCode::deadline_exceeded,
+                      "the request's deadline passed while the scene was loaded", main->name);
+  };
+  if (options.stop.stop_requested()) return stopped();
+
   // 4. Validate ranges, then decode.
   TERRELL_TRY(validate_buffer_views(model));
   for (std::size_t i = 0; i < model.accessors.size(); ++i) {
@@ -1990,11 +2232,14 @@ Result<Scene> load_gltf(const FileSet& files, const LoadOptions& options) {
   TERRELL_TRY(convert_textures(model, scene));
   TERRELL_TRY(convert_materials(model, doc, scene));
   TERRELL_TRY(convert_meshes(model, limits, scene));
+  if (options.stop.stop_requested()) return stopped();
   auto lights = parse_lights(doc);
   if (!lights) return lights.error();
 
   // 5. Hierarchy.
-  TERRELL_TRY(build_hierarchy(model, doc, options, *lights, scene));
+  auto cameras = convert_cameras(model, doc, scene.warnings);
+  if (!cameras) return cameras.error();
+  TERRELL_TRY(build_hierarchy(model, doc, options, *lights, *cameras, scene));
 
   scene.bounds = compute_bounds(scene);
   compute_stats(scene);

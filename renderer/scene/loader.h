@@ -5,11 +5,13 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "renderer/core/result.h"
+#include "renderer/core/stop_token.h"
 #include "renderer/scene/scene.h"
 
 namespace terrell::scene {
@@ -32,6 +34,12 @@ struct LoadOptions {
   std::string main_file;  // which file is the glTF; empty = the only .gltf/.glb in the set
   int scene = -1;         // which glTF scene; -1 = the file's default scene (or scene 0)
   LoadLimits limits;
+  // Called before each image is decoded with the bytes decoding it will hold (its RGBA8 size
+  // from its header, twice: the decoder's buffer and the scene's copy); an error refuses the
+  // load with it. The service reserves these bytes against its memory budget.
+  std::function<Status(std::uint64_t bytes)> reserve_decoded;
+  // Checked between images and stages: when it fires, the load fails with deadline_exceeded.
+  StopToken stop;
 };
 
 // Loads and validates. Errors name the problem (and the glTF path in Error::field, e.g.

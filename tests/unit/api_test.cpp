@@ -355,6 +355,41 @@ TEST(RenderJson, ValuesWeCannotHonourAre422) {
   EXPECT_EQ(st.error().field, "observer.velocity");
 }
 
+// The bound is exclusive, and the message must say the same as the check: |beta| < 0.999999.
+TEST(RenderJson, VelocityBoundIsExclusiveAndTheMessageSaysSo) {
+  auto with_velocity = [](const glm::dvec3& beta) {
+    RenderRequest q;
+    q.observer.velocity = beta;
+    return validate(q);
+  };
+  EXPECT_TRUE(with_velocity(glm::dvec3(0.0, 0.0, -0.9999989)));  // just under
+  EXPECT_TRUE(with_velocity(glm::dvec3(0.0, std::nextafter(0.999999, 0.0), 0.0)));
+  const struct {
+    glm::dvec3 beta;
+    const char* got;
+  } refused[] = {
+      {glm::dvec3(0.999999, 0.0, 0.0), "0.999999)"},     // at the bound
+      {glm::dvec3(0.0, 0.0, -0.9999994), "0.9999994)"},  // std::to_string would print 0.999999
+      {glm::dvec3(0.6, 0.8, 0.0), "(got |beta| = 1)"},
+      {glm::dvec3(1.2, 0.0, 0.0), "1.2)"},
+  };
+  for (const auto& c : refused) {
+    const Status st = with_velocity(c.beta);
+    ASSERT_FALSE(st) << c.got;
+    EXPECT_EQ(st.error().code, ErrorCode::invalid_argument);
+    EXPECT_EQ(st.error().field, "observer.velocity");
+    const std::string& m = st.error().message;
+    EXPECT_NE(m.find("observer.velocity must have |beta| < 0.999999 (got |beta| = "),
+              std::string::npos)
+        << m;
+    EXPECT_NE(m.find(c.got), std::string::npos) << m;
+    EXPECT_EQ(m.find("at most"), std::string::npos) << m;
+  }
+  const Status inf = with_velocity(glm::dvec3(INFINITY, 0.0, 0.0));
+  ASSERT_FALSE(inf);
+  EXPECT_NE(inf.error().message.find("finite"), std::string::npos) << inf.error().message;
+}
+
 TEST(RenderJson, SceneForms) {
   // glb_base64: the decoded bytes as scene.glb.
   const std::vector<std::uint8_t> glb = {'g', 'l', 'T', 'F', 2, 0, 0, 0, 0xff, 0x00, 0x80};

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <initializer_list>
@@ -841,6 +842,44 @@ TEST(SceneLoader, DecodedTextureBudget) {
   expect_error(load(g, options), ErrorCode::limit_exceeded, {"2x2"});
 }
 
+// The loader asks before decoding each image, with what decoding holds: two RGBA8 copies and
+// a byte per pixel (computed here from the 2x2 header: 2*16 + 4 = 36 bytes an image); a
+// refusal fails the load with the refusal's code, naming the image, before anything is kept.
+TEST(SceneLoader, DecodingReservesFirstAndStopsWhenRefused) {
+  Gltf g = triangle_gltf();
+  g.doc["images"] = {{{"uri", data_uri(kPng2x2, "image/png")}},
+                     {{"uri", data_uri(kPng2x2, "image/png")}}};
+  LoadOptions options;
+  std::vector<std::uint64_t> asked;
+  options.reserve_decoded = [&](std::uint64_t bytes) -> Status {
+    asked.push_back(bytes);
+    if (asked.size() == 2) return make_error(ErrorCode::overloaded, "no room now");
+    return {};
+  };
+  auto r = load(g, options);
+  expect_error(r, ErrorCode::overloaded, {"no room now"});
+  EXPECT_EQ(r.error().field, "images[1]");
+  EXPECT_EQ(asked, (std::vector<std::uint64_t>{2 * 16 + 4, 2 * 16 + 4}));
+  options.reserve_decoded = [&](std::uint64_t) -> Status { return {}; };
+  EXPECT_TRUE(load(g, options).has_value());
+}
+
+// A load whose stop token has fired ends with deadline_exceeded (before decoding images too).
+TEST(SceneLoader, StopTokenEndsTheLoad) {
+  Gltf g = triangle_gltf();
+  g.doc["images"] = {{{"uri", data_uri(kPng2x2, "image/png")}}};
+  LoadOptions options;
+  std::atomic<bool> cancelled{true};
+  options.stop.flag = &cancelled;
+  auto r = load(g, options);
+  expect_error(r, ErrorCode::deadline_exceeded, {"deadline"});
+  EXPECT_EQ(r.error().field, "images[0]");
+  g.doc.erase("images");
+  expect_error(load(g, options), ErrorCode::deadline_exceeded, {"deadline"});
+  cancelled = false;
+  EXPECT_TRUE(load(g, options).has_value());
+}
+
 TEST(SceneLoader, UndecodableImageIsAWarning) {
   Gltf g = triangle_gltf();
   g.doc["images"] = {{{"uri", "bad.png"}}};
@@ -933,6 +972,266 @@ TEST(SceneLoader, LightIndexOutOfRange) {
   auto r = load(g);
   expect_error(r, ErrorCode::invalid_scene, {"light"});
   EXPECT_EQ(r.error().field, "nodes[0].extensions.KHR_lights_punctual.light");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Camera and transform numbers
+// ---------------------------------------------------------------------------------------------
+
+// nlohmann cannot hold 1e309 (it dumps infinity as null), so the test writes a marker number and
+// swaps the raw text in: the loader then reads 1e309, which overflows a double.
+constexpr double kMarker = 123456.75;
+
+Result<Scene> load_replacing_marker(Gltf& g, const std::string& text) {
+  FileSet files = g.files();
+  auto& bytes = files.begin()->second;
+  std::string json_text(bytes.begin(), bytes.end());
+  const std::size_t pos = json_text.find("123456.75");
+  EXPECT_NE(pos, std::string::npos) << json_text;
+  if (pos != std::string::npos) json_text.replace(pos, 9, text);
+  bytes = to_bytes(json_text);
+  return load_gltf(files);
+}
+
+// The triangle scene with one camera on its node.
+Gltf camera_gltf(const json& camera) {
+  Gltf g = triangle_gltf();
+  g.doc["cameras"] = json::array({camera});
+  g.doc["nodes"][0]["camera"] = 0;
+  return g;
+}
+
+json perspective(const json& values) {
+  json p = {{"yfov", 0.8}, {"znear", 0.1}};
+  for (const auto& [k, v] : values.items()) p[k] = v;
+  return {{"type", "perspective"}, {"perspective", p}};
+}
+
+json orthographic(const json& values) {
+  json o = {{"xmag", 1}, {"ymag", 1}, {"znear", 0}, {"zfar", 10}};
+  for (const auto& [k, v] : values.items()) o[k] = v;
+  return {{"type", "orthographic"}, {"orthographic", o}};
+}
+
+void expect_refused(const Result<Scene>& r, const std::string& field) {
+  expect_error(r, ErrorCode::invalid_scene, {field});
+  if (!r) {
+    EXPECT_EQ(r.error().field, field) << r.error().message;
+  }
+}
+
+TEST(SceneLoader, PerspectiveCameraNumbersAreChecked) {
+  const std::string base = "cameras[0].perspective.";
+  const struct {
+    json values;
+    const char* field;
+  } cases[] = {
+      {{{"yfov", 10}}, "yfov"},
+      {{{"yfov", 1e30}}, "yfov"},
+      {{{"yfov", 0}}, "yfov"},
+      {{{"yfov", -1}}, "yfov"},
+      {{{"yfov", 3.1415927}}, "yfov"},  // just over pi
+      {{{"yfov", 1e-60}}, "yfov"},      // 0 as a float
+      {{{"znear", 0}}, "znear"},
+      {{{"znear", -0.5}}, "znear"},
+      {{{"zfar", 0.05}}, "zfar"},  // below znear = 0.1
+      {{{"zfar", 0.1}}, "zfar"},   // equal to znear
+      {{{"zfar", 0}}, "zfar"},     // explicit 0 is not "infinite"
+      {{{"zfar", 1e39}}, "zfar"},  // beyond float
+      {{{"aspectRatio", 0}}, "aspectRatio"},
+      {{{"aspectRatio", -1.5}}, "aspectRatio"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.values.dump());
+    Gltf g = camera_gltf(perspective(c.values));
+    expect_refused(load(g), base + c.field);
+  }
+  // An unused camera is checked too: the file itself is invalid.
+  Gltf unused = triangle_gltf();
+  unused.doc["cameras"] = json::array({perspective({{"yfov", 10}})});
+  expect_refused(load(unused), base + "yfov");
+}
+
+TEST(SceneLoader, CameraNumbersThatOverflowADouble) {
+  Gltf yfov = camera_gltf(perspective({{"yfov", kMarker}}));
+  const auto r = load_replacing_marker(yfov, "1e309");
+  expect_refused(r, "cameras[0].perspective.yfov");
+  expect_error(r, ErrorCode::invalid_scene, {"1e309", "overflows a double"});
+  Gltf xmag = camera_gltf(orthographic({{"xmag", kMarker}}));
+  expect_refused(load_replacing_marker(xmag, "-1e309"), "cameras[0].orthographic.xmag");
+  // Finite doubles beyond float: refused after parsing, by the camera checks.
+  Gltf big = camera_gltf(perspective({{"znear", 1e300}}));
+  expect_error(load(big), ErrorCode::invalid_scene, {"32-bit float range"});
+  // Found inside nested arrays too.
+  Gltf nested = triangle_gltf();
+  nested.doc["extras"] = {{"a", {1, {2, 3}, {{{"b", {4, kMarker}}}}}}};
+  expect_refused(load_replacing_marker(nested, "1e999"), "extras.a[2][0].b[1]");
+  // Other JSON syntax errors still name the file.
+  Gltf bad = camera_gltf(perspective({{"yfov", kMarker}}));
+  const auto b = load_replacing_marker(bad, "1e");
+  expect_error(b, ErrorCode::invalid_scene, {"JSON parse error"});
+  if (!b) {
+    EXPECT_EQ(b.error().field, "scene.gltf");
+  }
+}
+
+TEST(SceneLoader, OrthographicCameraNumbersAreChecked) {
+  const std::string base = "cameras[0].orthographic.";
+  const struct {
+    json values;
+    const char* field;
+  } cases[] = {
+      {{{"xmag", 0}}, "xmag"},
+      {{{"ymag", 0}}, "ymag"},
+      {{{"xmag", 1e40}}, "xmag"},  // beyond float
+      {{{"znear", -1}}, "znear"},
+      {{{"zfar", 0}}, "zfar"},  // equal to znear = 0
+      {{{"zfar", -3}}, "zfar"},
+      {{{"znear", 5}, {"zfar", 5}}, "zfar"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.values.dump());
+    Gltf g = camera_gltf(orthographic(c.values));
+    expect_refused(load(g), base + c.field);
+  }
+}
+
+TEST(SceneLoader, ValidCamerasLoadWithTheirValues) {
+  Gltf g = camera_gltf(
+      perspective({{"yfov", 1.2}, {"znear", 0.25}, {"zfar", 300}, {"aspectRatio", 1.75}}));
+  auto r = load(g);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  ASSERT_EQ(r->cameras.size(), 1u);
+  EXPECT_FLOAT_EQ(r->cameras[0].yfov, 1.2f);
+  EXPECT_FLOAT_EQ(r->cameras[0].znear, 0.25f);
+  EXPECT_FLOAT_EQ(r->cameras[0].zfar, 300.0f);
+  EXPECT_FLOAT_EQ(r->cameras[0].aspect_ratio, 1.75f);
+  EXPECT_TRUE(r->warnings.empty());
+
+  // Absent zfar and aspectRatio: infinite far plane, the image's aspect (both 0).
+  Gltf bare = camera_gltf(perspective({}));
+  auto b = load(bare);
+  ASSERT_TRUE(b.has_value()) << b.error().message;
+  EXPECT_FLOAT_EQ(b->cameras[0].yfov, 0.8f);
+  EXPECT_EQ(b->cameras[0].zfar, 0.0f);
+  EXPECT_EQ(b->cameras[0].aspect_ratio, 0.0f);
+
+  // Negative magnifications are allowed (glTF: SHOULD NOT, not MUST NOT); znear 0 too.
+  Gltf ortho = camera_gltf(orthographic({{"xmag", -2}, {"ymag", 3}}));
+  auto o = load(ortho);
+  ASSERT_TRUE(o.has_value()) << o.error().message;
+  EXPECT_FLOAT_EQ(o->cameras[0].xmag, -2.0f);
+  EXPECT_FLOAT_EQ(o->cameras[0].ymag, 3.0f);
+  EXPECT_EQ(o->cameras[0].znear, 0.0f);
+  EXPECT_FLOAT_EQ(o->cameras[0].zfar, 10.0f);
+}
+
+TEST(SceneLoader, CameraWiderThan179DegreesIsNarrowedWithAWarning) {
+  const double yfov = glm::radians(179.5);
+  Gltf g = camera_gltf(perspective({{"yfov", yfov}}));
+  auto r = load(g);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  const double degrees = glm::degrees(static_cast<double>(r->cameras[0].yfov));
+  EXPECT_LT(degrees, 179.0);  // what a request's fov_y may be: (0, 179)
+  EXPECT_GT(degrees, 178.999);
+  ASSERT_EQ(r->warnings.size(), 1u);
+  EXPECT_NE(r->warnings[0].find("cameras[0].perspective.yfov"), std::string::npos)
+      << r->warnings[0];
+
+  Gltf narrower = camera_gltf(perspective({{"yfov", glm::radians(178.0)}}));
+  auto n = load(narrower);
+  ASSERT_TRUE(n.has_value()) << n.error().message;
+  EXPECT_FLOAT_EQ(n->cameras[0].yfov, static_cast<float>(glm::radians(178.0)));
+  EXPECT_TRUE(n->warnings.empty());
+}
+
+TEST(SceneLoader, NodeNumbersMustBeFiniteFloats) {
+  {
+    Gltf g = triangle_gltf();
+    g.doc["nodes"][0]["matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, kMarker, 0, 0, 1};
+    expect_refused(load_replacing_marker(g, "1e309"), "nodes[0].matrix[12]");
+  }
+  {
+    Gltf g = triangle_gltf();
+    g.doc["nodes"][0]["translation"] = {0, kMarker, 0};
+    expect_refused(load_replacing_marker(g, "1e309"), "nodes[0].translation[1]");
+  }
+  {
+    Gltf g = triangle_gltf();
+    g.doc["nodes"][0]["rotation"] = {0, 0, 0, kMarker};
+    expect_refused(load_replacing_marker(g, "-1e309"), "nodes[0].rotation[3]");
+  }
+  {
+    Gltf g = triangle_gltf();
+    g.doc["nodes"][0]["translation"] = {0, 0, -1e300};
+    const auto r = load(g);
+    expect_refused(r, "nodes[0].translation[2]");
+    expect_error(r, ErrorCode::invalid_scene, {"32-bit float range"});
+  }
+  {
+    Gltf g = triangle_gltf();
+    g.doc["nodes"][0]["rotation"] = {0, 0, 1e39, 1};
+    expect_refused(load(g), "nodes[0].rotation[2]");
+  }
+  {
+    // 1e200 is a finite double but no float: refused at the node that holds it.
+    Gltf g = triangle_gltf();
+    g.doc["nodes"][0]["scale"] = {1e200, 1e200, 1e200};
+    const int parent = g.node({{"scale", {1e200, 1e200, 1e200}}, {"children", {0}}});
+    g.scene({parent});
+    expect_refused(load(g), "nodes[0].scale[0]");
+  }
+}
+
+TEST(SceneLoader, WorldMatrixOverflowIsRefused) {
+  // Each scale fits a float; their product (1e40) does not.
+  Gltf g;
+  const int mesh = g.mesh({{"attributes", {{"POSITION", g.positions(kTriangle)}}}});
+  const int child = g.node({{"mesh", mesh}, {"scale", {1e20, 1e20, 1e20}}});
+  const int parent = g.node({{"scale", {1e20, 1e20, 1e20}}, {"children", {child}}});
+  g.scene({parent});
+  auto r = load(g);
+  expect_refused(r, "nodes[0]");
+  if (!r) {
+    EXPECT_NE(r.error().message.find("world matrix"), std::string::npos) << r.error().message;
+  }
+
+  // The same through matrices, on a camera node rather than a mesh.
+  Gltf m = triangle_gltf();
+  m.doc["cameras"] = json::array({perspective({})});
+  const json big = {1e30, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  const int cam = m.node({{"camera", 0}, {"matrix", big}});
+  const int top = m.node({{"matrix", big}, {"children", {cam}}});
+  m.scene({0, top});
+  expect_refused(load(m), "nodes[1]");
+
+  // Large but representable: loads.
+  Gltf ok;
+  const int mesh2 = ok.mesh({{"attributes", {{"POSITION", ok.positions(kTriangle)}}}});
+  const int child2 = ok.node({{"mesh", mesh2}, {"scale", {1e15, 1e15, 1e15}}});
+  ok.scene({ok.node({{"scale", {1e15, 1e15, 1e15}}, {"children", {child2}}})});
+  auto l = load(ok);
+  ASSERT_TRUE(l.has_value()) << l.error().message;
+  EXPECT_FLOAT_EQ(l->instances[0].world[0][0], 1e30f);
+}
+
+TEST(SceneLoader, ZeroQuaternionIsRefused) {
+  Gltf g = triangle_gltf();
+  g.doc["nodes"][0]["rotation"] = {0, 0, 0, 0};
+  expect_refused(load(g), "nodes[0].rotation");
+}
+
+TEST(SceneLoader, TinyAndHugeQuaternionsNormalize) {
+  // Both are 90 degrees about +Z; in float the first underflows and the second overflows.
+  for (const double k : {1e-30, 1e30}) {
+    SCOPED_TRACE(k);
+    Gltf g = triangle_gltf();
+    g.doc["nodes"][0]["rotation"] = {0, 0, k, k};
+    auto r = load(g);
+    ASSERT_TRUE(r.has_value()) << r.error().message;
+    expect_mat4(r->instances[0].world,
+                glm::rotate(glm::mat4(1.0f), glm::radians(90.0f), glm::vec3(0, 0, 1)));
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
