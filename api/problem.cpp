@@ -31,6 +31,7 @@ const char* title_for(ErrorCode code, bool malformed) {
     case ErrorCode::unavailable: return "Service unavailable";
     case ErrorCode::too_large: return "Payload too large";
     case ErrorCode::unsupported_media: return "Unsupported media type";
+    case ErrorCode::insufficient_storage: return "Insufficient storage";
     case ErrorCode::io: return "I/O error";
     case ErrorCode::gl: return "Rendering error";
     case ErrorCode::internal: return "Internal error";
@@ -56,6 +57,7 @@ int status_for(const Error& error, bool malformed) {
     case ErrorCode::overloaded: return 503;
     case ErrorCode::deadline_exceeded: return 503;
     case ErrorCode::unavailable: return 503;
+    case ErrorCode::insufficient_storage: return 507;
     case ErrorCode::io: return 500;
     case ErrorCode::gl: return 500;
     case ErrorCode::internal: return 500;
@@ -76,6 +78,7 @@ const char* title_for_status(int status) {
     case 429: return "Too many requests";
     case 500: return "Internal error";
     case 503: return "Service unavailable";
+    case 507: return "Insufficient storage";
     default: return "Error";
   }
 }

@@ -4,7 +4,7 @@ find_package(prometheus-cpp REQUIRED)
 find_package(OpenSSL REQUIRED)
 add_library(terrell_service STATIC allocator.cpp cli.cpp crash_report.cpp scene_files.cpp)
 target_sources(terrell_service PRIVATE app.cpp config.cpp http_server.cpp metrics.cpp render_pool.cpp
-                                       scene_store.cpp serve.cpp)
+                                       memory_budget.cpp scene_store.cpp serve.cpp)
 target_sources(terrell_service PRIVATE batch_manager.cpp batch_cli.cpp)
 target_link_libraries(terrell_service PUBLIC terrell_api terrell_context terrell_scene terrell_image
                       civetweb::civetweb prometheus-cpp::core OpenSSL::Crypto Threads::Threads

@@ -116,14 +116,16 @@ HttpResponse problem_response(const Error& error, bool malformed) {
 }
 
 App::App(const ServiceConfig& config, FrameRenderer& renderer, Readiness& readiness,
-         SceneStore& scenes, BatchManager* batches, Metrics& metrics, std::string batches_error)
+         SceneStore& scenes, BatchManager* batches, Metrics& metrics, std::string batches_error,
+         const MemoryBudget* memory)
     : config_(config),
       renderer_(renderer),
       readiness_(readiness),
       scenes_(scenes),
       batches_(batches),
       metrics_(metrics),
-      batches_error_(std::move(batches_error)) {}
+      batches_error_(std::move(batches_error)),
+      memory_(memory) {}
 
 HttpResponse App::handle(const HttpRequest& request) {
   std::string route_name = "unmatched";
@@ -170,9 +172,17 @@ HttpResponse App::route(const HttpRequest& req, std::string* name) {
     metrics_.set_queue_depth(readiness_.queue_depth());
     metrics_.set_busy_workers(readiness_.busy_workers());
     metrics_.set_scene_cache_bytes(static_cast<double>(scenes_.bytes()));
-    if (batches_ != nullptr)
+    if (batches_ != nullptr) {
       metrics_.set_batches_pending(static_cast<double>(batches_->batches_pending()));
+      metrics_.set_batch_disk_bytes(static_cast<double>(batches_->disk_bytes()));
+    }
     metrics_.set_gl_objects(static_cast<double>(gl::live_objects()));
+    metrics_.set_gpu_scene_cache_bytes(readiness_.gpu_scene_bytes());
+    if (memory_ != nullptr) {
+      metrics_.set_memory_budget(
+          static_cast<double>(memory_->used()), static_cast<double>(memory_->peak()),
+          static_cast<double>(memory_->limit()), static_cast<double>(memory_->refusals()));
+    }
     HttpResponse r;
     r.set("Content-Type", "text/plain; version=0.0.4");
     r.body = metrics_.text();
@@ -244,7 +254,7 @@ HttpResponse App::info() {
   j["renderer"] = json::parse(readiness_.info_json());
   j["ready"] = readiness_.ready();
   if (!readiness_.ready()) j["not_ready_reason"] = readiness_.why();
-  j["methods"] = {"sphere", "plain"};
+  j["methods"] = {"sphere", "cubemap", "exact", "polygon", "plain"};
   j["formats"] = {"png", "exr"};
   json l;
   l["max_body_bytes"] = config_.max_body_bytes;
@@ -256,9 +266,19 @@ HttpResponse App::info() {
   l["max_json_depth"] = config_.json.max_depth;
   l["max_scene_bytes"] = config_.json.max_scene_bytes;
   l["max_batches_queued"] = config_.batch.max_batches_queued;
+  l["batch_ttl_s"] = config_.batch.ttl_s;
+  l["max_disk_bytes"] = config_.batch.max_disk_bytes;
+  l["min_free_bytes"] = config_.batch.min_free_bytes;
   l["scene_cache_bytes"] = config_.scene_cache_bytes;
   l["request_timeout_ms"] = config_.request_timeout_ms;
   l["queue_capacity"] = config_.queue_capacity;
+  l["memory_budget_bytes"] = config_.memory_budget_bytes;
+  l["gpu_cache_bytes_per_worker"] = config_.gpu_cache_bytes;
+  l["max_concurrent_loads"] = config_.max_concurrent_loads;
+  l["http_threads"] = config_.http_threads;
+  l["header_timeout_ms"] = config_.header_timeout_ms;
+  l["max_requests_per_client"] = config_.max_requests_per_client;
+  l["drain_timeout_ms"] = config_.drain_timeout_ms;
   const scene::LoadLimits& s = config_.scene_limits;
   l["scene"] = {{"max_total_bytes", s.max_total_bytes},
                 {"max_nodes", s.max_nodes},
@@ -310,14 +330,16 @@ HttpResponse App::post_render(const HttpRequest& req) {
   if (!body) return problem_response(body.error(), malformed);
   if (auto st = api::validate(body->request, config_.limits); !st)
     return problem_response(st.error());
+  // One deadline for the whole request: loading the scene counts against it too.
+  const auto deadline = t_start + std::chrono::milliseconds(config_.request_timeout_ms);
   const auto t_scene = Clock::now();
   RenderTask task;
-  auto s = scenes_.load(body->scene, &task.scene_key);
+  auto s = scenes_.load(body->scene, &task.scene_key, StopToken{deadline, nullptr});
   if (!s) return problem_response(s.error());
   const double scene_load_ms = ms_since(t_scene);
   task.scene = *s;
   task.request = body->request;
-  task.deadline = t_start + std::chrono::milliseconds(config_.request_timeout_ms);
+  task.deadline = deadline;
   auto result = renderer_.render(task);
   if (!result) return problem_response(result.error());
   const api::RenderOutput& out = result->output;
@@ -369,7 +391,8 @@ HttpResponse App::post_scene(const HttpRequest& req) {
                                        "Content-Type"));
   }
   if (!spec) return problem_response(spec.error(), malformed);
-  auto stored = scenes_.put(*spec);
+  const auto deadline = Clock::now() + std::chrono::milliseconds(config_.request_timeout_ms);
+  auto stored = scenes_.put(*spec, StopToken{deadline, nullptr});
   if (!stored) return problem_response(stored.error());
   HttpResponse r = json_response(stored->created ? 201 : 200, scene_summary(*stored));
   r.set("Location", "/v1/scenes/" + stored->id);
@@ -410,7 +433,8 @@ HttpResponse App::post_batch(const HttpRequest& req) {
   // The scene must load before the batch is accepted: errors belong to this request.
   if (body->scene.kind != api::SceneSpec::Kind::builtin) {
     std::string key;
-    auto s = scenes_.load(body->scene, &key);
+    const auto deadline = Clock::now() + std::chrono::milliseconds(config_.request_timeout_ms);
+    auto s = scenes_.load(body->scene, &key, StopToken{deadline, nullptr});
     if (!s) return problem_response(s.error());
   }
   auto id = batches_->create(*body);
@@ -446,7 +470,7 @@ HttpResponse App::delete_batch(const std::string& id) {
   if (batches_ == nullptr)
     return problem_response(
         make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
-  if (auto st = batches_->cancel(id); !st) return problem_response(st.error());
+  if (auto st = batches_->remove(id); !st) return problem_response(st.error());
   HttpResponse r;
   r.status = 204;
   return r;

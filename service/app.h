@@ -10,15 +10,16 @@
 #include "service/batch_manager.h"
 #include "service/config.h"
 #include "service/frame_renderer.h"
+#include "service/memory_budget.h"
 #include "service/metrics.h"
 #include "service/scene_store.h"
 
 namespace terrell::service {
 
 struct HttpRequest {
-  std::string method;                         // "GET", "POST", ...
-  std::string path;                           // decoded path, no query
-  std::string query;                          // raw query string
+  std::string method;                          // "GET", "POST", ...
+  std::string path;                            // decoded path, no query
+  std::string query;                           // raw query string
   std::map<std::string, std::string> headers;  // names lower-case
   std::string body;
   std::string header(const std::string& lower_name) const {
@@ -40,17 +41,20 @@ class Readiness {
  public:
   virtual ~Readiness() = default;
   virtual bool ready() const = 0;
-  virtual std::string why() const = 0;  // when not ready
+  virtual std::string why() const = 0;        // when not ready
   virtual std::string info_json() const = 0;  // backend, GL strings, workers
   virtual double queue_depth() const = 0;
   virtual double busy_workers() const = 0;
+  virtual double gpu_scene_bytes() const { return 0.0; }  // uploaded scenes, all workers
 };
 
 class App {
  public:
   // batches may be null when the data folder cannot be used (batch routes then answer 503).
-  App(const ServiceConfig& config, FrameRenderer& renderer, Readiness& readiness, SceneStore& scenes,
-      BatchManager* batches, Metrics& metrics, std::string batches_error = {});
+  // memory may be null (no service-wide budget: tests).
+  App(const ServiceConfig& config, FrameRenderer& renderer, Readiness& readiness,
+      SceneStore& scenes, BatchManager* batches, Metrics& metrics, std::string batches_error = {},
+      const MemoryBudget* memory = nullptr);
 
   HttpResponse handle(const HttpRequest& request);
   // Counts a response the HTTP layer made itself (body over its limit, truncated) and returns it.
@@ -78,6 +82,7 @@ class App {
   BatchManager* batches_;
   Metrics& metrics_;
   std::string batches_error_;
+  const MemoryBudget* memory_;
 };
 
 // A problem+json response.

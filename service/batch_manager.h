@@ -4,6 +4,11 @@
 // runner thread renders the missing frames through the FrameRenderer; after a restart start()
 // finds unfinished batches and finishes them, so no frame is lost and none is rendered twice
 // into the archive.
+//
+// The folder is bounded: finished batches expire after BatchLimits::ttl_s, DELETE removes a
+// batch's files, and a quota (max_disk_bytes, min_free_bytes) refuses new batches and fails a
+// running one at the frame that would pass it. start() reads only a tiny state marker per
+// finished batch; its details are loaded on first access.
 #pragma once
 
 #include <atomic>
@@ -49,6 +54,16 @@ class SceneSource {
 
 struct BatchLimits {
   std::size_t max_batches_queued = 64;  // batches not yet done
+  // A finished (done, failed or cancelled) batch's folder is removed this long after it
+  // finished; 0 keeps finished batches forever.
+  std::int64_t ttl_s = 24 * 3600;
+  // Bytes the batch folders may hold (the sizes of their files); 0 = no quota. A fixed 10 GiB
+  // rather than a fraction of the file system: the data folder often shares its file system
+  // with other things, and a limit that does not move with the disk is easier to plan for.
+  std::uint64_t max_disk_bytes = 10ull << 30;
+  // A new batch is refused when its file system has less free space than this (plus the
+  // batch's own bytes), so the server never fills the disk it shares; 0 = no reserve.
+  std::uint64_t min_free_bytes = 256ull << 20;
 };
 
 class BatchManager {
@@ -73,8 +88,15 @@ class BatchManager {
   // A tar of every finished frame plus timings.json, written into the batch folder; returns
   // its path. Fails with not_found for an unknown id.
   Result<std::string> archive(const std::string& id);
+  // Stops a queued or running batch; it stays on disk (cancelled) until it expires.
   Status cancel(const std::string& id);
+  // DELETE: removes the batch and its files. A finished or queued batch's folder is removed
+  // now; a running one is cancelled and its folder removed as soon as the runner lets go of it
+  // (after the frame in progress). Either way the id is not_found from the moment this returns.
+  Status remove(const std::string& id);
   std::size_t batches_pending() const;
+  // Bytes the batch folders hold now, as counted for the quota.
+  std::uint64_t disk_bytes() const;
 
  private:
   struct Impl;

@@ -50,7 +50,11 @@ const char* const kUsage = R"(usage:
   terrell serve [--port P] [--host H] [--workers N] [--data-dir DIR] [--backend egl|osmesa]
                 [--egl-device N] [--queue N] [--timeout-ms MS] [--max-body-bytes B]
                 [--scene-cache-bytes B] [--http-threads N] [--max-image-pixels N] [--max-frames N]
-                [--max-batches N]        (each also as TERRELL_PORT, TERRELL_HOST, ...)
+                [--max-batches N] [--header-timeout-ms MS] [--max-requests-per-client N]
+                [--drain-timeout-ms MS] [--memory-budget-bytes B] [--gpu-cache-bytes B]
+                [--max-concurrent-loads N] [--batch-ttl-s S] [--max-disk-bytes B]
+                [--min-free-bytes B]   (each also as TERRELL_PORT, TERRELL_HOST, ...)
+                SIGTERM/SIGINT drain and exit 0; SIGHUP is logged and ignored (nothing to reload)
   terrell compare ACTUAL GOLDEN [--tolerance 5] [--max-fraction 0.001] [--min-psnr 40] [--out PREFIX]
                 (exit 0 when they match: the goldens' rule; else writes PREFIX.actual/.diff.png)
   terrell healthcheck [--port P] [--path /healthz]   (exit 0 when 127.0.0.1:P answers 200; for HEALTHCHECK)

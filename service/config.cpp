@@ -6,6 +6,8 @@
 #include <map>
 #include <thread>
 
+#include "service/memory_budget.h"
+
 namespace terrell::service {
 
 namespace {
@@ -30,6 +32,15 @@ const Setting kSettings[] = {
     {"max-image-pixels", "TERRELL_MAX_IMAGE_PIXELS"},
     {"max-frames", "TERRELL_MAX_FRAMES"},
     {"max-batches", "TERRELL_MAX_BATCHES"},
+    {"batch-ttl-s", "TERRELL_BATCH_TTL_S"},
+    {"max-disk-bytes", "TERRELL_MAX_DISK_BYTES"},
+    {"min-free-bytes", "TERRELL_MIN_FREE_BYTES"},
+    {"header-timeout-ms", "TERRELL_HEADER_TIMEOUT_MS"},
+    {"max-requests-per-client", "TERRELL_MAX_REQUESTS_PER_CLIENT"},
+    {"drain-timeout-ms", "TERRELL_DRAIN_TIMEOUT_MS"},
+    {"memory-budget-bytes", "TERRELL_MEMORY_BUDGET_BYTES"},
+    {"gpu-cache-bytes", "TERRELL_GPU_CACHE_BYTES"},
+    {"max-concurrent-loads", "TERRELL_MAX_CONCURRENT_LOADS"},
 };
 
 Result<long long> number(const std::string& name, const std::string& v, long long lo,
@@ -92,7 +103,16 @@ Result<ServiceConfig> parse_serve_args(int argc, char** argv, int first) {
                   num("http-threads", 1, 1024, c.http_threads),
                   num("max-image-pixels", 1, 1LL << 28, c.limits.max_image_pixels),
                   num("max-frames", 1, 10000000, c.json.max_frames),
-                  num("max-batches", 1, 100000, c.batch.max_batches_queued)}) {
+                  num("max-batches", 1, 100000, c.batch.max_batches_queued),
+                  num("batch-ttl-s", 0, 10LL * 365 * 24 * 3600, c.batch.ttl_s),
+                  num("max-disk-bytes", 0, 1LL << 60, c.batch.max_disk_bytes),
+                  num("min-free-bytes", 0, 1LL << 50, c.batch.min_free_bytes),
+                  num("header-timeout-ms", 100, 600000, c.header_timeout_ms),
+                  num("max-requests-per-client", 0, 100000, c.max_requests_per_client),
+                  num("drain-timeout-ms", 0, 3600000, c.drain_timeout_ms),
+                  num("memory-budget-bytes", 0, 1LL << 46, c.memory_budget_bytes),
+                  num("gpu-cache-bytes", 1 << 20, 1LL << 40, c.gpu_cache_bytes),
+                  num("max-concurrent-loads", 1, 256, c.max_concurrent_loads)}) {
     if (!st) return st.error();
   }
   if (const std::string* v = get("host")) c.host = *v;
@@ -110,6 +130,7 @@ Result<ServiceConfig> parse_serve_args(int argc, char** argv, int first) {
   if (c.workers == 0)
     c.workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (c.queue_capacity == 0) c.queue_capacity = static_cast<std::size_t>(4 * c.workers);
+  if (c.memory_budget_bytes == 0) c.memory_budget_bytes = default_memory_budget();
   c.scene_limits.max_total_bytes = std::min(c.scene_limits.max_total_bytes, c.max_body_bytes);
   return c;
 }

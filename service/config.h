@@ -15,9 +15,18 @@ namespace terrell::service {
 
 struct ServiceConfig {
   std::string host = "0.0.0.0";
-  int port = 8080;        // 0 = any free port (printed at start-up)
-  int workers = 0;        // render workers; 0 = the machine's cores
-  int http_threads = 16;  // civetweb worker threads
+  int port = 8080;  // 0 = any free port (printed at start-up)
+  int workers = 0;  // render workers; 0 = the machine's cores
+  // civetweb connection threads: 256 so that the slow-client attack (64 clients sending their
+  // heads a byte a second, 32 holding a refused body) leaves over half of them free; a waiting
+  // thread costs an untouched stack and a 64 KiB buffer (measured: README, "Limits").
+  int http_threads = 256;
+  int header_timeout_ms = 5000;            // the whole request head, then the connection closes
+  int max_requests_per_client = 64;        // per client address; 0 = no cap (behind a proxy)
+  int drain_timeout_ms = 20000;            // SIGTERM: then renders still running are abandoned
+  std::size_t memory_budget_bytes = 0;     // 0 = default_memory_budget() (memory_budget.h)
+  std::size_t gpu_cache_bytes = 1u << 30;  // uploaded scenes kept per render worker
+  int max_concurrent_loads = 2;            // scene loads (decoding) at once, service-wide
   std::string data_dir = "terrell-data";
   context::ContextOptions context;
   std::size_t queue_capacity = 0;  // 0 = 4 x workers
@@ -28,7 +37,7 @@ struct ServiceConfig {
   api::Limits limits;              // image pixels, face size, tessellation
   api::JsonLimits json;            // nesting depth, frames per batch, decoded scene bytes
   scene::LoadLimits scene_limits;  // nodes, vertices, textures, ...
-  BatchLimits batch;               // batches queued
+  BatchLimits batch;               // batches queued, TTL, disk quota and free-space reserve
 };
 
 // Parses `terrell serve` options (argv[first..]) over the environment's TERRELL_* values.

@@ -5,8 +5,12 @@
 #include <civetweb.h>
 #include <dirent.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 
+#include <strings.h>
+
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <condition_variable>
@@ -23,6 +27,7 @@
 #include <vector>
 
 #include "api/problem.h"
+#include "renderer/scene/loader.h"
 
 namespace terrell::service {
 
@@ -45,6 +50,7 @@ const char* reason(int status) {
     case 429: return "Too Many Requests";
     case 500: return "Internal Server Error";
     case 503: return "Service Unavailable";
+    case 507: return "Insufficient Storage";
     default: return "Status";
   }
 }
@@ -141,6 +147,39 @@ int find_socket(const std::string& addr, int port, int local_port) {
   }
   ::closedir(dir);
   return found;
+}
+
+// Ends a connection whose request body is not wanted (refused early, or cut at its deadline),
+// without waiting on the body. civetweb reads and discards every unread body byte after a
+// handler returns (so a refused `Content-Length: 9223372036854775807` would hold the thread
+// for as long as the client sends, or a read timeout per wait if it does not): here our
+// answer is followed by a FIN, what the client still sends is read and dropped for at most
+// `linger_ms` (so a client that sent its body before reading the answer still reads it, as
+// nginx's lingering close does), and then the connection is aborted (connect AF_UNSPEC), so
+// civetweb's discard loop ends at once and its close is a plain close of the descriptor.
+void end_connection(int fd, int linger_ms) {
+  if (fd < 0) return;
+  ::shutdown(fd, SHUT_WR);
+  const auto until = Clock::now() + std::chrono::milliseconds(linger_ms);
+  std::size_t dropped = 0;
+  char sink[16384];
+  while (dropped < (16u << 20)) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
+    if (left.count() <= 0) break;
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
+    const ssize_t n = ::recv(fd, sink, sizeof sink, MSG_DONTWAIT);
+    if (n <= 0) break;  // the client closed (or the read side was shut down)
+    dropped += static_cast<std::size_t>(n);
+  }
+  sockaddr unspec{};
+  unspec.sa_family = AF_UNSPEC;
+  ::connect(fd, &unspec, sizeof unspec);
+}
+
+// The socket of civetweb's connection, found by its endpoints (see find_socket).
+int socket_of(const mg_request_info& info) {
+  return find_socket(info.remote_addr, info.remote_port, info.server_port);
 }
 
 }  // namespace
@@ -244,6 +283,68 @@ HttpResponse body_timeout_response(int timeout_ms, std::size_t got, long long de
   return r;
 }
 
+HttpResponse malformed(const std::string& message, const std::string& field) {
+  return problem_response(make_error(ErrorCode::invalid_argument, message, field), true);
+}
+
+// The request's path, percent-decoded by us (civetweb's decode_url is off, so that an encoded
+// NUL cannot cut the path short): a malformed escape or a decoded control character is 400.
+Result<std::string> decode_path(const char* raw) {
+  if (raw == nullptr) return std::string("/");
+  auto path = scene::percent_decode(raw);
+  if (!path) return make_error(ErrorCode::invalid_argument, "the path has a malformed %-escape");
+  for (const char c : *path) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      return make_error(ErrorCode::invalid_argument,
+                        "the path holds a control character (after %-decoding)");
+    }
+  }
+  return path;
+}
+
+// Content-Length and Transfer-Encoding as RFC 9112 has them: every Content-Length is decimal
+// digits alone and they agree; no Content-Length beside Transfer-Encoding; only "chunked".
+Status check_framing(const mg_request_info& info) {
+  std::string length;
+  bool chunked = false, has_length = false;
+  for (int i = 0; i < info.num_headers; ++i) {
+    const char* name = info.http_headers[i].name;
+    const std::string value =
+        info.http_headers[i].value != nullptr ? info.http_headers[i].value : "";
+    if (name == nullptr) continue;
+    if (::strcasecmp(name, "Content-Length") == 0) {
+      const bool digits =
+          !value.empty() && std::all_of(value.begin(), value.end(),
+                                        [](unsigned char c) { return std::isdigit(c) != 0; });
+      if (!digits) {
+        return make_error(ErrorCode::invalid_argument,
+                          "Content-Length must be decimal digits (got '" + value + "')",
+                          "Content-Length");
+      }
+      if (has_length && value != length) {
+        return make_error(ErrorCode::invalid_argument, "two different Content-Length headers",
+                          "Content-Length");
+      }
+      has_length = true;
+      length = value;
+    } else if (::strcasecmp(name, "Transfer-Encoding") == 0) {
+      if (::strcasecmp(value.c_str(), "chunked") != 0) {
+        return make_error(ErrorCode::invalid_argument,
+                          "Transfer-Encoding '" + value + "' is not supported (only chunked)",
+                          "Transfer-Encoding");
+      }
+      chunked = true;
+    }
+  }
+  if (chunked && has_length) {
+    return make_error(ErrorCode::invalid_argument,
+                      "a request must not have both Content-Length and Transfer-Encoding",
+                      "Content-Length");
+  }
+  return {};
+}
+
 std::once_flag g_init;
 
 }  // namespace
@@ -258,8 +359,11 @@ Status HttpServer::start() {
       (options_.host.find(':') != std::string::npos ? "[" + options_.host + "]" : options_.host) +
       ":" + std::to_string(options_.port);
   const std::string threads = std::to_string(options_.threads);
-  const std::string timeout = std::to_string(options_.request_timeout_ms);
-  // No document_root: civetweb never serves files.
+  // civetweb's request_timeout_ms bounds the whole header read (from the connection's first
+  // byte) and each later wait for a body byte or for the client to take our answer; the body
+  // as a whole has our own deadline (request_timeout_ms, BodyWatchdog).
+  const std::string timeout = std::to_string(options_.header_timeout_ms);
+  // No document_root: civetweb never serves files. decode_url off: the path is decoded here.
   const char* opts[] = {"listening_ports",
                         ports.c_str(),
                         "num_threads",
@@ -267,6 +371,8 @@ Status HttpServer::start() {
                         "request_timeout_ms",
                         timeout.c_str(),
                         "enable_keep_alive",
+                        "no",
+                        "decode_url",
                         "no",
                         "max_request_size",
                         "65536",
@@ -287,6 +393,26 @@ Status HttpServer::start() {
   return {};
 }
 
+// civetweb 1.15 hands its init_connection callback no client address (mg_get_request_info
+// answers null until a request head is read), so the cap counts a client's requests from
+// their head on: the bodies being read and the renders in flight, per address.
+bool HttpServer::admit(const std::string& client) {
+  if (options_.max_requests_per_client <= 0) return true;
+  std::lock_guard<std::mutex> lock(clients_mutex_);
+  int& n = clients_[client];
+  if (n >= options_.max_requests_per_client) return false;
+  ++n;
+  return true;
+}
+
+void HttpServer::release(const std::string& client) {
+  if (options_.max_requests_per_client <= 0) return;
+  std::lock_guard<std::mutex> lock(clients_mutex_);
+  const auto it = clients_.find(client);
+  if (it == clients_.end()) return;
+  if (--it->second <= 0) clients_.erase(it);
+}
+
 void HttpServer::drain(int timeout_ms) {
   draining_ = true;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
@@ -294,6 +420,14 @@ void HttpServer::drain(int timeout_ms) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   stop();
+}
+
+bool HttpServer::wait_idle(int timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (in_flight_.load() > 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return in_flight_.load() == 0;
 }
 
 void HttpServer::stop() {
@@ -304,44 +438,92 @@ void HttpServer::stop() {
   watchdog_.reset();  // after mg_stop: no handler is left to watch
 }
 
+// Answers a request whose body is not read (refused before it, or cut at its deadline), and
+// ends the connection without waiting for that body.
+int HttpServer::refuse(mg_connection* conn, const HttpRequest& req, HttpResponse r) {
+  r = app_.handle_rejected(req, std::move(r));
+  send(conn, r, false);
+  end_connection(socket_of(*mg_get_request_info(conn)), options_.linger_ms);
+  return r.status;
+}
+
 int HttpServer::serve(mg_connection* conn) {
-  if (draining_) {  // answered at once, so not counted as in flight
-    HttpResponse r =
-        problem_response(make_error(ErrorCode::unavailable, "the service is shutting down"));
-    r.set("Retry-After", "1");
-    send(conn, r, false);
-    return r.status;
-  }
-  ++in_flight_;
-  struct Guard {
-    std::atomic<long>& n;
-    ~Guard() { --n; }
-  } guard{in_flight_};
   const mg_request_info* info = mg_get_request_info(conn);
   HttpRequest req;
   req.method = info->request_method != nullptr ? info->request_method : "";
-  req.path = info->local_uri != nullptr ? info->local_uri : "/";
   req.query = info->query_string != nullptr ? info->query_string : "";
   for (int i = 0; i < info->num_headers; ++i) {
     std::string name = info->http_headers[i].name != nullptr ? info->http_headers[i].name : "";
     for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     req.headers[name] = info->http_headers[i].value != nullptr ? info->http_headers[i].value : "";
   }
-  // The body, with our own bound: Content-Length over the limit is refused before reading;
-  // a chunked body is read up to the limit.
+  if (draining_) {  // answered at once, so not counted as in flight
+    HttpResponse r =
+        problem_response(make_error(ErrorCode::unavailable, "the service is shutting down"));
+    r.set("Retry-After", "1");
+    return refuse(conn, req, std::move(r));
+  }
+  ++in_flight_;
+  struct Guard {
+    std::atomic<long>& n;
+    ~Guard() { --n; }
+  } guard{in_flight_};
+  const std::string client = info->remote_addr;
+  if (!admit(client)) {
+    ++refused_requests_;
+    HttpResponse r = problem_response(
+        make_error(ErrorCode::overloaded, "this client already has " +
+                                              std::to_string(options_.max_requests_per_client) +
+                                              " requests in progress (the per-client limit)"));
+    r.set("Retry-After", "1");
+    return refuse(conn, req, std::move(r));
+  }
+  struct Admitted {
+    HttpServer& server;
+    const std::string& client;
+    ~Admitted() { server.release(client); }
+  } admitted{*this, client};
+  auto path = decode_path(info->local_uri);
+  req.path = path ? *path : std::string("/");
+  if (!path) return refuse(conn, req, malformed(path.error().message, "path"));
+  if (auto st = check_framing(*info); !st) {
+    return refuse(conn, req, malformed(st.error().message, st.error().field));
+  }
+  // The body, with our own bounds: Content-Length over the limit, or more than the memory
+  // budget can hold now, is refused before reading; a chunked body is read up to the limit.
   const long long declared = info->content_length;
   if (declared > 0 && static_cast<unsigned long long>(declared) > options_.max_body_bytes) {
-    HttpResponse r = problem_response(make_error(
-        ErrorCode::too_large,
-        "the request body of " + std::to_string(declared) + " bytes is over the limit of " +
-            std::to_string(options_.max_body_bytes) + " bytes",
-        "body"));
-    send(conn, app_.handle_rejected(req, r), false);
-    return r.status;
+    return refuse(
+        conn, req,
+        problem_response(make_error(ErrorCode::too_large,
+                                    "the request body of " + std::to_string(declared) +
+                                        " bytes is over the limit of " +
+                                        std::to_string(options_.max_body_bytes) + " bytes",
+                                    "body")));
   }
-  // All of the body must arrive within the request timeout, counted from here: the watchdog
-  // cuts a read that is still going then (see BodyWatchdog), and a read that returns late
-  // ends the loop.
+  MemoryBudget::Reservation memory;
+  if (options_.memory != nullptr) {
+    memory = options_.memory->empty();
+    const auto expected = static_cast<std::size_t>(declared > 0 ? declared : 0);
+    if (auto st = memory.grow(expected * kBodyMemoryFactor, "the request body and its copies");
+        !st) {
+      return refuse(conn, req, problem_response(st.error()));
+    }
+  }
+  if (auto r = read_body(conn, *info, memory, req)) return refuse(conn, req, std::move(*r));
+  const HttpResponse r = app_.handle(req);
+  send(conn, r, req.method == "HEAD");
+  return r.status;
+}
+
+// Reads the whole body into req.body, or returns the answer that refuses it. All of it must
+// arrive within the request timeout, counted from here: the watchdog cuts a read that is still
+// going then (see BodyWatchdog), and a read that returns late ends the loop.
+std::optional<HttpResponse> HttpServer::read_body(mg_connection* conn, const mg_request_info& info,
+                                                  MemoryBudget::Reservation& memory,
+                                                  HttpRequest& req) {
+  const long long declared = info.content_length;
+  const bool chunked = declared < 0 && !req.header("transfer-encoding").empty();
   const auto deadline = Clock::now() + std::chrono::milliseconds(options_.request_timeout_ms);
   struct Watch {
     BodyWatchdog& dog;
@@ -353,16 +535,23 @@ int HttpServer::serve(mg_connection* conn) {
       return fired;
     }
     ~Watch() { disarm(); }
-  } watch{*watchdog_, declared == 0 ? 0 : watchdog_->arm(deadline, *info)};
+  } watch{*watchdog_, declared == 0 ? 0 : watchdog_->arm(deadline, info)};
   std::vector<char> buf(64 * 1024);
-  bool over = false;
-  bool late = false;
+  bool over = false, late = false, broken = false;
   while (declared != 0) {
     const int n = mg_read(conn, buf.data(), buf.size());
-    if (n <= 0) break;  // end of body, the client stopped sending, or the watchdog cut it
+    if (n < 0) broken = true;  // a read error, a stall, or a malformed chunk
+    if (n <= 0) break;         // end of body, the client stopped sending, or the watchdog cut it
     if (req.body.size() + static_cast<std::size_t>(n) > options_.max_body_bytes) {
       over = true;
       break;
+    }
+    if (declared < 0 && memory.budget_bound()) {
+      if (auto st = memory.grow(static_cast<std::size_t>(n) * kBodyMemoryFactor,
+                                "the request body and its copies");
+          !st) {
+        return problem_response(st.error());
+      }
     }
     req.body.append(buf.data(), static_cast<std::size_t>(n));
     if (declared > 0 && req.body.size() >= static_cast<std::size_t>(declared)) break;
@@ -372,40 +561,28 @@ int HttpServer::serve(mg_connection* conn) {
     }
   }
   late = watch.disarm() || late;
-  const bool complete = declared > 0 ? req.body.size() >= static_cast<std::size_t>(declared)
-                                     : !late;  // chunked or unknown length: ended by itself
-  if (!over && !complete) {
-    // Short of its length: 408 if the time ran out (civetweb's own read timeout, a stall, ends
-    // no earlier than the deadline), 400 if the client ended the body early.
-    if (late || Clock::now() >= deadline) {
-      HttpResponse r =
-          body_timeout_response(options_.request_timeout_ms, req.body.size(), declared);
-      send(conn, app_.handle_rejected(req, r), false);
-      return r.status;
-    }
-  }
-  if (declared > 0 && !over && req.body.size() < static_cast<std::size_t>(declared)) {
-    HttpResponse r = problem_response(
-        make_error(ErrorCode::invalid_argument,
-                   "the request body ended after " + std::to_string(req.body.size()) + " of " +
-                       std::to_string(declared) + " bytes",
-                   "body"),
-        true);
-    send(conn, app_.handle_rejected(req, r), false);
-    return r.status;
-  }
   if (over) {
-    HttpResponse r =
-        problem_response(make_error(ErrorCode::too_large,
-                                    "the request body is over the limit of " +
-                                        std::to_string(options_.max_body_bytes) + " bytes",
-                                    "body"));
-    send(conn, app_.handle_rejected(req, r), false);
-    return r.status;
+    return problem_response(make_error(ErrorCode::too_large,
+                                       "the request body is over the limit of " +
+                                           std::to_string(options_.max_body_bytes) + " bytes",
+                                       "body"));
   }
-  const HttpResponse r = app_.handle(req);
-  send(conn, r, req.method == "HEAD");
-  return r.status;
+  const bool complete =
+      declared > 0 ? req.body.size() >= static_cast<std::size_t>(declared) : !late && !broken;
+  if (complete) return std::nullopt;
+  // Short of its end: 408 if the time ran out (civetweb's own read timeout, a stall, ends no
+  // earlier than the deadline), else 400 (the client ended the body early, or a chunked body
+  // was malformed or cut off).
+  if (late || Clock::now() >= deadline) {
+    return body_timeout_response(options_.request_timeout_ms, req.body.size(), declared);
+  }
+  if (chunked) {
+    return malformed("the chunked request body is malformed or ended before its last chunk",
+                     "body");
+  }
+  return malformed("the request body ended after " + std::to_string(req.body.size()) + " of " +
+                       std::to_string(declared) + " bytes",
+                   "body");
 }
 
 }  // namespace terrell::service

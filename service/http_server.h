@@ -6,26 +6,51 @@
 #pragma once
 
 #include <atomic>
+#include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 
 #include "renderer/core/result.h"
 #include "service/app.h"
+#include "service/memory_budget.h"
 
 struct mg_context;
 struct mg_connection;
+struct mg_request_info;
 
 namespace terrell::service {
 
 struct HttpOptions {
   std::string host = "127.0.0.1";
   int port = 8080;  // 0: any free port; port() tells which
-  int threads = 16;
-  // civetweb's timeout of each socket read, and our deadline for a whole request body (from
-  // the start of its read; a client still sending then gets 408).
+  // civetweb's connection threads, one per open connection. Threads that wait on a socket cost
+  // little (an untouched stack, a 64 KiB request buffer), and every slow client holds one
+  // until its header timeout: enough of them that a handful of slow clients cannot take them
+  // all (ServiceConfig::http_threads says how the default was sized).
+  int threads = 256;
+  // The whole request head must arrive within this (civetweb's request_timeout_ms, which also
+  // bounds each wait for a body byte and for the client to take our answer).
+  int header_timeout_ms = 5000;
+  // Our deadline for a whole request body, from the start of its read (then 408).
   int request_timeout_ms = 30000;
   std::size_t max_body_bytes = 64u << 20;
+  // Requests one client address may have in progress at once (from their head on: bodies
+  // being read, renders in flight); more are answered 503 at once. 0: no cap (behind a proxy,
+  // whose address every request has, leave it to the proxy's own limit_conn).
+  int max_requests_per_client = 64;
+  // After an answer that leaves the body unread: how long what the client still sends is read
+  // and dropped before the connection is aborted.
+  int linger_ms = 1000;
+  // When set, request bodies (kBodyMemoryFactor times their size) are reserved against it
+  // before they are read.
+  MemoryBudget* memory = nullptr;
 };
+
+// A request body is held as received and, while it is parsed, as up to two more copies (the
+// multipart parts or the decoded base64, then the scene's file set): what a body reserves.
+inline constexpr std::size_t kBodyMemoryFactor = 3;
 
 class BodyWatchdog;  // http_server.cpp
 
@@ -41,8 +66,14 @@ class HttpServer {
   // to finish writing their responses, then stops. civetweb refuses writes once mg_stop has
   // begun, so the wait must come first.
   void drain(int timeout_ms);
+  // Answers new requests 503 from now on (Retry-After), without stopping.
+  void start_draining() { draining_ = true; }
+  // Waits up to `timeout_ms` for the requests in flight to finish; true when none is left.
+  bool wait_idle(int timeout_ms);
   // Stops at once (requests in flight lose their responses).
   void stop();
+  // Requests answered 503 for the per-client cap, since start.
+  long refused_requests() const { return refused_requests_.load(); }
   int port() const { return port_; }
   long in_flight() const { return in_flight_.load(); }
 
@@ -57,6 +88,17 @@ class HttpServer {
   std::atomic<long> in_flight_{0};
   std::atomic<bool> draining_{false};
   std::unique_ptr<BodyWatchdog> watchdog_;  // ends body reads at their deadline
+  std::mutex clients_mutex_;
+  std::map<std::string, int> clients_;  // requests in progress per client address
+  std::atomic<long> refused_requests_{0};
+
+  // Counts a request against its client's cap; false (not counted) when it is over.
+  bool admit(const std::string& client);
+  void release(const std::string& client);
+
+  int refuse(mg_connection* conn, const HttpRequest& req, HttpResponse response);
+  std::optional<HttpResponse> read_body(mg_connection* conn, const mg_request_info& info,
+                                        MemoryBudget::Reservation& memory, HttpRequest& req);
 };
 
 }  // namespace terrell::service

@@ -47,6 +47,30 @@ struct Metrics::Impl {
           .Help("Live GL objects (textures, buffers, ...) over every worker")
           .Register(*registry)
           .Add({});
+  prometheus::Gauge& gpu_scene_bytes =
+      prometheus::BuildGauge()
+          .Name("terrell_gpu_scene_cache_bytes")
+          .Help("Bytes of uploaded scenes the render workers keep (RAM on llvmpipe)")
+          .Register(*registry)
+          .Add({});
+  prometheus::Gauge& batch_disk_bytes =
+      prometheus::BuildGauge()
+          .Name("terrell_batch_disk_bytes")
+          .Help("Bytes the batch folders hold, as counted against --max-disk-bytes")
+          .Register(*registry)
+          .Add({});
+  prometheus::Family<prometheus::Gauge>& memory =
+      prometheus::BuildGauge()
+          .Name("terrell_memory_budget_bytes")
+          .Help(
+              "The service's memory budget: bytes reserved now (used), the most (peak), the limit")
+          .Register(*registry);
+  prometheus::Gauge& memory_refusals =
+      prometheus::BuildGauge()
+          .Name("terrell_memory_budget_refusals")
+          .Help("Reservations the memory budget refused since start (503 or 413)")
+          .Register(*registry)
+          .Add({});
 };
 
 namespace {
@@ -81,6 +105,14 @@ void Metrics::set_busy_workers(double v) { impl_->busy.Set(v); }
 void Metrics::set_scene_cache_bytes(double v) { impl_->scene_bytes.Set(v); }
 void Metrics::set_batches_pending(double v) { impl_->batches.Set(v); }
 void Metrics::set_gl_objects(double v) { impl_->gl_objects.Set(v); }
+void Metrics::set_gpu_scene_cache_bytes(double v) { impl_->gpu_scene_bytes.Set(v); }
+void Metrics::set_batch_disk_bytes(double v) { impl_->batch_disk_bytes.Set(v); }
+void Metrics::set_memory_budget(double used, double peak, double limit, double refusals) {
+  impl_->memory.Add({{"kind", "used"}}).Set(used);
+  impl_->memory.Add({{"kind", "peak"}}).Set(peak);
+  impl_->memory.Add({{"kind", "limit"}}).Set(limit);
+  impl_->memory_refusals.Set(refusals);
+}
 
 std::string Metrics::text() const {
   std::ostringstream out;

@@ -22,8 +22,12 @@ class Metrics {
   void set_busy_workers(double v);
   void set_scene_cache_bytes(double v);
   void set_batches_pending(double v);
-  void set_gl_objects(double v);  // live GL objects over every worker (leak checks)
-  std::string text() const;       // Prometheus text exposition format 0.0.4
+  void set_gl_objects(double v);             // live GL objects over every worker (leak checks)
+  void set_gpu_scene_cache_bytes(double v);  // uploaded scenes cached, all workers
+  void set_batch_disk_bytes(double v);       // bytes the batch folders hold (the quota's count)
+  // The service's memory budget: what is reserved now, the most ever, the limit, refusals.
+  void set_memory_budget(double used, double peak, double limit, double refusals);
+  std::string text() const;  // Prometheus text exposition format 0.0.4
 
  private:
   struct Impl;

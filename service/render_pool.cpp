@@ -1,12 +1,14 @@
 // Terrell service: render workers (see render_pool.h).
 #include "service/render_pool.h"
 
+#include <algorithm>
 #include <exception>
 #include <list>
 #include <utility>
 
 #include "renderer/pipeline/gpu_scene.h"
 #include "renderer/pipeline/renderer.h"
+#include "service/scene_store.h"
 
 namespace terrell::service {
 
@@ -21,6 +23,8 @@ struct RenderPool::Job {
 
 RenderPool::RenderPool(PoolOptions options) : options_(std::move(options)) {
   if (options_.workers < 1) options_.workers = 1;
+  gpu_scenes_.assign(static_cast<std::size_t>(options_.workers), 0);
+  gpu_scene_bytes_.assign(static_cast<std::size_t>(options_.workers), 0);
 }
 
 RenderPool::~RenderPool() { stop(); }
@@ -75,7 +79,16 @@ bool RenderPool::queue_full() const {
 
 PoolStats RenderPool::stats() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return PoolStats{queue_.size(), busy_, ready_workers_, gpu_scenes_};
+  PoolStats st{queue_.size(), busy_, ready_workers_, 0, 0};
+  for (const std::size_t n : gpu_scenes_) st.gpu_scenes += n;
+  for (const std::size_t n : gpu_scene_bytes_) st.gpu_scene_bytes += n;
+  return st;
+}
+
+void RenderPool::cancel_all() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (auto& job : queue_) job->abandoned = true;
+  for (auto& job : running_) job->abandoned = true;
 }
 
 context::ContextInfo RenderPool::context_info() const {
@@ -104,7 +117,10 @@ Result<RenderResult> RenderPool::render(const RenderTask& task) {
   }
   cv_.notify_one();
   if (future.wait_until(task.deadline) != std::future_status::ready) {
+    // A queued job leaves the queue now; a running one stops at its worker's next check.
+    std::lock_guard<std::mutex> lock(mutex_);
     job->abandoned = true;
+    queue_.erase(std::remove(queue_.begin(), queue_.end(), job), queue_.end());
     return make_error(ErrorCode::deadline_exceeded,
                       "the render did not finish before the request's deadline");
   }
@@ -117,15 +133,118 @@ Result<RenderResult> RenderPool::render(const RenderTask& task) {
 
 namespace {
 
-// One worker's uploaded scenes, least recently used last.
-struct GpuCache {
+// One worker's uploaded scenes, least recently used last, bounded in count and bytes. An entry
+// keeps no CPU data: ScenePass reads materials, instances and lights through GpuScene::scene,
+// which is pointed at the job's own scene (alive for the job) while it renders. Keys are
+// content-addressed ("sha256:...", "builtin:..."), so a key names one content.
+class GpuCache {
+ public:
+  explicit GpuCache(const PoolOptions& options) : options_(options) {}
+  ~GpuCache() { entries_.clear(); }  // before the context goes: GL objects are deleted here
+
+  // The uploaded scene for the task, uploading it (and evicting) when it is not here.
+  Result<pipeline::GpuScene*> get(const gl::Api& gl, const RenderTask& task) {
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (it->key != task.scene_key) continue;
+      entries_.splice(entries_.begin(), entries_, it);
+      return &entries_.front().gpu;
+    }
+    // While it uploads, the driver also holds a working copy of the image it is making
+    // mipmaps for (llvmpipe: up to the image's size again), one image at a time.
+    const std::size_t estimate = upload_estimate(*task.scene);
+    std::size_t largest_image = 0;
+    for (const auto& im : task.scene->images)
+      largest_image = std::max(largest_image, im.rgba8.size());
+    auto held = hold(estimate + largest_image);
+    if (!held) return held.error();
+    auto gpu = pipeline::upload_scene(gl, *task.scene);
+    if (!gpu) return gpu.error();
+    held->shrink_to(estimate);
+    if (gpu->gpu_bytes > estimate) {
+      (void)held->grow(gpu->gpu_bytes - estimate, "the uploaded scene");  // best effort
+    }
+    entries_.push_front({task.scene_key, std::move(*gpu), std::move(*held), 0});
+    entries_.front().bytes = std::max(estimate, entries_.front().gpu.gpu_bytes);
+    bytes_ += entries_.front().bytes;
+    // The newest entry stays even when it alone is over the bytes (one scene is bounded by the
+    // scene limits); the others go.
+    while (entries_.size() > options_.scenes_per_worker ||
+           (entries_.size() > 1 && bytes_ > options_.gpu_cache_bytes)) {
+      pop();
+    }
+    return &entries_.front().gpu;
+  }
+  std::size_t count() const { return entries_.size(); }
+  std::size_t bytes() const { return bytes_; }
+  // Lets go of every uploaded scene (and its reservation): the memory budget refused somebody
+  // since the last look, and what this idle worker caches is the memory others wait for.
+  void yield_to_pressure() {
+    if (options_.memory == nullptr) return;
+    const std::uint64_t refusals = options_.memory->refusals();
+    if (refusals == refusals_seen_) return;
+    refusals_seen_ = refusals;
+    while (!entries_.empty()) pop();
+  }
+
+ private:
   struct Entry {
     std::string key;
-    std::shared_ptr<const scene::Scene> scene;  // keeps the CPU data the GpuScene points to alive
     pipeline::GpuScene gpu;
+    MemoryBudget::Reservation memory;
+    std::size_t bytes = 0;
   };
-  std::list<Entry> entries;
+
+  // What uploading the scene will allocate at least: its vertex and index arrays and every
+  // image with mipmaps (4/3) in one colour space. A texture used both as sRGB and as linear
+  // data is uploaded twice; the reservation grows to GpuScene::gpu_bytes after the upload.
+  static std::size_t upload_estimate(const scene::Scene& scene) {
+    std::size_t images = 0;
+    for (const auto& im : scene.images) images += im.rgba8.size();
+    return scene_memory_bytes(scene) + images / 3;
+  }
+
+  // Room for `bytes` more: evicts least recently used entries to stay within the cache's bytes,
+  // and until the service's memory budget (if any) can hold them.
+  Result<MemoryBudget::Reservation> hold(std::size_t bytes) {
+    while (!entries_.empty() && bytes_ + bytes > options_.gpu_cache_bytes) pop();
+    if (options_.memory == nullptr) return MemoryBudget::Reservation();
+    for (;;) {
+      auto r = options_.memory->reserve(bytes, "uploading the scene");
+      if (r || entries_.empty()) return r;
+      pop();
+    }
+  }
+
+  void pop() {
+    bytes_ -= entries_.back().bytes;
+    entries_.pop_back();
+  }
+
+  const PoolOptions& options_;
+  std::list<Entry> entries_;
+  std::size_t bytes_ = 0;
+  std::uint64_t refusals_seen_ = 0;
 };
+
+// Renders one job on this worker: its scene uploaded (or cached), the frame read back. The
+// job's deadline and its abandoned flag stop the render between draw chunks.
+Result<std::pair<api::RenderedFrame, double>> render_job(
+    const gl::Api& gl, pipeline::Renderer& renderer, GpuCache& cache, const RenderTask& task,
+    Clock::time_point enqueued, const std::atomic<bool>& abandoned, const api::Limits& limits) {
+  const double queue_ms =
+      std::chrono::duration<double, std::milli>(Clock::now() - enqueued).count();
+  if (abandoned || Clock::now() > task.deadline) {
+    return make_error(ErrorCode::deadline_exceeded, "the request's deadline passed in the queue");
+  }
+  auto gpu = cache.get(gl, task);
+  if (!gpu) return gpu.error();
+  (*gpu)->scene = task.scene.get();  // alive for this job (RenderTask::scene)
+  const StopToken stop{task.deadline, &abandoned};
+  auto out = api::render_frame(renderer, **gpu, task.request, limits, stop);
+  (*gpu)->scene = nullptr;
+  if (!out) return out.error();
+  return std::make_pair(std::move(*out), queue_ms);
+}
 
 }  // namespace
 
@@ -157,55 +276,32 @@ void RenderPool::worker_main(int index) {
     init_cv_.notify_all();
     if (!ctx) return;  // this worker takes no jobs; /readyz reports why
   }
-  (void)index;
-  GpuCache cache;
+  const auto w = static_cast<std::size_t>(index);
+  auto cache = std::make_unique<GpuCache>(options_);
   for (;;) {
     std::shared_ptr<Job> job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      cv_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+      // Idle, the worker looks at the memory budget twice a second (yield_to_pressure).
+      while (!cv_.wait_for(lock, std::chrono::milliseconds(500),
+                           [this] { return stopping_ || !queue_.empty(); })) {
+        lock.unlock();
+        cache->yield_to_pressure();
+        lock.lock();
+        gpu_scenes_[w] = cache->count();
+        gpu_scene_bytes_[w] = cache->bytes();
+      }
       if (queue_.empty()) break;  // stopping and drained
       job = queue_.front();
       queue_.pop_front();
+      running_.push_back(job);
       ++busy_;
     }
     Result<std::pair<api::RenderedFrame, double>> result =
         make_error(ErrorCode::internal, "not rendered");
     try {
-      const double queue_ms =
-          std::chrono::duration<double, std::milli>(Clock::now() - job->enqueued).count();
-      if (job->abandoned || Clock::now() > job->task.deadline) {
-        result =
-            make_error(ErrorCode::deadline_exceeded, "the request's deadline passed in the queue");
-      } else {
-        auto it = cache.entries.begin();
-        for (; it != cache.entries.end(); ++it) {
-          if (it->key == job->task.scene_key && it->scene == job->task.scene) break;
-        }
-        Status ok;
-        if (it == cache.entries.end()) {
-          auto gpu = pipeline::upload_scene(ctx->gl(), *job->task.scene);
-          if (gpu) {
-            cache.entries.push_front({job->task.scene_key, job->task.scene, std::move(*gpu)});
-            while (cache.entries.size() > options_.scenes_per_worker) cache.entries.pop_back();
-          } else {
-            ok = gpu.error();
-          }
-        } else {
-          cache.entries.splice(cache.entries.begin(), cache.entries, it);
-        }
-        if (!ok) {
-          result = ok.error();
-        } else {
-          auto out = api::render_frame(*renderer, cache.entries.front().gpu, job->task.request,
-                                       options_.limits);
-          if (out) {
-            result = std::make_pair(std::move(*out), queue_ms);
-          } else {
-            result = out.error();
-          }
-        }
-      }
+      result = render_job(ctx->gl(), *renderer, *cache, job->task, job->enqueued, job->abandoned,
+                          options_.limits);
     } catch (const std::exception& e) {
       result = make_error(ErrorCode::internal, std::string("render worker: ") + e.what());
     } catch (...) {
@@ -213,11 +309,16 @@ void RenderPool::worker_main(int index) {
     }
     job->promise.set_value(std::move(result));
     std::lock_guard<std::mutex> lock(mutex_);
+    running_.erase(std::remove(running_.begin(), running_.end(), job), running_.end());
     --busy_;
-    gpu_scenes_ = cache.entries.size();  // approximate over workers: the last one to finish
+    gpu_scenes_[w] = cache->count();
+    gpu_scene_bytes_[w] = cache->bytes();
   }
-  cache.entries.clear();  // GL objects go while the context is current
+  cache.reset();  // GL objects go while the context is current
   renderer.reset();
+  std::lock_guard<std::mutex> lock(mutex_);
+  gpu_scenes_[w] = 0;
+  gpu_scene_bytes_[w] = 0;
 }
 
 }  // namespace terrell::service

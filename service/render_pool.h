@@ -15,6 +15,7 @@
 
 #include "renderer/context/context.h"
 #include "service/frame_renderer.h"
+#include "service/memory_budget.h"
 
 namespace terrell::service {
 
@@ -22,6 +23,11 @@ struct PoolOptions {
   int workers = 1;
   std::size_t queue_capacity = 16;    // tasks waiting for a worker
   std::size_t scenes_per_worker = 8;  // uploaded scenes kept per context (LRU)
+  // Bytes of uploaded scenes (buffers, textures with their mipmaps) kept per context, LRU; a
+  // single scene over it is kept alone. llvmpipe keeps "GPU" memory in the process's RAM.
+  std::size_t gpu_cache_bytes = 1u << 30;
+  // When set, every uploaded scene also holds its bytes against this budget while it is cached.
+  MemoryBudget* memory = nullptr;
   context::ContextOptions context;
   api::Limits limits;
 };
@@ -30,7 +36,8 @@ struct PoolStats {
   std::size_t queued = 0;
   int busy = 0;
   int workers_ready = 0;
-  std::size_t gpu_scenes = 0;
+  std::size_t gpu_scenes = 0;       // uploaded scenes cached, all workers
+  std::size_t gpu_scene_bytes = 0;  // their bytes, all workers
 };
 
 class RenderPool final : public FrameRenderer {
@@ -44,6 +51,9 @@ class RenderPool final : public FrameRenderer {
   void start();
   // Stops taking work, finishes every queued and running task, joins the workers.
   void stop();
+  // Stops every queued and running task at its next check (they fail with deadline_exceeded);
+  // the pool keeps taking work. For a drain whose time is over.
+  void cancel_all();
 
   Result<RenderResult> render(const RenderTask& task) override;
 
@@ -63,13 +73,15 @@ class RenderPool final : public FrameRenderer {
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<std::shared_ptr<Job>> queue_;
+  std::vector<std::shared_ptr<Job>> running_;
   std::vector<std::thread> threads_;
   bool stopping_ = false;
   bool started_ = false;
   int ready_workers_ = 0;
   int finished_init_ = 0;
   int busy_ = 0;
-  std::size_t gpu_scenes_ = 0;
+  std::vector<std::size_t> gpu_scenes_;       // per worker
+  std::vector<std::size_t> gpu_scene_bytes_;  // per worker
   std::string why_;
   context::ContextInfo info_;
   std::condition_variable init_cv_;

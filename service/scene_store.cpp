@@ -3,6 +3,7 @@
 
 #include <openssl/evp.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "renderer/scene/box_room.h"
@@ -51,10 +52,38 @@ std::size_t scene_memory_bytes(const scene::Scene& s) {
   return n;
 }
 
-SceneStore::SceneStore(std::size_t budget_bytes, scene::LoadLimits limits)
+SceneStore::SceneStore(std::size_t budget_bytes, scene::LoadLimits limits, MemoryBudget* memory,
+                       int max_concurrent_loads)
     : budget_(budget_bytes),
       limits_(limits),
+      memory_(memory),
+      max_loads_(std::max(1, max_concurrent_loads)),
       builtin_(std::make_shared<const scene::Scene>(scene::make_box_room())) {}
+
+Status SceneStore::grow_evicting(MemoryBudget::Reservation& r, std::size_t more,
+                                 const std::string& what) {
+  for (;;) {
+    auto st = r.grow(more, what);
+    if (st || st.error().code != ErrorCode::overloaded) return st;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (lru_.empty()) return st;
+    bytes_ -= lru_.back().bytes;
+    index_.erase(lru_.back().id);
+    lru_.pop_back();
+  }
+}
+
+Result<MemoryBudget::Reservation> SceneStore::reserve_evicting(std::size_t bytes,
+                                                               const std::string& what) {
+  MemoryBudget::Reservation r = memory_->empty();
+  if (auto st = grow_evicting(r, bytes, what); !st) return st.error();
+  return r;
+}
+
+int SceneStore::loads_running() const {
+  std::lock_guard<std::mutex> lock(load_mutex_);
+  return loads_;
+}
 
 void SceneStore::evict_locked() {
   while (bytes_ > budget_ && !lru_.empty()) {
@@ -64,7 +93,7 @@ void SceneStore::evict_locked() {
   }
 }
 
-Result<StoredScene> SceneStore::put(const api::SceneSpec& spec) {
+Result<StoredScene> SceneStore::put(const api::SceneSpec& spec, const StopToken& stop) {
   if (spec.kind != api::SceneSpec::Kind::files || spec.files.empty()) {
     return make_error(ErrorCode::invalid_argument, "a scene upload needs its files", "scene");
   }
@@ -76,27 +105,92 @@ Result<StoredScene> SceneStore::put(const api::SceneSpec& spec) {
       return StoredScene{id, it->second->scene, it->second->bytes, false};
     }
   }
+  // A slot among the loads running at once, waited for until the deadline.
+  {
+    std::unique_lock<std::mutex> lock(load_mutex_);
+    const bool got = load_cv_.wait_until(lock, stop.deadline, [&] {
+      return loads_ < max_loads_ || (stop.flag != nullptr && stop.flag->load());
+    });
+    if (!got || loads_ >= max_loads_) {
+      return make_error(ErrorCode::deadline_exceeded,
+                        "the request's deadline passed while it waited for one of the " +
+                            std::to_string(max_loads_) + " scene-load slots");
+    }
+    ++loads_;
+  }
+  struct Slot {
+    SceneStore& s;
+    ~Slot() {
+      {
+        std::lock_guard<std::mutex> lock(s.load_mutex_);
+        --s.loads_;
+      }
+      s.load_cv_.notify_one();
+    }
+  } slot{*this};
+  return load_files(spec, id, stop);
+}
+
+namespace {
+
+// A loaded scene with its files and the memory both hold against the service's budget; the
+// store and the renders in flight share it through aliasing pointers, so the bytes stay
+// reserved exactly as long as either uses them.
+struct HeldScene {
+  scene::Scene scene;
+  scene::FileSet files;
+  MemoryBudget::Reservation memory;
+};
+
+}  // namespace
+
+Result<StoredScene> SceneStore::load_files(const api::SceneSpec& spec, const std::string& id,
+                                           const StopToken& stop) {
+  // While it loads, the scene's files are held a second time (tinygltf's model copies every
+  // buffer and image it reads), and each image's decoding is reserved as it comes.
+  std::size_t file_bytes = 0;
+  for (const auto& [name, bytes] : spec.files) file_bytes += name.size() + bytes.size();
+  MemoryBudget::Reservation decode;
+  if (memory_ != nullptr) {
+    auto r = reserve_evicting(file_bytes, "loading the scene");
+    if (!r) return r.error();
+    decode = std::move(*r);
+  }
   scene::LoadOptions lo;
   lo.main_file = spec.main_file;
   lo.limits = limits_;
+  lo.stop = stop;
+  if (memory_ != nullptr) {
+    lo.reserve_decoded = [this, &decode](std::uint64_t bytes) {
+      return grow_evicting(decode, static_cast<std::size_t>(bytes),
+                           "decoding the scene's textures");
+    };
+  }
   auto loaded = scene::load_gltf(spec.files, lo);  // outside the lock: loading can take a while
   if (!loaded) return loaded.error();
-  Entry e;
-  e.id = id;
-  e.main_file = spec.main_file;
-  auto files = std::make_shared<const scene::FileSet>(spec.files);
-  std::size_t file_bytes = 0;
-  for (const auto& [name, bytes] : *files) file_bytes += name.size() + bytes.size();
-  e.scene = std::make_shared<const scene::Scene>(std::move(*loaded));
-  e.files = std::move(files);
-  e.bytes = scene_memory_bytes(*e.scene) + file_bytes;
-  if (e.bytes > budget_) {
+  auto held = std::make_shared<HeldScene>();
+  held->scene = std::move(*loaded);
+  const std::size_t bytes = scene_memory_bytes(held->scene) + file_bytes;
+  if (bytes > budget_) {
     return make_error(ErrorCode::limit_exceeded,
-                      "the scene needs " + std::to_string(e.bytes) +
+                      "the scene needs " + std::to_string(bytes) +
                           " bytes, over the scene cache budget of " + std::to_string(budget_) +
                           " bytes",
                       "scene");
   }
+  if (memory_ != nullptr) {
+    decode.release();  // the model and the decoders' buffers are gone
+    auto r = reserve_evicting(bytes, "keeping the loaded scene");
+    if (!r) return r.error();
+    held->memory = std::move(*r);
+  }
+  held->files = spec.files;  // reserved just above
+  Entry e;
+  e.id = id;
+  e.main_file = spec.main_file;
+  e.scene = std::shared_ptr<const scene::Scene>(held, &held->scene);
+  e.files = std::shared_ptr<const scene::FileSet>(held, &held->files);
+  e.bytes = bytes;
   std::lock_guard<std::mutex> lock(mutex_);
   if (auto it = index_.find(id); it != index_.end()) {  // another thread stored it meanwhile
     lru_.splice(lru_.begin(), lru_, it->second);
@@ -143,6 +237,12 @@ std::size_t SceneStore::count() const {
 
 Result<std::shared_ptr<const scene::Scene>> SceneStore::load(const api::SceneSpec& spec,
                                                              std::string* key) {
+  return load(spec, key, StopToken{});
+}
+
+Result<std::shared_ptr<const scene::Scene>> SceneStore::load(const api::SceneSpec& spec,
+                                                             std::string* key,
+                                                             const StopToken& stop) {
   switch (spec.kind) {
     case api::SceneSpec::Kind::builtin:
       if (key != nullptr) *key = kBuiltinSceneKey;
@@ -154,7 +254,7 @@ Result<std::shared_ptr<const scene::Scene>> SceneStore::load(const api::SceneSpe
       return s->scene;
     }
     case api::SceneSpec::Kind::files: {
-      auto s = put(spec);
+      auto s = put(spec, stop);
       if (!s) return s.error();
       if (key != nullptr) *key = s->id;
       return s->scene;

@@ -3,6 +3,7 @@
 // keeps loaded scenes (and their files, for batches) within a memory budget. Thread-safe.
 #pragma once
 
+#include <condition_variable>
 #include <cstddef>
 #include <list>
 #include <map>
@@ -13,6 +14,7 @@
 #include "api/request_json.h"
 #include "renderer/scene/loader.h"
 #include "service/batch_manager.h"
+#include "service/memory_budget.h"
 
 namespace terrell::service {
 
@@ -32,11 +34,17 @@ inline constexpr const char* kBuiltinSceneKey = "builtin:box-room";
 
 class SceneStore final : public SceneSource {
  public:
-  SceneStore(std::size_t budget_bytes, scene::LoadLimits limits);
+  // `memory` (may be null): every load reserves what it decodes against it before decoding,
+  // and every loaded scene holds its bytes there for as long as anything uses it (the store or
+  // a render in flight). At most `max_concurrent_loads` scenes are loaded at once; the others
+  // wait for a slot until their deadline.
+  SceneStore(std::size_t budget_bytes, scene::LoadLimits limits, MemoryBudget* memory = nullptr,
+             int max_concurrent_loads = 2);
 
   // Loads and keeps a scene given as files (SceneSpec::Kind::files). A scene larger than the
-  // whole budget is refused (limit_exceeded).
-  Result<StoredScene> put(const api::SceneSpec& spec);
+  // whole budget is refused (limit_exceeded); `stop` ends the wait for a load slot and the
+  // load itself (deadline_exceeded).
+  Result<StoredScene> put(const api::SceneSpec& spec, const StopToken& stop = {});
   Result<StoredScene> get(const std::string& id);
   bool erase(const std::string& id);
   std::size_t bytes() const;
@@ -47,6 +55,11 @@ class SceneStore final : public SceneSource {
   // SceneSource: builtin -> the box room; id -> get(); files -> put() (kept, content-addressed).
   Result<std::shared_ptr<const scene::Scene>> load(const api::SceneSpec& spec,
                                                    std::string* key) override;
+  // load() within a request's deadline.
+  Result<std::shared_ptr<const scene::Scene>> load(const api::SceneSpec& spec, std::string* key,
+                                                   const StopToken& stop);
+  // Loads running now (tests and /metrics).
+  int loads_running() const;
   Result<api::SceneSpec> files_for(const std::string& id) override;
 
  private:
@@ -58,9 +71,20 @@ class SceneStore final : public SceneSource {
     std::size_t bytes = 0;
   };
   void evict_locked();
+  // reserve() against the service's budget; when it cannot hold the bytes now, the store lets
+  // go of its least recently used scenes (freed once no render holds them) and tries again.
+  Result<MemoryBudget::Reservation> reserve_evicting(std::size_t bytes, const std::string& what);
+  Status grow_evicting(MemoryBudget::Reservation& r, std::size_t more, const std::string& what);
+  Result<StoredScene> load_files(const api::SceneSpec& spec, const std::string& id,
+                                 const StopToken& stop);
 
   std::size_t budget_;
   scene::LoadLimits limits_;
+  MemoryBudget* memory_;
+  const int max_loads_;
+  mutable std::mutex load_mutex_;
+  std::condition_variable load_cv_;
+  int loads_ = 0;  // loads running now
   mutable std::mutex mutex_;
   std::list<Entry> lru_;  // front = most recently used
   std::map<std::string, std::list<Entry>::iterator> index_;

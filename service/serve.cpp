@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -12,6 +13,7 @@
 #include "service/batch_manager.h"
 #include "service/config.h"
 #include "service/http_server.h"
+#include "service/memory_budget.h"
 #include "service/metrics.h"
 #include "service/render_pool.h"
 #include "service/scene_store.h"
@@ -44,10 +46,51 @@ class PoolReadiness final : public Readiness {
   }
   double queue_depth() const override { return static_cast<double>(pool_.stats().queued); }
   double busy_workers() const override { return pool_.stats().busy; }
+  double gpu_scene_bytes() const override {
+    return static_cast<double>(pool_.stats().gpu_scene_bytes);
+  }
 
  private:
   const RenderPool& pool_;
 };
+
+}  // namespace
+
+namespace {
+
+// Waits for SIGTERM or SIGINT (returned); SIGHUP is logged and ignored: the service has nothing
+// to reload (its settings are read once), and a terminal hang-up must not end it.
+int wait_for_stop(const sigset_t& signals) {
+  for (;;) {
+    int sig = 0;
+    sigwait(&signals, &sig);
+    if (sig != SIGHUP) return sig;
+    std::printf("terrell serve: SIGHUP received: nothing to reload, ignored\n");
+    std::fflush(stdout);
+  }
+}
+
+// SIGTERM: no new requests (503), batches stop after their frame in progress, requests in
+// flight get `drain_ms` to finish; then every render still running is abandoned (its client
+// gets 503, an abandoned batch frame is rendered again after a restart) and the answers are
+// written, so the whole drain stays within about drain_ms plus one draw chunk.
+void drain(HttpServer& server, RenderPool& pool, BatchManager* batches, int drain_ms) {
+  server.start_draining();
+  std::thread batch_stop([batches] {
+    if (batches != nullptr) batches->stop();
+  });
+  const bool idle = server.wait_idle(drain_ms);
+  pool.cancel_all();
+  if (!idle) {
+    std::printf("terrell serve: drain time of %d ms is over: abandoning %ld request(s)\n", drain_ms,
+                server.in_flight());
+    std::fflush(stdout);
+    server.wait_idle(5000);  // the abandoned renders' 503s are written
+  }
+  batch_stop.join();
+  server.stop();
+  pool.stop();
+}
 
 }  // namespace
 
@@ -57,24 +100,29 @@ int run_serve(int argc, char** argv, int first) {
     std::cerr << "terrell serve: error: " << config.error().message << "\n";
     return 2;
   }
-  // Block the stop signals in every thread; this one waits for them with sigwait.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGTERM);
-  sigaddset(&stop_signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  // Block the stop signals (and SIGHUP) in every thread; this one waits for them with sigwait.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
 
+  MemoryBudget memory(config->memory_budget_bytes);
   PoolOptions po;
   po.workers = config->workers;
   po.queue_capacity = config->queue_capacity;
   po.context = config->context;
   po.limits = config->limits;
+  po.gpu_cache_bytes = config->gpu_cache_bytes;
+  po.memory = &memory;
   RenderPool pool(po);
   pool.start();
   if (!pool.ready()) std::cerr << "terrell serve: warning: not ready: " << pool.why() << "\n";
 
-  SceneStore scenes(config->scene_cache_bytes, config->scene_limits);
+  SceneStore scenes(config->scene_cache_bytes, config->scene_limits, &memory,
+                    config->max_concurrent_loads);
   Metrics metrics;
   auto batches = std::make_unique<BatchManager>(config->data_dir, pool, scenes, config->batch);
   std::string batches_error;
@@ -84,31 +132,32 @@ int run_serve(int argc, char** argv, int first) {
     batches.reset();
   }
   PoolReadiness readiness(pool);
-  App app(*config, pool, readiness, scenes, batches.get(), metrics, batches_error);
+  App app(*config, pool, readiness, scenes, batches.get(), metrics, batches_error, &memory);
   HttpOptions ho;
   ho.host = config->host;
   ho.port = config->port;
   ho.threads = config->http_threads;
+  ho.header_timeout_ms = config->header_timeout_ms;
   ho.request_timeout_ms = config->request_timeout_ms;
   ho.max_body_bytes = config->max_body_bytes;
+  ho.max_requests_per_client = config->max_requests_per_client;
+  ho.memory = &memory;
   HttpServer server(app, ho);
   if (auto st = server.start(); !st) {
     std::cerr << "terrell serve: error: " << st.error().message << "\n";
     return 3;
   }
-  std::printf("terrell serve: listening on %s:%d with %d render workers (%s)\n",
-              config->host.c_str(), server.port(), config->workers,
-              pool.context_info().renderer.c_str());
+  std::printf(
+      "terrell serve: listening on %s:%d with %d render workers (%s), memory budget %zu MiB\n",
+      config->host.c_str(), server.port(), config->workers, pool.context_info().renderer.c_str(),
+      config->memory_budget_bytes >> 20);
   std::fflush(stdout);
 
-  int sig = 0;
-  sigwait(&stop_signals, &sig);
-  std::printf("terrell serve: %s received, draining %ld request(s) in flight\n",
-              sig == SIGTERM ? "SIGTERM" : "SIGINT", server.in_flight());
+  const int sig = wait_for_stop(signals);
+  std::printf("terrell serve: %s received, draining %ld request(s) in flight (at most %d ms)\n",
+              sig == SIGTERM ? "SIGTERM" : "SIGINT", server.in_flight(), config->drain_timeout_ms);
   std::fflush(stdout);
-  if (batches) batches->stop();  // after the frame in progress; the rest resumes on restart
-  server.drain(config->request_timeout_ms + 5000);  // the renders in flight finish and are sent
-  pool.stop();
+  drain(server, pool, batches.get(), config->drain_timeout_ms);
   std::printf("terrell serve: stopped\n");
   return 0;
 }

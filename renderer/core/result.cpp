@@ -14,6 +14,7 @@ const char* to_string(ErrorCode code) {
     case ErrorCode::unavailable: return "unavailable";
     case ErrorCode::too_large: return "too_large";
     case ErrorCode::unsupported_media: return "unsupported_media";
+    case ErrorCode::insufficient_storage: return "insufficient_storage";
     case ErrorCode::io: return "io";
     case ErrorCode::gl: return "gl";
     case ErrorCode::internal: return "internal";

@@ -22,6 +22,7 @@ enum class ErrorCode {
   unavailable,        // the service cannot serve now (no GL context, shutting down)
   too_large,          // a request body or upload over its byte limit (HTTP 413)
   unsupported_media,  // a content type we do not accept (HTTP 415)
+  insufficient_storage,  // the data folder is over its quota or full (HTTP 507)
   io,                 // reading or writing failed
   gl,                 // the GL context or driver failed
   internal,           // a bug

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -74,7 +75,8 @@ class FakeRenderer : public FrameRenderer {
     }
     if (delay.count() > 0) std::this_thread::sleep_for(delay);
     RenderResult r;
-    const std::string text = payload(n, task.request.observer.velocity.z);
+    std::string text = payload(n, task.request.observer.velocity.z);
+    text.append(pad, '.');
     r.output.bytes.assign(text.begin(), text.end());
     r.output.format = task.request.image.format;
     r.output.timings = timings_for(n);
@@ -106,6 +108,7 @@ class FakeRenderer : public FrameRenderer {
   std::optional<int> block_at;
   std::optional<int> fail_at;
   std::chrono::milliseconds delay{0};
+  std::size_t pad = 0;  // bytes added to each frame's payload
   std::set<std::string> scene_keys;
 
  private:
@@ -289,7 +292,9 @@ TEST(BatchManager, RunsToDoneFramesAndTotals) {
   EXPECT_TRUE(fs::is_regular_file(b / "frames" / "frame_000000.png"));
   EXPECT_TRUE(fs::is_regular_file(b / "frames" / "frame_000000.json"));
   EXPECT_TRUE(fs::is_regular_file(b / "frames" / "frame_000004.exr"));
-  EXPECT_FALSE(fs::exists(b / "state"));
+  // The done marker: what start() reads instead of the spec, and when the TTL starts.
+  EXPECT_EQ(as_text(*terrell::testing::read_file((b / "state").string())).rfind("done\nbytes ", 0),
+            0u);
   for (const auto& [n, count] : renderer.render_counts()) EXPECT_EQ(count, 1) << "frame " << n;
   EXPECT_EQ(renderer.scene_keys, std::set<std::string>{"builtin:box-room"});
   ASSERT_EQ(scenes.loads.size(), 1u);  // once per batch
@@ -594,7 +599,9 @@ TEST(BatchManager, UnknownAndHostileIdsAreNotFound) {
     EXPECT_EQ(m.frame(id, 0, &type).error().code, ErrorCode::not_found);
     EXPECT_EQ(m.archive(id).error().code, ErrorCode::not_found);
     EXPECT_EQ(m.cancel(id).error().code, ErrorCode::not_found);
+    EXPECT_EQ(m.remove(id).error().code, ErrorCode::not_found);
   }
+  EXPECT_TRUE(fs::exists(fs::path(dir) / "evil" / "spec.json"));
   EXPECT_FALSE(fs::exists(fs::path(dir) / "evil" / "archive.tar"));
   EXPECT_FALSE(fs::exists(fs::path(dir) / "evil" / "state"));
 }
@@ -629,8 +636,10 @@ TEST(BatchManager, QueueLimitIsOverloaded) {
   BatchLimits limits;
   limits.max_batches_queued = 2;
   BatchManager m(dir, renderer, scenes, limits);
-  ASSERT_TRUE(m.create(make_body(1)));
-  ASSERT_TRUE(m.create(make_body(1)));
+  for (int i = 0; i < 2; ++i) {
+    auto id = m.create(make_body(1));
+    ASSERT_TRUE(id) << id.error().message;
+  }
   EXPECT_EQ(m.batches_pending(), 2u);
   auto third = m.create(make_body(1));
   ASSERT_FALSE(third);
@@ -644,7 +653,8 @@ TEST(BatchManager, QueueLimitIsOverloaded) {
   EXPECT_EQ(folders, 2u);
   ASSERT_TRUE(m.start());
   ASSERT_TRUE(wait_until([&] { return m.batches_pending() == 0; }));
-  EXPECT_TRUE(m.create(make_body(1)));
+  auto fourth = m.create(make_body(1));
+  EXPECT_TRUE(fourth) << fourth.error().message;
 }
 
 TEST(BatchManager, OverloadedRendererIsRetriedNotFailed) {
@@ -854,6 +864,475 @@ TEST(BatchManager, ResumesInCreationOrder) {
   for (std::size_t k = 0; k < order.size(); ++k) {
     EXPECT_DOUBLE_EQ(order[k], 0.1 * static_cast<double>(k / 2)) << k;
   }
+}
+
+// ---- bounded disk: expiry, delete, quota, lazy start-up -----------------------------------
+
+api::BatchBody body_of(const std::vector<int>& frames) {
+  api::BatchBody body;
+  for (int n : frames) body.frames.push_back(frame_request(n));
+  body.source_json = R"({"frames": "as received"})";
+  return body;
+}
+
+std::vector<int> range_of(int from, int count) {
+  std::vector<int> v;
+  for (int n = from; n < from + count; ++n) v.push_back(n);
+  return v;
+}
+
+// The sizes of the regular files under `dir` (what the quota counts).
+std::uint64_t bytes_under(const fs::path& dir) {
+  std::uint64_t total = 0;
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->is_regular_file()) total += it->file_size();
+  }
+  return total;
+}
+
+fs::path batch_dir(const std::string& dir, const std::string& id) {
+  return fs::path(dir) / "batches" / id;
+}
+
+bool is_not_found(const BatchManager& m, const std::string& id) {
+  auto s = m.status(id);
+  return !s && s.error().code == ErrorCode::not_found;
+}
+
+TEST(BatchDisk, ExpiryRemovesFinishedFailedAndCancelledButNotUnfinished) {
+  const std::string dir = temp_dir("expiry");
+  FakeRenderer renderer;
+  renderer.fail_at = 5;
+  renderer.delay = 20ms;
+  FakeSceneSource scenes;
+  BatchLimits limits;
+  limits.ttl_s = 1;
+  BatchManager m(dir, renderer, scenes, limits);
+  auto cancelled = m.create(body_of({1}));  // cancelled while queued, before start
+  ASSERT_TRUE(cancelled);
+  ASSERT_TRUE(m.cancel(*cancelled));
+  ASSERT_TRUE(m.start());
+  auto done = m.create(body_of({0}));
+  auto failed = m.create(body_of({5}));
+  auto running = m.create(body_of(range_of(100, 400)));  // 8 s at 20 ms a frame
+  auto queued = m.create(body_of({50}));
+  ASSERT_TRUE(done && failed && running && queued);
+  ASSERT_TRUE(wait_until([&] { return finished(m, *done) && finished(m, *failed); }));
+  EXPECT_EQ(state_of(m, *failed), BatchState::failed);
+  // Finished ones go about a second after they finished; the runner removes them between
+  // the frames of the batch it is rendering.
+  ASSERT_TRUE(wait_until(
+      [&] {
+        return !fs::exists(batch_dir(dir, *done)) && !fs::exists(batch_dir(dir, *failed)) &&
+               !fs::exists(batch_dir(dir, *cancelled));
+      },
+      5s));
+  for (const auto& id : {*done, *failed, *cancelled}) EXPECT_TRUE(is_not_found(m, id)) << id;
+  EXPECT_EQ(state_of(m, *running), BatchState::running);
+  EXPECT_LT(m.status(*running)->frames_done, 400u);
+  EXPECT_EQ(state_of(m, *queued), BatchState::queued);
+  EXPECT_TRUE(fs::exists(batch_dir(dir, *running) / "spec.json"));
+  EXPECT_TRUE(fs::exists(batch_dir(dir, *queued) / "spec.json"));
+  // Once finished they expire too.
+  ASSERT_TRUE(m.cancel(*running));
+  ASSERT_TRUE(wait_until([&] { return finished(m, *queued); }));
+  EXPECT_EQ(state_of(m, *queued), BatchState::done);
+  ASSERT_TRUE(wait_until(
+      [&] { return !fs::exists(batch_dir(dir, *running)) && !fs::exists(batch_dir(dir, *queued)); },
+      5s));
+  EXPECT_TRUE(is_not_found(m, *queued));
+  // The renamed folders are deleted right after.
+  EXPECT_TRUE(wait_until(
+      [&] { return m.disk_bytes() == 0 && bytes_under(fs::path(dir) / "batches") == 0; }));
+}
+
+TEST(BatchDisk, BatchesExpiredWhileStoppedGoAtStartAndZeroKeepsThem) {
+  const std::string dir = temp_dir("expiry_start");
+  FakeSceneSource scenes;
+  std::string old_id, new_id;
+  {
+    FakeRenderer r;
+    BatchManager m(dir, r, scenes);
+    ASSERT_TRUE(m.start());
+    old_id = *m.create(make_body(2));
+    new_id = *m.create(make_body(2));
+    ASSERT_TRUE(wait_until([&] { return finished(m, old_id) && finished(m, new_id); }));
+  }
+  // The TTL counts from the state marker's mtime: this one finished two days ago.
+  const fs::path marker = batch_dir(dir, old_id) / "state";
+  ASSERT_EQ(as_text(*terrell::testing::read_file(marker.string())).rfind("done\n", 0), 0u);
+  fs::last_write_time(marker, fs::file_time_type::clock::now() - 48h);
+  {
+    // ttl 0: kept.
+    FakeRenderer r;
+    BatchLimits keep;
+    keep.ttl_s = 0;
+    BatchManager m(dir, r, scenes, keep);
+    ASSERT_TRUE(m.start());
+    std::this_thread::sleep_for(100ms);
+    EXPECT_EQ(state_of(m, old_id), BatchState::done);
+    EXPECT_TRUE(fs::exists(batch_dir(dir, old_id)));
+  }
+  FakeRenderer r;
+  BatchManager m(dir, r, scenes);  // the default: 24 h
+  ASSERT_TRUE(m.start());
+  EXPECT_TRUE(is_not_found(m, old_id));
+  ASSERT_TRUE(wait_until([&] { return !fs::exists(batch_dir(dir, old_id)); }, 5s));
+  EXPECT_EQ(state_of(m, new_id), BatchState::done);
+  EXPECT_TRUE(wait_until([&] { return m.disk_bytes() == bytes_under(fs::path(dir) / "batches"); }));
+  EXPECT_GT(m.disk_bytes(), 0u);
+  EXPECT_TRUE(r.render_counts().empty());
+}
+
+TEST(BatchDisk, DeleteOfAFinishedOrQueuedBatchRemovesItsFolder) {
+  const std::string dir = temp_dir("delete_finished");
+  FakeSceneSource scenes;
+  std::string kept, unloaded;
+  {
+    FakeRenderer r;
+    BatchManager m(dir, r, scenes);
+    ASSERT_TRUE(m.start());
+    auto id = m.create(make_body(3));
+    kept = *m.create(make_body(1));
+    unloaded = *m.create(make_body(2));
+    ASSERT_TRUE(id);
+    ASSERT_TRUE(wait_until([&] { return m.batches_pending() == 0; }));
+    ASSERT_TRUE(m.archive(*id));
+    EXPECT_EQ(m.disk_bytes(), bytes_under(fs::path(dir) / "batches"));
+    ASSERT_TRUE(m.remove(*id));
+    EXPECT_FALSE(fs::exists(batch_dir(dir, *id)));
+    EXPECT_FALSE(fs::exists(fs::path(dir) / "batches" / (*id + ".del")));
+    EXPECT_TRUE(is_not_found(m, *id));
+    std::string type;
+    EXPECT_EQ(m.frame(*id, 0, &type).error().code, ErrorCode::not_found);
+    EXPECT_EQ(m.remove(*id).error().code, ErrorCode::not_found);
+    // What is left is counted exactly: the removed batch's bytes, archive included, went back.
+    EXPECT_EQ(m.disk_bytes(), bytes_under(fs::path(dir) / "batches"));
+  }
+  FakeRenderer r;
+  BatchManager m(dir, r, scenes);  // never started: a queued batch
+  auto queued = m.create(make_body(2));
+  ASSERT_TRUE(queued);
+  ASSERT_TRUE(m.remove(*queued));
+  EXPECT_FALSE(fs::exists(batch_dir(dir, *queued)));
+  EXPECT_EQ(m.batches_pending(), 0u);
+  ASSERT_TRUE(m.start());
+  // A finished batch not loaded since the restart goes without being loaded.
+  ASSERT_TRUE(m.remove(unloaded));
+  EXPECT_FALSE(fs::exists(batch_dir(dir, unloaded)));
+  EXPECT_EQ(state_of(m, kept), BatchState::done);
+  std::this_thread::sleep_for(50ms);
+  EXPECT_TRUE(r.render_counts().empty());
+  EXPECT_EQ(m.disk_bytes(), bytes_under(fs::path(dir) / "batches"));
+}
+
+TEST(BatchDisk, DeleteOfARunningBatchRemovesItAfterTheRunnerLetsGo) {
+  const std::string dir = temp_dir("delete_running");
+  FakeRenderer renderer;
+  renderer.block_at = 2;
+  FakeSceneSource scenes;
+  BatchManager m(dir, renderer, scenes);
+  ASSERT_TRUE(m.start());
+  auto id = m.create(make_body(10));
+  ASSERT_TRUE(id);
+  ASSERT_TRUE(renderer.wait_blocked());
+  ASSERT_TRUE(m.remove(*id));
+  // Gone for clients at once; on disk until the frame in progress is finished.
+  EXPECT_TRUE(is_not_found(m, *id));
+  EXPECT_EQ(m.remove(*id).error().code, ErrorCode::not_found);
+  std::this_thread::sleep_for(100ms);
+  EXPECT_TRUE(fs::exists(batch_dir(dir, *id) / "frames" / "frame_000001.png"));
+  EXPECT_EQ(as_text(*terrell::testing::read_file((batch_dir(dir, *id) / "state").string())),
+            "deleted\n");
+  renderer.release();
+  ASSERT_TRUE(wait_until([&] { return !fs::exists(batch_dir(dir, *id)); }));
+  EXPECT_EQ(m.batches_pending(), 0u);
+  EXPECT_EQ(renderer.render_counts().size(), 3u);  // frames 0, 1 and the one in progress
+  EXPECT_TRUE(is_not_found(m, *id));
+  ASSERT_TRUE(wait_until([&] { return m.disk_bytes() == 0; }));
+  // The runner goes on with the next batch.
+  auto next = m.create(body_of({2}));
+  ASSERT_TRUE(next);
+  ASSERT_TRUE(wait_until([&] { return finished(m, *next); }));
+  EXPECT_EQ(state_of(m, *next), BatchState::done);
+}
+
+TEST(BatchDisk, DeletedMarkerLeftByAStopIsRemovedAtStartNotResumed) {
+  const std::string dir = temp_dir("delete_marker");
+  FakeSceneSource scenes;
+  std::string id;
+  {
+    FakeRenderer r;
+    BatchManager m(dir, r, scenes);  // never started
+    id = *m.create(make_body(3));
+  }
+  // What a DELETE of a running batch leaves if the server stops before the runner lets go.
+  std::ofstream(batch_dir(dir, id) / "state") << "deleted\n";
+  fs::create_directories(fs::path(dir) / "batches" / "b-0123.del" / "frames");  // half removed
+  FakeRenderer r;
+  BatchManager m(dir, r, scenes);
+  ASSERT_TRUE(m.start());
+  EXPECT_FALSE(fs::exists(batch_dir(dir, id)));
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "batches" / "b-0123.del"));
+  EXPECT_TRUE(is_not_found(m, id));
+  std::this_thread::sleep_for(50ms);
+  EXPECT_TRUE(r.render_counts().empty());
+  EXPECT_EQ(m.disk_bytes(), 0u);
+}
+
+TEST(BatchDisk, QuotaRefusesANewBatchBeforeWritingAnything) {
+  const std::string dir = temp_dir("quota_create");
+  FakeRenderer renderer;
+  FakeSceneSource scenes;
+  {
+    BatchLimits tiny;
+    tiny.max_disk_bytes = 100;
+    BatchManager m(dir, renderer, scenes, tiny);
+    ASSERT_TRUE(m.start());
+    auto id = m.create(make_body(2));
+    ASSERT_FALSE(id);
+    EXPECT_EQ(id.error().code, ErrorCode::insufficient_storage);
+    EXPECT_NE(id.error().message.find("quota"), std::string::npos) << id.error().message;
+    EXPECT_EQ(id.error().message.find(dir), std::string::npos) << id.error().message;
+    EXPECT_TRUE(fs::is_empty(fs::path(dir) / "batches"));
+    EXPECT_EQ(m.disk_bytes(), 0u);
+  }
+  {
+    // The file system's free space is below the reserve.
+    BatchLimits reserve;
+    reserve.min_free_bytes = 1ull << 62;
+    BatchManager m(dir, renderer, scenes, reserve);
+    ASSERT_TRUE(m.start());
+    auto id = m.create(make_body(2));
+    ASSERT_FALSE(id);
+    EXPECT_EQ(id.error().code, ErrorCode::insufficient_storage);
+    EXPECT_NE(id.error().message.find("free"), std::string::npos) << id.error().message;
+    EXPECT_TRUE(fs::is_empty(fs::path(dir) / "batches"));
+  }
+  std::uint64_t one = 0;
+  {
+    BatchManager m(dir, renderer, scenes);  // not started: the batch stays queued
+    ASSERT_TRUE(m.create(make_body(2)));
+    one = m.disk_bytes();
+    EXPECT_GT(one, 0u);
+    EXPECT_EQ(one, bytes_under(fs::path(dir) / "batches"));
+  }
+  // Room for one and a half: start() counts the first, the second is refused.
+  BatchLimits room;
+  room.max_disk_bytes = one + one / 2;
+  BatchManager m(dir, renderer, scenes, room);
+  ASSERT_TRUE(m.start());
+  EXPECT_EQ(m.disk_bytes(), one);
+  auto second = m.create(make_body(2));
+  ASSERT_FALSE(second);
+  EXPECT_EQ(second.error().code, ErrorCode::insufficient_storage);
+  std::size_t folders = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(dir) / "batches")) {
+    (void)e;
+    ++folders;
+  }
+  EXPECT_EQ(folders, 1u);
+}
+
+TEST(BatchDisk, AFrameThatWouldPassTheQuotaFailsTheBatchAndKeepsFinishedFrames) {
+  const std::string dir = temp_dir("quota_frame");
+  FakeSceneSource scenes;
+  std::string id;
+  std::uint64_t stored = 0;
+  {
+    FakeRenderer r;
+    BatchManager m(dir, r, scenes);  // not started
+    id = *m.create(make_body(6));
+    stored = m.disk_bytes();
+  }
+  // A frame is its ~10 KB image plus ~300 bytes of timings: room for two, not three.
+  FakeRenderer renderer;
+  renderer.pad = 10000;
+  BatchLimits limits;
+  limits.max_disk_bytes = stored + 2 * 10400 + 5000;
+  BatchManager m(dir, renderer, scenes, limits);
+  ASSERT_TRUE(m.start());
+  ASSERT_TRUE(wait_until([&] { return finished(m, id); }));
+  auto s = m.status(id);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->state, BatchState::failed);
+  EXPECT_EQ(s->frames_done, 2u);
+  EXPECT_NE(s->error.find("batch " + id + ", frame 2: cannot write"), std::string::npos)
+      << s->error;
+  EXPECT_NE(s->error.find("quota"), std::string::npos) << s->error;
+  EXPECT_EQ(s->error.find(dir), std::string::npos) << s->error;
+  std::string type;
+  for (std::size_t n : {0u, 1u}) {
+    auto f = m.frame(id, n, &type);
+    ASSERT_TRUE(f) << n;
+    EXPECT_EQ(f->size(),
+              payload(static_cast<int>(n), -0.01 * static_cast<double>(n)).size() + 10000);
+  }
+  EXPECT_FALSE(fs::exists(batch_dir(dir, id) / "frames" / "frame_000002.png"));
+  EXPECT_FALSE(fs::exists(batch_dir(dir, id) / "frames" / "frame_000002.json"));
+  EXPECT_LE(m.disk_bytes(), limits.max_disk_bytes);
+  EXPECT_EQ(m.disk_bytes(), bytes_under(fs::path(dir) / "batches"));
+  // The archive would pass the quota too.
+  auto tar = m.archive(id);
+  ASSERT_FALSE(tar);
+  EXPECT_EQ(tar.error().code, ErrorCode::insufficient_storage);
+}
+
+TEST(BatchDisk, ByteCountsInTheMarkersMatchTheDiskAfterARestart) {
+  const std::string dir = temp_dir("marker_bytes");
+  FakeSceneSource scenes;
+  {
+    FakeRenderer r;
+    r.fail_at = 7;
+    r.block_at = 12;
+    r.pad = 3000;
+    BatchManager m(dir, r, scenes);
+    ASSERT_TRUE(m.start());
+    auto done = m.create(body_of({0, 1, 2}));
+    auto failed = m.create(body_of({5, 6, 7, 8}));
+    auto cancelled = m.create(body_of({10, 11, 12, 13}));
+    ASSERT_TRUE(done && failed && cancelled);
+    ASSERT_TRUE(r.wait_blocked());
+    // Cancelled while frame 12 renders: that frame still lands after the marker.
+    ASSERT_TRUE(m.cancel(*cancelled));
+    r.release();
+    ASSERT_TRUE(wait_until([&] { return m.batches_pending() == 0; }));
+    ASSERT_TRUE(m.archive(*done));
+    EXPECT_TRUE(fs::exists(batch_dir(dir, *cancelled) / "frames" / "frame_000002.png"));
+    EXPECT_EQ(state_of(m, *failed), BatchState::failed);
+    EXPECT_EQ(m.disk_bytes(), bytes_under(fs::path(dir) / "batches"));
+  }
+  FakeRenderer r;
+  BatchManager m(dir, r, scenes);
+  ASSERT_TRUE(m.start());
+  EXPECT_EQ(m.disk_bytes(), bytes_under(fs::path(dir) / "batches"));
+}
+
+TEST(BatchDisk, DeletesRacingReadersAndTheRunnerLeaveNothingBehind) {
+  const std::string dir = temp_dir("delete_race");
+  FakeRenderer renderer;
+  renderer.delay = 2ms;
+  FakeSceneSource scenes;
+  BatchManager m(dir, renderer, scenes);
+  ASSERT_TRUE(m.start());
+  std::vector<std::string> ids;
+  for (int i = 0; i < 24; ++i) {
+    auto id = m.create(make_body(4));
+    ASSERT_TRUE(id);
+    ids.push_back(*id);
+  }
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> readers;
+  for (int t = 0; t < 4; ++t) {
+    readers.emplace_back([&, t] {
+      for (std::size_t k = static_cast<std::size_t>(t); !stop; ++k) {
+        const std::string& id = ids[k % ids.size()];
+        std::string type;
+        (void)m.status(id);
+        (void)m.frame(id, k % 4, &type);
+        if (k % 7 == 0) (void)m.archive(id);
+      }
+    });
+  }
+  // Deleted while queued, running or done, in an order unrelated to the runner's.
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const std::string& id = ids[(i * 5) % ids.size()];
+    auto st = m.remove(id);
+    EXPECT_TRUE(st) << id << ": " << st.error().message;
+    EXPECT_TRUE(is_not_found(m, id)) << id;
+    std::this_thread::sleep_for(3ms);
+  }
+  stop = true;
+  for (auto& t : readers) t.join();
+  for (const auto& id : ids) EXPECT_TRUE(is_not_found(m, id)) << id;
+  ASSERT_TRUE(wait_until([&] { return m.batches_pending() == 0; }));
+  const bool emptied =
+      wait_until([&] { return fs::is_empty(fs::path(dir) / "batches") && m.disk_bytes() == 0; });
+  EXPECT_TRUE(emptied) << m.disk_bytes();
+  if (!emptied) {
+    for (const auto& e : fs::recursive_directory_iterator(fs::path(dir) / "batches")) {
+      ADD_FAILURE() << "left: " << e.path().string();
+    }
+  }
+}
+
+// Copies a finished batch's folder under a new id (the spec names its id).
+void clone_batch(const fs::path& from, const fs::path& to, const std::string& from_id,
+                 const std::string& to_id) {
+  fs::copy(from, to, fs::copy_options::recursive);
+  std::string spec = as_text(*terrell::testing::read_file((to / "spec.json").string()));
+  spec.replace(spec.find(from_id), from_id.size(), to_id);
+  std::ofstream(to / "spec.json", std::ios::trunc) << spec;
+}
+
+TEST(BatchDisk, StartUpReadsOnlyTheStateMarkerOfFinishedBatches) {
+  const std::string dir = temp_dir("lazy_start");
+  FakeSceneSource scenes;
+  std::string garbage, edited, old_format, unfinished;
+  {
+    FakeRenderer r;
+    BatchManager m(dir, r, scenes);
+    ASSERT_TRUE(m.start());
+    garbage = *m.create(make_body(3));
+    edited = *m.create(make_body(3));
+    old_format = *m.create(make_body(3));
+    ASSERT_TRUE(wait_until([&] { return m.batches_pending() == 0; }));
+    m.stop();
+    unfinished = *m.create(make_body(2));  // queued, never run
+  }
+  constexpr int kClones = 500;
+  for (int i = 0; i < kClones; ++i) {
+    char id[40];
+    std::snprintf(id, sizeof id, "b-%032x", i);
+    clone_batch(batch_dir(dir, edited), batch_dir(dir, id), edited, id);
+  }
+  // Garbage of the same size: the byte count in its marker stays right.
+  const fs::path garbage_spec = batch_dir(dir, garbage) / "spec.json";
+  const auto spec_size = static_cast<std::size_t>(fs::file_size(garbage_spec));
+  std::ofstream(garbage_spec, std::ios::trunc) << std::string(spec_size, '#');
+  fs::remove(batch_dir(dir, old_format) / "state");  // done before markers existed
+
+  FakeRenderer r;
+  BatchManager m(dir, r, scenes);
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(m.start());
+  const double start_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("[ disk ] BatchManager::start() with %d finished batches: %.3f s\n", kClones + 3,
+              start_s);
+  EXPECT_LT(start_s, 5.0);
+  // The unfinished one resumed; once it is done nothing writes, and the counts taken from the
+  // markers match the disk.
+  ASSERT_TRUE(wait_until([&] { return finished(m, unfinished); }));
+  EXPECT_EQ(state_of(m, unfinished), BatchState::done);
+  EXPECT_EQ(m.disk_bytes(), bytes_under(fs::path(dir) / "batches"));
+  // The spec is read on first access, not at start: an edit made after start() shows.
+  {
+    const fs::path spec_path = batch_dir(dir, edited) / "spec.json";
+    auto spec = nlohmann::json::parse(as_text(*terrell::testing::read_file(spec_path.string())));
+    spec["frames"].erase(spec["frames"].size() - 1);
+    spec["frames_total"] = 2;
+    std::ofstream(spec_path, std::ios::trunc) << spec.dump();
+  }
+  auto s = m.status(edited);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->frames_total, 2u);
+  // A damaged spec fails only its own batch, on access.
+  auto g = m.status(garbage);
+  ASSERT_FALSE(g);
+  EXPECT_EQ(g.error().code, ErrorCode::io);
+  char clone[40];
+  std::snprintf(clone, sizeof clone, "b-%032x", kClones - 1);
+  s = m.status(clone);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->state, BatchState::done);
+  EXPECT_EQ(s->frames_done, 3u);
+  // A done batch without a marker was loaded and got one.
+  EXPECT_EQ(as_text(*terrell::testing::read_file((batch_dir(dir, old_format) / "state").string()))
+                .rfind("done\nbytes ", 0),
+            0u);
+  EXPECT_EQ(r.render_counts(), (std::map<int, int>{{0, 1}, {1, 1}}));
 }
 
 // ---- the batch CLI's shards ---------------------------------------------------------------
