@@ -38,10 +38,10 @@ if [ -f "$dri" ]; then
 fi
 
 # Unit, service, batch and GL suites: every test that does not start a server.
-e2e_suites='^(ServerTest|CorpusServerTest|Shards|Reliability[A-Za-z]*)\.'
+e2e_suites='^(ServerTest|CorpusServerTest|Shards|Reliability[A-Za-z]*|Attack[A-Za-z]*)\.'
 ctest --test-dir build-asan --output-on-failure --parallel "$(nproc)" --timeout 900 -E "$e2e_suites"
 
-e2e="${TERRELL_SANITIZE_E2E:-ServerTest\.(HealthReady|EveryError|BodyOver|ScenesAre)|Reliability(Input|Clients)\.}"
+e2e="${TERRELL_SANITIZE_E2E:-ServerTest\.(HealthReady|EveryError|BodyOver|ScenesAre)|Reliability(Input|Clients)\.|Attack(Parsing|Signals)\.|AttackConnections\.PerClient}"
 if [ "$e2e" != "none" ]; then
   [ "$e2e" = "all" ] && e2e="$e2e_suites"
   # The server children inherit the sanitizer options; a report there makes the server exit

@@ -31,6 +31,7 @@
 
 #include "renderer/image/image.h"
 #include "tests/e2e/e2e_support.h"
+#include "tests/e2e/server_probe.h"
 #include "tests/support/http_client.h"
 #include "tests/support/test_support.h"
 
@@ -44,40 +45,6 @@ std::string temp_dir(const std::string& name) { return fresh_dir("rel", name); }
 using Clock = std::chrono::steady_clock;
 
 const std::map<std::string, std::string> kJson = {{"Content-Type", "application/json"}};
-
-bool require_gl() {
-  const char* req = std::getenv("TERRELL_REQUIRE_GL");
-  return req != nullptr && std::string(req) == "1";
-}
-
-#define TERRELL_NEED_SERVER(s)                                                        \
-  do {                                                                                \
-    if (!(s).ok()) {                                                                  \
-      if (require_gl()) {                                                             \
-        FAIL() << "server did not become ready:\n" << (s).log();                      \
-      }                                                                               \
-      GTEST_SKIP() << "server did not become ready (no GL context?):\n" << (s).log(); \
-    }                                                                                 \
-  } while (0)
-
-// A well-formed problem+json of a 4xx (or the given) status.
-::testing::AssertionResult is_problem(const HttpResult& r, int lo, int hi) {
-  if (r.status < lo || r.status > hi) {
-    return ::testing::AssertionFailure()
-           << "status " << r.status << " not in [" << lo << ", " << hi << "]: " << r.body;
-  }
-  if (r.header("content-type") != "application/problem+json") {
-    return ::testing::AssertionFailure()
-           << "content-type '" << r.header("content-type") << "': " << r.body;
-  }
-  const json j = json::parse(r.body, nullptr, false);
-  if (!j.is_object() || j.value("status", 0) != r.status ||
-      j.value("title", std::string()).empty() || j.value("detail", std::string()).empty() ||
-      j.value("type", std::string()).empty()) {
-    return ::testing::AssertionFailure() << "not a problem document: " << r.body;
-  }
-  return ::testing::AssertionSuccess();
-}
 
 void expect_healthy(int port) {
   EXPECT_EQ(http_request(port, "GET", "/healthz").status, 200);
@@ -97,83 +64,6 @@ std::string triangle_bytes() {
 std::string read_text(const std::string& path) {
   const auto bytes = read_file(path);
   return bytes ? std::string(bytes->begin(), bytes->end()) : std::string();
-}
-
-long rss_kib(int pid) {
-  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(f, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::atol(line.c_str() + 6);
-  }
-  return -1;
-}
-
-double metric(int port, const std::string& name) {
-  const auto m = http_request(port, "GET", "/metrics");
-  std::size_t at = 0;
-  while ((at = m.body.find(name, at)) != std::string::npos) {
-    if ((at == 0 || m.body[at - 1] == '\n') && at + name.size() < m.body.size() &&
-        (m.body[at + name.size()] == ' ' || m.body[at + name.size()] == '{')) {
-      const std::size_t sp = m.body.find(' ', at);
-      return std::atof(m.body.c_str() + sp + 1);
-    }
-    at += name.size();
-  }
-  return -1.0;
-}
-
-// A raw loopback connection, for clients that misbehave.
-int connect_raw(int port) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-    ::close(fd);
-    return -1;
-  }
-  return fd;
-}
-
-// Reads until the server closes or `timeout_ms` passes; returns what arrived.
-std::string read_until_close(int fd, int timeout_ms, bool* closed) {
-  std::string got;
-  const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
-  *closed = false;
-  while (Clock::now() < deadline) {
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, 50) <= 0) continue;
-    char buf[4096];
-    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
-    if (n <= 0) {
-      *closed = true;
-      break;
-    }
-    got.append(buf, static_cast<std::size_t>(n));
-  }
-  return got;
-}
-
-// A raw HTTP/1.1 response as HttpResult (status 0 if it is not one).
-HttpResult parse_response(const std::string& raw) {
-  HttpResult r;
-  const auto end = raw.find("\r\n\r\n");
-  if (raw.rfind("HTTP/1.", 0) != 0 || end == std::string::npos) return r;
-  r.status = std::atoi(raw.c_str() + 9);
-  for (std::size_t pos = raw.find("\r\n") + 2; pos < end;) {
-    const std::size_t eol = raw.find("\r\n", pos);
-    const std::string line = raw.substr(pos, eol - pos);
-    const auto colon = line.find(':');
-    if (colon != std::string::npos) {
-      std::string name = line.substr(0, colon);
-      for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      r.headers[name] = line.substr(line.find_first_not_of(' ', colon + 1));
-    }
-    pos = eol + 2;
-  }
-  r.body = raw.substr(end + 4);
-  return r;
 }
 
 // ---------------------------------------------------------------------------------------------
