@@ -12,7 +12,7 @@ info:
     Conventions: world = glTF scene space (right-handed, +Y up, metres), every scene object at
     rest in it. A camera looks along its local -Z with +Y up; an orientation is a unit quaternion
     [x, y, z, w] (glTF order) taking camera axes to world axes as seen by the moving observer.
-    Velocities are beta = v / c in world axes, |beta| < 1.
+    Velocities are beta = v / c in world axes, |beta| < 0.999999 (the bound itself is refused).
 
     Errors are RFC 9457 problem details (application/problem+json). A body that is not JSON,
     is nested deeper than the limit (64 levels), has duplicate keys, or has a member of the wrong
@@ -261,6 +261,16 @@ paths:
           $ref: '#/components/responses/TooManyRequests'
         '503':
           $ref: '#/components/responses/Unavailable'
+        '507':
+          description: >-
+            Insufficient storage: the batch folders are over their quota (`max_disk_bytes` in
+            GET /v1/info limits), or the data folder's file system has less free space than
+            `min_free_bytes` plus the batch's own bytes. Nothing was stored. Delete finished
+            batches or wait for them to expire (`batch_ttl_s`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
 
   /v1/batches/{id}:
     parameters:
@@ -282,11 +292,17 @@ paths:
           $ref: '#/components/responses/Unavailable'
     delete:
       tags: [batches]
-      operationId: cancelBatch
-      summary: Cancel a batch (finished frames stay readable).
+      operationId: deleteBatch
+      summary: Delete a batch and its files (a queued or running one is cancelled first).
+      description: >-
+        A finished or queued batch's files are removed before the response. A running batch is
+        cancelled; its files are removed as soon as the frame in progress finishes. Either way
+        the batch answers 404 from the moment this returns. Finished (done, failed or
+        cancelled) batches are also removed on their own `batch_ttl_s` seconds after they
+        finished (GET /v1/info limits; 0 keeps them), and then answer 404.
       responses:
         '204':
-          description: Cancelled.
+          description: Deleted (or, for a running batch, cancelled and about to be removed).
         '404':
           $ref: '#/components/responses/NotFound'
         '503':
@@ -346,6 +362,12 @@ paths:
           $ref: '#/components/responses/NotFound'
         '503':
           $ref: '#/components/responses/Unavailable'
+        '507':
+          description: The archive would put the batch folders over their quota.
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
 
   /healthz:
     get:
@@ -483,7 +505,9 @@ components:
           schema:
             $ref: '#/components/schemas/Problem'
     TooLarge:
-      description: The body, an upload or the scene's files are over their byte limit.
+      description: >-
+        The body, an upload or the scene's files are over their byte limit, or what the request
+        needs in memory (its body, its decoded textures) is over the service's whole memory budget.
       content:
         application/problem+json:
           schema:
@@ -506,7 +530,7 @@ components:
             type: /problems/invalid-argument
             title: Invalid argument
             status: 422
-            detail: observer.velocity must have |beta| < 1 (got |beta| = 1.200000)
+            detail: observer.velocity must have |beta| < 0.999999 (got |beta| = 1.2)
             field: observer.velocity
     TooManyRequests:
       description: Too many requests from this client; retry after the given delay.
@@ -525,8 +549,11 @@ components:
             $ref: '#/components/schemas/Problem'
     Unavailable:
       description: >-
-        Overloaded (the render queue is full), the request's deadline passed, no GL context, or
-        the service is shutting down. Retry after the given delay.
+        Overloaded (the render queue is full, the service's memory budget cannot hold the
+        request's body or its scene's decoded textures now, or this client already has its
+        limit of requests in progress), the request's deadline passed (the render is stopped
+        there, scene loading included), no GL context, or the service is shutting down. Retry
+        after the given delay.
       headers:
         Retry-After:
           $ref: '#/components/headers/RetryAfter'
@@ -575,7 +602,7 @@ components:
           default: [0, 1, 0]
         velocity:
           $ref: '#/components/schemas/Vec3'
-          description: Beta = v / c in world axes; |beta| must be below 0.999999.
+          description: Beta = v / c in world axes; |beta| must be below 0.999999 (exclusive).
           default: [0, 0, 0]
 
     Image:

@@ -15,6 +15,8 @@ services:
     environment:
       # Unset, the entrypoint sizes workers and llvmpipe threads to the CPU quota.
       TERRELL_TIMEOUT_MS: "60000"
+      # Renders still running this long after SIGTERM are abandoned (under stop_grace_period).
+      TERRELL_DRAIN_TIMEOUT_MS: "60000"
     volumes:
       - terrell-data:/data
     deploy:

@@ -29,6 +29,11 @@ spec:
             - {name: TERRELL_WORKERS, value: "1"}
             - {name: LP_NUM_THREADS, value: "2"}
             - {name: TERRELL_TIMEOUT_MS, value: "60000"}
+            # Within terminationGracePeriodSeconds: renders past it are abandoned (503).
+            - {name: TERRELL_DRAIN_TIMEOUT_MS, value: "60000"}
+            # Requests reach the pods from the ingress controller's few addresses: the
+            # per-client cap is the Ingress's (limit-connections below), not the service's.
+            - {name: TERRELL_MAX_REQUESTS_PER_CLIENT, value: "0"}
           resources:
             requests: {cpu: "2", memory: 1Gi}
             limits: {cpu: "2", memory: 4Gi}
@@ -54,6 +59,27 @@ spec:
   selector: {app: terrell}
   ports:
     - {name: http, port: 80, targetPort: http}
+---
+# The way in (ingress-nginx). It reads each request whole before a pod sees it; the annotations
+# cap connections per client address and body size. Header and body timeouts are the
+# controller's ConfigMap keys (client-header-timeout: "5", client-body-timeout: "30").
+apiVersion: networking.k8s.io/v1
+kind: Ingress
+metadata:
+  name: terrell
+  annotations:
+    nginx.ingress.kubernetes.io/limit-connections: "32"
+    nginx.ingress.kubernetes.io/proxy-body-size: 64m
+    nginx.ingress.kubernetes.io/proxy-read-timeout: "70"
+spec:
+  ingressClassName: nginx
+  rules:
+    - http:
+        paths:
+          - path: /
+            pathType: Prefix
+            backend:
+              service: {name: terrell, port: {name: http}}
 ---
 apiVersion: autoscaling/v2
 kind: HorizontalPodAutoscaler
