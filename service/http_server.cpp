@@ -150,27 +150,28 @@ int find_socket(const std::string& addr, int port, int local_port) {
 }
 
 // Ends a connection whose request body is not wanted (refused early, or cut at its deadline),
-// without waiting on the body. civetweb reads and discards every unread body byte after a
-// handler returns (so a refused `Content-Length: 9223372036854775807` would hold the thread
-// for as long as the client sends, or a read timeout per wait if it does not): here our
-// answer is followed by a FIN, what the client still sends is read and dropped for at most
-// `linger_ms` (so a client that sent its body before reading the answer still reads it, as
-// nginx's lingering close does), and then the connection is aborted (connect AF_UNSPEC), so
+// without waiting on the body as such. civetweb reads and discards every unread body byte
+// after a handler returns (so a refused `Content-Length: 9223372036854775807` would hold the
+// thread for as long as the client sends, or a read timeout per wait if it does not). Here our
+// answer is followed by a FIN, and what the client still sends is read and dropped, as
+// nginx's lingering close does, so that a client that sends its whole body before it reads
+// (most do) still reads the answer: until the client closes, goes quiet for kLingerQuietMs,
+// or `linger_ms` have passed. Then the connection is aborted (connect AF_UNSPEC), so
 // civetweb's discard loop ends at once and its close is a plain close of the descriptor.
+constexpr int kLingerQuietMs = 500;
+
 void end_connection(int fd, int linger_ms) {
   if (fd < 0) return;
   ::shutdown(fd, SHUT_WR);
   const auto until = Clock::now() + std::chrono::milliseconds(linger_ms);
-  std::size_t dropped = 0;
-  char sink[16384];
-  while (dropped < (16u << 20)) {
+  char sink[65536];
+  for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
     if (left.count() <= 0) break;
     pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
+    if (::poll(&p, 1, static_cast<int>(std::min<long>(left.count(), kLingerQuietMs))) <= 0) break;
     const ssize_t n = ::recv(fd, sink, sizeof sink, MSG_DONTWAIT);
     if (n <= 0) break;  // the client closed (or the read side was shut down)
-    dropped += static_cast<std::size_t>(n);
   }
   sockaddr unspec{};
   unspec.sa_family = AF_UNSPEC;
@@ -443,7 +444,12 @@ void HttpServer::stop() {
 int HttpServer::refuse(mg_connection* conn, const HttpRequest& req, HttpResponse r) {
   r = app_.handle_rejected(req, std::move(r));
   send(conn, r, false);
-  end_connection(socket_of(*mg_get_request_info(conn)), options_.linger_ms);
+  // A body within the limit (refused for memory, say, or malformed) may take the request's
+  // time to arrive; one over it, or of no declared size, gets only linger_ms.
+  const mg_request_info& info = *mg_get_request_info(conn);
+  const bool fits = info.content_length > 0 &&
+                    static_cast<unsigned long long>(info.content_length) <= options_.max_body_bytes;
+  end_connection(socket_of(info), fits ? options_.request_timeout_ms : options_.linger_ms);
   return r.status;
 }
 

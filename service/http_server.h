@@ -40,8 +40,10 @@ struct HttpOptions {
   // being read, renders in flight); more are answered 503 at once. 0: no cap (behind a proxy,
   // whose address every request has, leave it to the proxy's own limit_conn).
   int max_requests_per_client = 64;
-  // After an answer that leaves the body unread: how long what the client still sends is read
-  // and dropped before the connection is aborted.
+  // After an answer that leaves a body over max_body_bytes (or of no declared size) unread:
+  // how long what the client still sends is read and dropped before the connection is
+  // aborted. A body within the limit gets up to request_timeout_ms; either way the reading
+  // stops once the client is quiet for half a second.
   int linger_ms = 1000;
   // When set, request bodies (kBodyMemoryFactor times their size) are reserved against it
   // before they are read.
