@@ -164,13 +164,13 @@ void end_connection(int fd, int linger_ms) {
   if (fd < 0) return;
   ::shutdown(fd, SHUT_WR);
   const auto until = Clock::now() + std::chrono::milliseconds(linger_ms);
-  char sink[65536];
+  std::vector<char> sink(64 * 1024);  // on the heap: civetweb's threads have small stacks
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
     if (left.count() <= 0) break;
     pollfd p{fd, POLLIN, 0};
     if (::poll(&p, 1, static_cast<int>(std::min<long>(left.count(), kLingerQuietMs))) <= 0) break;
-    const ssize_t n = ::recv(fd, sink, sizeof sink, MSG_DONTWAIT);
+    const ssize_t n = ::recv(fd, sink.data(), sink.size(), MSG_DONTWAIT);
     if (n <= 0) break;  // the client closed (or the read side was shut down)
   }
   sockaddr unspec{};
@@ -414,15 +414,6 @@ void HttpServer::release(const std::string& client) {
   if (--it->second <= 0) clients_.erase(it);
 }
 
-void HttpServer::drain(int timeout_ms) {
-  draining_ = true;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  while (in_flight_.load() > 0 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  stop();
-}
-
 bool HttpServer::wait_idle(int timeout_ms) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
   while (in_flight_.load() > 0 && std::chrono::steady_clock::now() < deadline) {
@@ -476,7 +467,6 @@ int HttpServer::serve(mg_connection* conn) {
   } guard{in_flight_};
   const std::string client = info->remote_addr;
   if (!admit(client)) {
-    ++refused_requests_;
     HttpResponse r = problem_response(
         make_error(ErrorCode::overloaded, "this client already has " +
                                               std::to_string(options_.max_requests_per_client) +
@@ -542,6 +532,8 @@ std::optional<HttpResponse> HttpServer::read_body(mg_connection* conn, const mg_
     }
     ~Watch() { disarm(); }
   } watch{*watchdog_, declared == 0 ? 0 : watchdog_->arm(deadline, info)};
+  // A declared body is within the limit and already reserved: one allocation, no doubling.
+  if (declared > 0) req.body.reserve(static_cast<std::size_t>(declared));
   std::vector<char> buf(64 * 1024);
   bool over = false, late = false, broken = false;
   while (declared != 0) {

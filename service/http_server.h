@@ -64,18 +64,14 @@ class HttpServer {
   HttpServer& operator=(const HttpServer&) = delete;
 
   Status start();
-  // Answers new requests 503 (Retry-After), waits up to `timeout_ms` for the requests in flight
-  // to finish writing their responses, then stops. civetweb refuses writes once mg_stop has
-  // begun, so the wait must come first.
-  void drain(int timeout_ms);
-  // Answers new requests 503 from now on (Retry-After), without stopping.
+  // A drain: start_draining() answers new requests 503 (Retry-After) from now on; wait_idle()
+  // waits up to `timeout_ms` for the requests in flight to finish writing their responses
+  // (true when none is left); then stop(). civetweb refuses writes once mg_stop has begun, so
+  // the wait must come first.
   void start_draining() { draining_ = true; }
-  // Waits up to `timeout_ms` for the requests in flight to finish; true when none is left.
   bool wait_idle(int timeout_ms);
   // Stops at once (requests in flight lose their responses).
   void stop();
-  // Requests answered 503 for the per-client cap, since start.
-  long refused_requests() const { return refused_requests_.load(); }
   int port() const { return port_; }
   long in_flight() const { return in_flight_.load(); }
 
@@ -92,7 +88,6 @@ class HttpServer {
   std::unique_ptr<BodyWatchdog> watchdog_;  // ends body reads at their deadline
   std::mutex clients_mutex_;
   std::map<std::string, int> clients_;  // requests in progress per client address
-  std::atomic<long> refused_requests_{0};
 
   // Counts a request against its client's cap; false (not counted) when it is over.
   bool admit(const std::string& client);
