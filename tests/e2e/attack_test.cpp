@@ -368,7 +368,7 @@ long hwm_kib(int pid) {
   return -1;
 }
 
-// 16 concurrent 60 MB scene uploads, then 16 concurrent renders of texture bombs (distinct
+// 16 concurrent 64 MB scene uploads, then 16 concurrent renders of texture bombs (distinct
 // scenes, each decoding to 256 MiB): the service's peak RSS stays within its memory budget over
 // its idle RSS, every answer is a 2xx, a 503 with Retry-After, or a 413, and it serves after.
 TEST(AttackMemory, ConcurrentUploadsAndTextureBombsStayUnderTheBudget) {
@@ -398,7 +398,7 @@ TEST(AttackMemory, ConcurrentUploadsAndTextureBombsStayUnderTheBudget) {
     std::vector<std::thread> clients;
     for (int i = 0; i < 16; ++i) {
       clients.emplace_back([&, i] {
-        std::string bin(60u << 20, '\0');
+        std::string bin(64000000, '\0');        // 64 MB, under the 64 MiB body limit
         std::memcpy(bin.data(), &i, sizeof i);  // a distinct scene each
         json gltf = triangle_gltf("big.bin");
         gltf["buffers"][0]["byteLength"] = bin.size();
