@@ -108,9 +108,15 @@ Result<StoredScene> SceneStore::put(const api::SceneSpec& spec, const StopToken&
   // A slot among the loads running at once, waited for until the deadline.
   {
     std::unique_lock<std::mutex> lock(load_mutex_);
-    const bool got = load_cv_.wait_until(lock, stop.deadline, [&] {
+    const auto free_or_stopped = [&] {
       return loads_ < max_loads_ || (stop.flag != nullptr && stop.flag->load());
-    });
+    };
+    bool got = true;
+    if (stop.deadline == StopToken::Clock::time_point::max()) {
+      load_cv_.wait(lock, free_or_stopped);  // no deadline (batches): wait for a slot
+    } else {
+      got = load_cv_.wait_until(lock, stop.deadline, free_or_stopped);
+    }
     if (!got || loads_ >= max_loads_) {
       return make_error(ErrorCode::deadline_exceeded,
                         "the request's deadline passed while it waited for one of the " +

@@ -6,8 +6,9 @@ include(GoogleTest)
 # wins at run time; this is the default (a user's clone may lack it; those tests then skip).
 set(TERRELL_SCENES_DIR "${PROJECT_SOURCE_DIR}/../shared/scenes" CACHE PATH "Conformance glTF corpus")
 
-add_library(terrell_testsupport STATIC support/test_support.cpp support/http_client.cpp)
-target_link_libraries(terrell_testsupport PUBLIC terrell_core GTest::gtest)
+add_library(terrell_testsupport STATIC support/test_support.cpp support/http_client.cpp
+                                       support/zero_png.cpp)
+target_link_libraries(terrell_testsupport PUBLIC terrell_core GTest::gtest PRIVATE ZLIB::ZLIB)
 target_compile_definitions(terrell_testsupport PUBLIC
   TERRELL_DEFAULT_SCENES_DIR="${TERRELL_SCENES_DIR}"
   TERRELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -6,7 +6,6 @@
 #include <signal.h>
 #include <sys/socket.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <atomic>
@@ -24,6 +23,7 @@
 #include "tests/e2e/server_probe.h"
 #include "tests/support/http_client.h"
 #include "tests/support/test_support.h"
+#include "tests/support/zero_png.h"
 
 namespace terrell::testing {
 namespace {
@@ -315,34 +315,6 @@ TEST(AttackWork, SigtermDrainEndsWithinItsTimeout) {
 
 // ---------------------------------------------------------------------------------------------
 // Memory.
-
-// A PNG of width x height 1-bit grey pixels, all zero: a few KB that decode to w*h*4 bytes.
-std::string zero_png(std::uint32_t width, std::uint32_t height) {
-  auto be32 = [](std::string& s, std::uint32_t v) {
-    for (int i = 3; i >= 0; --i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-  };
-  auto chunk = [&](std::string& png, const char* type, const std::string& payload) {
-    be32(png, static_cast<std::uint32_t>(payload.size()));
-    const std::string body = std::string(type, 4) + payload;
-    png += body;
-    be32(png, static_cast<std::uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(body.data()),
-                                               static_cast<uInt>(body.size()))));
-  };
-  std::string png("\x89PNG\r\n\x1a\n", 8), ihdr;
-  be32(ihdr, width);
-  be32(ihdr, height);
-  ihdr += std::string("\x01\x00\x00\x00\x00", 5);  // 1 bit, grey, deflate, filter 0, no interlace
-  chunk(png, "IHDR", ihdr);
-  const std::string raw(static_cast<std::size_t>(height) * (1 + (width + 7) / 8), '\0');
-  uLongf size = compressBound(static_cast<uLong>(raw.size()));
-  std::string packed(size, '\0');
-  compress2(reinterpret_cast<Bytef*>(packed.data()), &size,
-            reinterpret_cast<const Bytef*>(raw.data()), static_cast<uLong>(raw.size()), 9);
-  packed.resize(size);
-  chunk(png, "IDAT", packed);
-  chunk(png, "IEND", "");
-  return png;
-}
 
 // A render request whose scene has one triangle and one texture that decodes to 8192^2 RGBA.
 json texture_bomb_request(int salt) {

@@ -1,0 +1,116 @@
+// Terrell service: the scene store's bounds without a server: loads at once (slots waited for
+// until the deadline) and the memory budget reserved before decoding, given back afterwards.
+#include "service/scene_store.h"
+
+#include <chrono>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "api/request_json.h"
+#include "tests/support/zero_png.h"
+
+namespace terrell::service {
+namespace {
+
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+// A one-triangle glTF; with `texture_size` > 0 it also has a base colour texture that decodes
+// to texture_size^2 RGBA8. `salt` makes distinct scenes.
+api::SceneSpec scene_spec(std::uint32_t texture_size, int salt) {
+  const float pos[9] = {-1, -1, -3, 1, -1, -3, 0, 1, -3};
+  const std::string bin(reinterpret_cast<const char*>(pos), sizeof pos);
+  json g = {
+      {"asset", {{"version", "2.0"}, {"generator", std::to_string(salt)}}},
+      {"buffers",
+       {{{"byteLength", 36},
+         {"uri", "data:application/octet-stream;base64," +
+                     api::encode_base64(std::vector<std::uint8_t>(bin.begin(), bin.end()))}}}},
+      {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
+      {"accessors",
+       {{{"bufferView", 0},
+         {"componentType", 5126},
+         {"count", 3},
+         {"type", "VEC3"},
+         {"min", {-1, -1, -3}},
+         {"max", {1, 1, -3}}}}},
+      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
+      {"nodes", {{{"mesh", 0}}}},
+      {"scenes", {{{"nodes", {0}}}}},
+      {"scene", 0}};
+  if (texture_size > 0) {
+    const std::string png = testing::zero_png(texture_size, texture_size);
+    g["images"] = {{{"uri", "data:image/png;base64," + api::encode_base64(std::vector<std::uint8_t>(
+                                                           png.begin(), png.end()))}}};
+    g["textures"] = {{{"source", 0}}};
+    g["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
+    g["meshes"][0]["primitives"][0]["material"] = 0;
+  }
+  const std::string text = g.dump();
+  api::SceneSpec spec;
+  spec.kind = api::SceneSpec::Kind::files;
+  spec.main_file = "scene.gltf";
+  spec.files[spec.main_file] = std::vector<std::uint8_t>(text.begin(), text.end());
+  return spec;
+}
+
+// With one load slot, a load that starts while another decodes waits for the slot until its
+// deadline and then fails with deadline_exceeded; once the slot is free, loads go through.
+TEST(SceneStore, LoadsBeyondTheSlotsWaitUntilTheirDeadline) {
+  SceneStore store(1u << 30, {}, nullptr, 1);
+  Result<StoredScene> first = make_error(ErrorCode::internal, "not run");
+  std::thread slow([&] { first = store.put(scene_spec(8192, 1)); });  // decodes 256 MiB
+  const auto t0 = Clock::now();
+  while (store.loads_running() == 0 && Clock::now() - t0 < std::chrono::seconds(10)) {
+    std::this_thread::yield();
+  }
+  ASSERT_EQ(store.loads_running(), 1);
+  const auto t1 = Clock::now();
+  auto waited = store.put(scene_spec(0, 2), StopToken{t1 + std::chrono::milliseconds(50), nullptr});
+  const double waited_s = std::chrono::duration<double>(Clock::now() - t1).count();
+  slow.join();
+  ASSERT_TRUE(first.has_value()) << first.error().message;
+  ASSERT_FALSE(waited.has_value());
+  EXPECT_EQ(waited.error().code, ErrorCode::deadline_exceeded);
+  EXPECT_NE(waited.error().message.find("scene-load slots"), std::string::npos);
+  EXPECT_GE(waited_s, 0.045);
+  EXPECT_EQ(store.loads_running(), 0);
+  EXPECT_TRUE(
+      store.put(scene_spec(0, 2), StopToken{Clock::now() + std::chrono::seconds(5), nullptr}));
+}
+
+// Decoding is reserved before it runs: a texture that decodes to 64 MiB (2 x 64 MiB + 16 MiB
+// reserved) is refused by a 100 MiB budget with nothing held afterwards, and loads in a
+// 200 MiB one; the stored scene holds its 64 MiB until the store lets it go, and a second load
+// (144 MiB to decode, which does not fit beside it) makes the store let go of it.
+TEST(SceneStore, DecodingIsReservedFirstAndStoredScenesHoldTheirBytes) {
+  MemoryBudget small(100u << 20);
+  SceneStore refused(1u << 30, {}, &small, 2);
+  auto r = refused.put(scene_spec(4096, 3));
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().code, ErrorCode::too_large);  // 144 MiB can never fit in 100 MiB
+  EXPECT_NE(r.error().message.find("decoding"), std::string::npos);
+  EXPECT_EQ(small.used(), 0u);
+
+  MemoryBudget budget(200u << 20);
+  SceneStore store(1u << 30, {}, &budget, 2);
+  auto a = store.put(scene_spec(4096, 4));
+  ASSERT_TRUE(a.has_value()) << a.error().message;
+  EXPECT_GE(budget.used(), 64u << 20);  // the decoded texture, held while stored
+  EXPECT_GE(budget.peak(), (2u * 64u + 16u) << 20);
+  const std::size_t held = budget.used();
+  a = make_error(ErrorCode::internal, "dropped");  // only the store holds it now
+  auto b = store.put(scene_spec(4096, 5));         // 144 MiB to decode beside 64 MiB held: evicts
+  ASSERT_TRUE(b.has_value()) << b.error().message;
+  EXPECT_EQ(store.count(), 1u);
+  EXPECT_EQ(budget.used(), held);
+  EXPECT_TRUE(store.erase(b->id));
+  b = make_error(ErrorCode::internal, "dropped");
+  EXPECT_EQ(budget.used(), 0u);
+}
+
+}  // namespace
+}  // namespace terrell::service
