@@ -23,7 +23,6 @@
 #include "tests/e2e/server_probe.h"
 #include "tests/support/http_client.h"
 #include "tests/support/test_support.h"
-#include "tests/support/zero_png.h"
 
 namespace terrell::testing {
 namespace {
@@ -318,16 +317,8 @@ TEST(AttackWork, SigtermDrainEndsWithinItsTimeout) {
 
 // A render request whose scene has one triangle and one texture that decodes to 8192^2 RGBA.
 json texture_bomb_request(int salt) {
-  json gltf = triangle_gltf(
-      "data:application/octet-stream;base64," +
-      base64(std::string(reinterpret_cast<const char*>(
-                             std::array<float, 9>{-1, -1, -3, 1, -1, -3, 0, 1, -3}.data()),
-                         36)));
-  gltf["images"] = {{{"uri", "data:image/png;base64," + base64(zero_png(8192, 8192))}}};
-  gltf["textures"] = {{{"source", 0}}};
-  gltf["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
-  gltf["meshes"][0]["primitives"][0]["material"] = 0;
-  gltf["asset"]["generator"] = "bomb " + std::to_string(salt);  // a distinct scene each
+  json gltf = inline_triangle_gltf();
+  add_texture_bomb(gltf, 8192, salt);
   return {{"scene", {{"gltf", gltf}}}, {"image", {{"width", 32}, {"height", 32}}}};
 }
 

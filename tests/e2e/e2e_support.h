@@ -14,6 +14,7 @@
 
 #include "api/request_json.h"
 #include "tests/support/test_support.h"
+#include "tests/support/zero_png.h"
 
 namespace terrell::testing {
 
@@ -60,6 +61,27 @@ inline nlohmann::json triangle_gltf(const std::string& buffer_uri,
           {"nodes", {{{"mesh", 0}}}},
           {"scenes", {{{"nodes", {0}}}}},
           {"scene", 0}};
+}
+
+// 36 bytes: the triangle triangle_gltf's accessor describes (three float VEC3 at z = -3).
+inline std::string triangle_bytes() {
+  const float pos[9] = {-1, -1, -3, 1, -1, -3, 0, 1, -3};
+  return std::string(reinterpret_cast<const char*>(pos), sizeof pos);
+}
+
+// triangle_gltf with its buffer inline (a data: URI), so the document is the whole scene.
+inline nlohmann::json inline_triangle_gltf() {
+  return triangle_gltf("data:application/octet-stream;base64," + base64(triangle_bytes()));
+}
+
+// Gives the glTF's first primitive a base colour texture that decodes to size^2 RGBA8 from a
+// PNG of a few KB (zero_png): a texture bomb. `salt` makes each scene distinct.
+inline void add_texture_bomb(nlohmann::json& gltf, std::uint32_t size, int salt) {
+  gltf["images"] = {{{"uri", "data:image/png;base64," + base64(zero_png(size, size))}}};
+  gltf["textures"] = {{{"source", 0}}};
+  gltf["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
+  gltf["meshes"][0]["primitives"][0]["material"] = 0;
+  gltf["asset"]["generator"] = "texture bomb " + std::to_string(salt);
 }
 
 }  // namespace terrell::testing

@@ -55,12 +55,6 @@ void expect_healthy(int port) {
   EXPECT_EQ(r.header("content-type"), "image/png");
 }
 
-// 36 bytes: one triangle (three float VEC3).
-std::string triangle_bytes() {
-  const float pos[9] = {-1, -1, -3, 1, -1, -3, 0, 1, -3};
-  return std::string(reinterpret_cast<const char*>(pos), sizeof pos);
-}
-
 std::string read_text(const std::string& path) {
   const auto bytes = read_file(path);
   return bytes ? std::string(bytes->begin(), bytes->end()) : std::string();

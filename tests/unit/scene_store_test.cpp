@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/request_json.h"
-#include "tests/support/zero_png.h"
+#include "tests/e2e/e2e_support.h"
 
 namespace terrell::service {
 namespace {
@@ -18,37 +18,12 @@ namespace {
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-// A one-triangle glTF; with `texture_size` > 0 it also has a base colour texture that decodes
-// to texture_size^2 RGBA8. `salt` makes distinct scenes.
+// A one-triangle scene as files; with `texture_size` > 0 its texture decodes to
+// texture_size^2 RGBA8. `salt` makes distinct scenes.
 api::SceneSpec scene_spec(std::uint32_t texture_size, int salt) {
-  const float pos[9] = {-1, -1, -3, 1, -1, -3, 0, 1, -3};
-  const std::string bin(reinterpret_cast<const char*>(pos), sizeof pos);
-  json g = {
-      {"asset", {{"version", "2.0"}, {"generator", std::to_string(salt)}}},
-      {"buffers",
-       {{{"byteLength", 36},
-         {"uri", "data:application/octet-stream;base64," +
-                     api::encode_base64(std::vector<std::uint8_t>(bin.begin(), bin.end()))}}}},
-      {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
-      {"accessors",
-       {{{"bufferView", 0},
-         {"componentType", 5126},
-         {"count", 3},
-         {"type", "VEC3"},
-         {"min", {-1, -1, -3}},
-         {"max", {1, 1, -3}}}}},
-      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
-      {"nodes", {{{"mesh", 0}}}},
-      {"scenes", {{{"nodes", {0}}}}},
-      {"scene", 0}};
-  if (texture_size > 0) {
-    const std::string png = testing::zero_png(texture_size, texture_size);
-    g["images"] = {{{"uri", "data:image/png;base64," + api::encode_base64(std::vector<std::uint8_t>(
-                                                           png.begin(), png.end()))}}};
-    g["textures"] = {{{"source", 0}}};
-    g["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
-    g["meshes"][0]["primitives"][0]["material"] = 0;
-  }
+  json g = testing::inline_triangle_gltf();
+  g["asset"]["generator"] = std::to_string(salt);
+  if (texture_size > 0) testing::add_texture_bomb(g, texture_size, salt);
   const std::string text = g.dump();
   api::SceneSpec spec;
   spec.kind = api::SceneSpec::Kind::files;
