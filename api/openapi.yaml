@@ -722,7 +722,7 @@ components:
               description: >-
                 Colour shift by the Doppler factor D: the scene is read as lit by blackbodies at
                 illuminant_k (a white surface is then seen as a blackbody at D x illuminant_k);
-                a 3x3 matrix per D, identity at D = 1 (README, "Effects").
+                a 3x3 matrix per D, identity at D = 1 (docs/design/methods-and-effects.md).
             searchlight:
               type: boolean
               default: false

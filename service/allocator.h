@@ -8,7 +8,7 @@ namespace terrell::service {
 // MALLOC_TRIM_THRESHOLD_): blocks up to kMmapThresholdBytes come from the heap instead of a
 // fresh mapping each, and a heap's free top is returned to the system only past
 // kTrimThresholdBytes. A frame's buffers and llvmpipe's 64 KiB scene blocks are then reused
-// instead of faulted in anew each frame (page faults are dear on these VMs; README, "Memory").
+// instead of faulted in anew each frame (page faults are dear on these VMs; docs/design/memory.md).
 void tune_allocator();
 
 inline constexpr long kMmapThresholdBytes = 32L << 20;

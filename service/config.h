@@ -19,7 +19,7 @@ struct ServiceConfig {
   int workers = 0;  // render workers; 0 = the machine's cores
   // civetweb connection threads: 256 so that the slow-client attack (64 clients sending their
   // heads a byte a second, 32 holding a refused body) leaves over half of them free; a waiting
-  // thread costs an untouched stack and a 64 KiB buffer (measured: README, "Limits").
+  // thread costs an untouched stack and a 64 KiB buffer (measured: docs/service.md, "Connection threads").
   int http_threads = 256;
   int header_timeout_ms = 5000;            // the whole request head, then the connection closes
   int max_requests_per_client = 64;        // per client address; 0 = no cap (behind a proxy)

@@ -13,7 +13,7 @@ struct DriverQuirks {
   // llvmpipe (Mesa 22.3) keeps a finished scene's bins until it reuses that scene, and makes
   // another scene (up to 64 a context) whenever binning runs ahead of its rasteriser threads:
   // after million-triangle draws, 100-400 MB stayed held per context, how much depending on
-  // timing (README, "Memory"). After about this many submitted triangles the draw waits for
+  // timing (docs/design/memory.md). After about this many submitted triangles the draw waits for
   // the GL work up to the previous such point (a fence), so that binning stays at most about
   // two chunks ahead of rasterising, and few scenes are ever made. 0: never.
   long fence_every_triangles = 0;

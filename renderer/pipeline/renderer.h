@@ -135,14 +135,14 @@ struct RenderSettings {
 };
 
 // Adaptive tessellation (the default) aims each face's interpolation error at this many output
-// pixels; chosen by measurement (README, "Sphere tessellation") to stay under half a pixel.
+// pixels; chosen by measurement (docs/benchmarks.md, "Sphere tessellation") to stay under half a pixel.
 inline constexpr double kTessellationTargetPx = 0.25;
 inline constexpr int kMaxAdaptiveCells = 512;
 inline constexpr int kMaxFaceSize = 4096;
 // Layout atlas: what one more tile costs against texels, for the planner's choice of tiles per
 // face: a fixed part (the scene pass's state and draw calls, the sphere's draw call) plus a
-// part per scene triangle (vertex work repeated per tile). Measured on llvmpipe (README,
-// "Face atlas").
+// part per scene triangle (vertex work repeated per tile). Measured on llvmpipe
+// (docs/design/renderer.md).
 inline constexpr double kAtlasTileCostTexels = 1024.0;
 inline constexpr double kAtlasTileCostPerTriangle = 1.0;
 

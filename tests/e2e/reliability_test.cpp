@@ -875,7 +875,7 @@ TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
   // last five samples against the median of the first five, so that one sample's luck does not
   // decide it; a leak of any size per render shows in it in full. (Before the llvmpipe fence
   // quirk, DriverQuirks::fence_every_triangles, samples wandered 650-765 MiB with the scenes
-  // llvmpipe kept binned; README, "Memory".)
+  // llvmpipe kept binned; docs/design/memory.md.)
   constexpr int kSamples = 20;
   std::vector<long> samples;
   std::string curve;
