@@ -2,45 +2,49 @@
 #include "renderer/context/context.h"
 
 #include <cstdlib>
+#include <memory>
 #include <string>
 
 #include "renderer/context/egl_context.h"
 #include "renderer/context/osmesa_context.h"
+#include "renderer/gl/api.h"
 
 namespace terrell::context {
 
 Result<Backend> parse_backend(const std::string& name) {
-  if (name == "egl") return Backend::egl;
-  if (name == "osmesa") return Backend::osmesa;
-  return make_error(ErrorCode::invalid_argument,
-                    "backend must be 'egl' or 'osmesa' (got '" + name + "')", "backend");
+  return parse_enum(kBackendNames, name, "backend", "backend");
 }
 
-const char* to_string(Backend backend) { return backend == Backend::egl ? "egl" : "osmesa"; }
+const char* to_string(Backend backend) { return enum_name(kBackendNames, backend); }
 
 static std::string gl_string(const gl::Api& gl, GLenum name) {
   const auto* s = reinterpret_cast<const char*>(gl.GetString(name));
   return s != nullptr ? std::string(s) : std::string();
 }
 
-Status Context::finish_init(gl::Api::GetProc get_proc, void* user) {
-  if (auto st = gl_.load(get_proc, user); !st) return st;
-  info_.vendor = gl_string(gl_, GL_VENDOR);
-  info_.renderer = gl_string(gl_, GL_RENDERER);
-  info_.version = gl_string(gl_, GL_VERSION);
-  info_.glsl = gl_string(gl_, GL_SHADING_LANGUAGE_VERSION);
-  gl_.GetIntegerv(GL_MAX_TEXTURE_SIZE, &info_.max_texture_size);
-  gl_.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &info_.max_renderbuffer_size);
+Context::Context() : gl_(std::make_unique<gl::Api>()) {}
+Context::~Context() = default;
+const gl::Api& Context::gl() const { return *gl_; }
+
+Status Context::finish_init(GetProc get_proc, void* user) {
+  gl::Api& gl = *gl_;
+  if (auto st = gl.load(get_proc, user); !st) return st;
+  info_.vendor = gl_string(gl, GL_VENDOR);
+  info_.renderer = gl_string(gl, GL_RENDERER);
+  info_.version = gl_string(gl, GL_VERSION);
+  info_.glsl = gl_string(gl, GL_SHADING_LANGUAGE_VERSION);
+  gl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &info_.max_texture_size);
+  gl.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &info_.max_renderbuffer_size);
   GLint major = 0, minor = 0;
-  gl_.GetIntegerv(GL_MAJOR_VERSION, &major);
-  gl_.GetIntegerv(GL_MINOR_VERSION, &minor);
+  gl.GetIntegerv(GL_MAJOR_VERSION, &major);
+  gl.GetIntegerv(GL_MINOR_VERSION, &minor);
   if (major * 10 + minor < 33) {
     return make_error(ErrorCode::gl,
                       "OpenGL 3.3 or newer is required (context has '" + info_.version + "')");
   }
   // The relativistic stage uses fixed-function calls: a core profile would reject them.
   GLint mask = 0;
-  if (major * 10 + minor >= 32) gl_.GetIntegerv(GL_CONTEXT_PROFILE_MASK, &mask);
+  if (major * 10 + minor >= 32) gl.GetIntegerv(GL_CONTEXT_PROFILE_MASK, &mask);
   if ((mask & GL_CONTEXT_CORE_PROFILE_BIT) != 0 &&
       (mask & GL_CONTEXT_COMPATIBILITY_PROFILE_BIT) == 0) {
     return make_error(ErrorCode::gl,
@@ -48,7 +52,7 @@ Status Context::finish_init(gl::Api::GetProc get_proc, void* user) {
                       "profile: '" +
                           info_.version + "')");
   }
-  return gl::check_errors(gl_, "context initialisation");
+  return gl::check_errors(gl, "context initialisation");
 }
 
 Result<std::unique_ptr<Context>> create_context(const ContextOptions& options) {

@@ -3,16 +3,25 @@
 // A context is current on one thread at a time: give each render worker its own.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "renderer/core/enum_names.h"
 #include "renderer/core/result.h"
-#include "renderer/gl/api.h"
+
+namespace terrell::gl {
+struct Api;  // renderer/gl/api.h: the GL entry points (only GL code includes it)
+}
 
 namespace terrell::context {
 
 enum class Backend { egl, osmesa };
+inline constexpr std::array<EnumName<Backend>, 2> kBackendNames{{
+    {Backend::egl, "egl"},
+    {Backend::osmesa, "osmesa"},
+}};
 
 Result<Backend> parse_backend(const std::string& name);  // "egl" | "osmesa"
 const char* to_string(Backend backend);
@@ -37,7 +46,7 @@ struct ContextInfo {
 
 class Context {
  public:
-  virtual ~Context() = default;
+  virtual ~Context();
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
 
@@ -45,16 +54,19 @@ class Context {
   virtual Status make_current() = 0;
   virtual void release_current() = 0;
 
-  const gl::Api& gl() const { return gl_; }
+  // The GL entry points of this context (for GL code: renderer/{gl,pipeline}).
+  const gl::Api& gl() const;
   const ContextInfo& info() const { return info_; }
 
  protected:
-  Context() = default;
+  Context();
+  // How a backend resolves GL entry points (eglGetProcAddress, OSMesaGetProcAddress).
+  using GetProc = void* (*)(const char* name, void* user);
   // Called by backends once current: loads the function table, reads the GL strings, checks
   // for the compatibility profile and the features the pipeline needs.
-  Status finish_init(gl::Api::GetProc get_proc, void* user);
+  Status finish_init(GetProc get_proc, void* user);
 
-  gl::Api gl_;
+  std::unique_ptr<gl::Api> gl_;
   ContextInfo info_;
 };
 

@@ -10,22 +10,23 @@
 
 namespace terrell {
 
-// What kind of failure; the HTTP layer maps these to status codes.
+// What kind of failure, in the renderer's own terms. How each kind reaches a client (an HTTP
+// status, a CLI exit code) is decided above the renderer: api/problem.h, service/cli.cpp.
 enum class ErrorCode {
-  invalid_argument,   // a parameter is malformed or out of range (e.g. |beta| >= 1)
-  invalid_scene,      // the glTF is malformed or breaks the spec
-  unsupported,        // valid input we do not support (extensionsRequired, ...)
-  limit_exceeded,     // over a configured limit (bytes, pixels, vertices, ...)
-  not_found,          // a named thing does not exist
-  overloaded,         // the work queue is full: try again later (HTTP 503 + Retry-After)
-  deadline_exceeded,  // the request's deadline passed before it could be served
-  unavailable,        // the service cannot serve now (no GL context, shutting down)
-  too_large,          // a request body or upload over its byte limit (HTTP 413)
-  unsupported_media,  // a content type we do not accept (HTTP 415)
-  insufficient_storage,  // the data folder is over its quota or full (HTTP 507)
-  io,                 // reading or writing failed
-  gl,                 // the GL context or driver failed
-  internal,           // a bug
+  invalid_argument,      // a parameter is malformed or out of range (e.g. |beta| >= 1)
+  invalid_scene,         // the glTF is malformed or breaks the spec
+  unsupported,           // valid input we do not support (extensionsRequired, ...)
+  limit_exceeded,        // over a configured limit (bytes, pixels, vertices, ...)
+  not_found,             // a named thing does not exist
+  overloaded,            // the work queue is full: try again later
+  deadline_exceeded,     // the work's deadline passed (or it was cancelled) before it was done
+  unavailable,           // nothing can do the work now (no GL context, shutting down)
+  too_large,             // an input over its byte limit as a whole (a body, an upload)
+  unsupported_media,     // an input in a format that is not accepted
+  insufficient_storage,  // the data folder is over its quota or its disk is full
+  io,                    // reading or writing failed
+  gl,                    // the GL context or driver failed
+  internal,              // a bug
 };
 
 const char* to_string(ErrorCode code);

@@ -1,5 +1,4 @@
-// Terrell physics: the Doppler colour model (issue 5; ../shared/physics.md, "Colour under
-// Doppler shift"). GLM only.
+// Terrell physics: the Doppler colour model (docs/physics.md, "Doppler colour"). GLM only.
 //
 // The scene's lights are taken to be blackbodies at the illuminant temperature T, so a pixel's
 // linear sRGB colour c is read as the spectrum

@@ -215,6 +215,9 @@ FaceAtlas plan_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
   return plan_face_atlas(probe_face_atlas(beta, view, o.margin_px), o);
 }
 
+// Step 4's tries: each shrinks by at least 2 % (0.98^400 < 1e-3).
+constexpr int kMaxPackAttempts = 400;
+
 FaceAtlas plan_face_atlas(const FaceAtlasProbes& seen_probes, const FaceAtlasOptions& o) {
   FaceAtlas atlas;
   atlas.gutter = std::max(0, o.gutter);
@@ -274,8 +277,10 @@ FaceAtlas plan_face_atlas(const FaceAtlasProbes& seen_probes, const FaceAtlasOpt
     needs = std::move(kept);
   }
 
-  // 4. Pack; shrink every tile alike until the atlas fits max_size.
-  for (int attempt = 0; attempt < 32; ++attempt) {
+  // 4. Pack; shrink every tile alike until the atlas fits max_size. A tile capped at max_tile
+  // shrinks only once its scaled want falls below the cap, so an atlas just over the limit
+  // (small steps) with such a tile can need many steps: enough that any want reaches the cap.
+  for (int attempt = 0; attempt < kMaxPackAttempts; ++attempt) {
     atlas.tiles.clear();
     long long area = 0;
     int widest = 0;

@@ -74,6 +74,7 @@ struct FaceAtlasOptions {
   // texels come out coarser than that estimate (an atlas shrunk to fit max_size).
   std::optional<DirectionCap> scene_cap;
   double scene_margin_texels = kSceneCapMarginTexels;
+  bool operator==(const FaceAtlasOptions&) const = default;
 };
 
 // Radians between the lookup's cap (FaceAtlas::scene_cap) and the nearest dropped tile:

@@ -10,23 +10,10 @@ constexpr double kPi = 3.14159265358979323846;
 }
 
 Result<Projection> parse_projection(const std::string& name) {
-  if (name == "perspective") return Projection::perspective;
-  if (name == "equirect") return Projection::equirect;
-  if (name == "fisheye") return Projection::fisheye;
-  return make_error(
-      ErrorCode::invalid_argument,
-      "projection must be 'perspective', 'equirect' or 'fisheye' (got '" + name + "')",
-      "image.projection");
+  return parse_enum(kProjectionNames, name, "projection", "image.projection");
 }
 
-const char* to_string(Projection projection) {
-  switch (projection) {
-    case Projection::equirect: return "equirect";
-    case Projection::fisheye: return "fisheye";
-    case Projection::perspective: break;
-  }
-  return "perspective";
-}
+const char* to_string(Projection projection) { return enum_name(kProjectionNames, projection); }
 
 PerspectiveView as_perspective(const SkyView& view) {
   PerspectiveView p;

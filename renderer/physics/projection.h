@@ -5,18 +5,25 @@
 // (0, 0) the top-left corner, pixel centres at half-integers. Angles in radians. GLM only.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 
 #include <glm/glm.hpp>
 #include <glm/gtc/quaternion.hpp>
 
+#include "renderer/core/enum_names.h"
 #include "renderer/core/result.h"
 #include "renderer/physics/camera.h"
 
 namespace terrell::physics {
 
 enum class Projection { perspective, equirect, fisheye };
+inline constexpr std::array<EnumName<Projection>, 3> kProjectionNames{{
+    {Projection::perspective, "perspective"},
+    {Projection::equirect, "equirect"},
+    {Projection::fisheye, "fisheye"},
+}};
 Result<Projection> parse_projection(const std::string& name);
 const char* to_string(Projection projection);
 

@@ -1,6 +1,6 @@
 // Terrell physics: special-relativistic aberration and Doppler factor for an observer moving
 // with constant velocity beta (units of c, world axes) through a scene at rest.
-// Conventions (../shared/physics.md): a *viewing direction* n is a unit vector from the eye
+// Conventions (docs/physics.md): a *viewing direction* n is a unit vector from the eye
 // toward where the light comes from. Angles are radians. GLM only: no GL, no I/O.
 #pragma once
 

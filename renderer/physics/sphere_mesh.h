@@ -72,7 +72,7 @@ std::array<int, kFaceCount> plan_face_sizes(const glm::dvec3& beta, const Perspe
 // The 1/D rule for an output that shows the whole sky (equirect, fisheye): per face, the power
 // of two S at which one texel covers at most `texels_per_pixel`^-1 output pixels, for an output
 // of `pixels_per_radian` everywhere (its largest density), using that the observer sees a
-// rest-frame angle shrunk by D (physics.md, "Texture resolution the faces need").
+// rest-frame angle shrunk by D (docs/physics.md, "Face resolution: the 1/D rule").
 std::array<int, kFaceCount> plan_sky_face_sizes(const glm::dvec3& beta, double pixels_per_radian,
                                                 double texels_per_pixel = 1.0, int min_size = 32,
                                                 int max_size = 4096);

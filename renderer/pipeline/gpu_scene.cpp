@@ -4,7 +4,7 @@
 #include <atomic>
 #include <cstring>
 
-#include "renderer/pipeline/driver_quirks.h"
+#include "renderer/pipeline/fence_budget.h"
 
 namespace terrell::pipeline {
 

@@ -18,167 +18,23 @@
 // relativistic overhead.
 // Effects (Doppler colour, searchlight), exposure and tone mapping and the panoramic
 // projections run in the sky pass (sky_pass.h) on linear half-float images.
-// One Renderer per context; it keeps its render targets and sphere between frames.
+// One Renderer per context; it keeps its render targets and sphere between frames. This header
+// is GL-free (the types are frame.h's; the state is behind a pimpl).
 #pragma once
 
-#include <array>
-#include <cstdint>
+#include <cstddef>
 #include <memory>
-#include <vector>
-
-#include <glm/glm.hpp>
-#include <glm/gtc/quaternion.hpp>
 
 #include "renderer/context/context.h"
 #include "renderer/core/result.h"
 #include "renderer/core/stop_token.h"
-#include "renderer/image/image.h"
-#include "renderer/physics/projection.h"
 #include "renderer/physics/sphere_mesh.h"
-#include "renderer/pipeline/atlas_pass.h"
 #include "renderer/pipeline/driver_quirks.h"
-#include "renderer/pipeline/gpu_scene.h"
-#include "renderer/pipeline/scene_pass.h"
-#include "renderer/pipeline/sky_pass.h"
+#include "renderer/pipeline/frame.h"
 
 namespace terrell::pipeline {
 
-enum class Method { sphere, cubemap, exact, polygon, plain };
-
-// How each rendered face reaches its texture: `copy` renders into an off-screen back buffer and
-// copies it with glCopyTexSubImage2D (the paper's); `direct` attaches the face texture to the
-// framebuffer and renders into it (no copy).
-enum class FaceTransfer { copy, direct };
-// Where the sphere's vertices come from when it is drawn: `client` arrays handed over each
-// frame (the paper's OpenGL 1.1 path); `buffers`, vertex and index buffers uploaded once per
-// sphere rebuild (the same fixed-function draw, sourcing from GL buffer objects).
-enum class SphereArrays { client, buffers };
-// How the rest-frame faces are laid out when the 1/D rule sizes them (face_size = 0, method
-// sphere, perspective output, a plain background colour): `atlas` cuts each face into tiles
-// sized for their own magnification and packs the seen ones into one texture
-// (physics/face_atlas.h); `faces` gives each face one texture sized for its most magnified
-// point. Uniform faces (face_size > 0), the other methods, panoramas, environment and star
-// backgrounds use `faces`.
-enum class FaceLayout { faces, atlas };
-// How the atlas (layout atlas) reaches the output: `per_pixel` maps each output pixel's
-// direction to the rest frame exactly and looks its tile up (AtlasLookupPass: no triangles, no
-// interpolation error); `triangles`, the paper's textured sphere drawn tile by tile. An explicit
-// tessellation (> 0) draws the sphere.
-enum class AtlasLookup { per_pixel, triangles };
-Result<Method> parse_method(const std::string& name);
-const char* to_string(Method method);
-
-// The observer and the picture, fully resolved (no defaults left).
-struct View {
-  glm::dvec3 position{0.0};                    // world, rest frame, metres
-  glm::dquat orientation{1.0, 0.0, 0.0, 0.0};  // camera-local -> world axes, observer frame
-  glm::dvec3 velocity{0.0};                    // beta, world axes, |beta| < 1
-  int width = 512;
-  int height = 512;
-  double fov_y = 1.5707963267948966;  // radians (fisheye: the angle across the height)
-  physics::Projection projection = physics::Projection::perspective;
-};
-
-struct Effects {
-  bool doppler = false;      // colour shift (physics/doppler_color.h)
-  bool searchlight = false;  // radiance times D^4
-};
-
-// What the sky shows where the scene has no geometry, in the scene's rest frame.
-struct Background {
-  enum class Kind { scene, color, environment, stars };
-  Kind kind = Kind::scene;  // scene: the scene's own background colour
-  glm::vec3 color{0.0f};    // color: linear RGB
-  // environment: an equirectangular image (linear RGBA, longitude across, the image centre
-  // toward world -Z, +Y up), uploaded once per distinct image.
-  std::shared_ptr<const image::ImageF> environment;
-  int star_count = 4000;  // stars
-  std::uint64_t star_seed = 1;
-  float star_brightness = 1.0f;
-};
-
-struct RenderSettings {
-  Method method = Method::sphere;
-  int face_size = 0;          // texels per edge of every face; 0 = per face from the 1/D rule
-  int tessellation = 0;       // sphere grid cells per face edge, all faces; 0 = adaptive per face
-  bool linear_float = false;  // true: linear half-float targets and an ImageF (for EXR)
-  // Render (and copy) only the rectangle of each face that some output pixel samples, from
-  // physics::plan_face_footprints plus a probe cell and a texel of margin; faces no output
-  // pixel sees are neither rendered nor drawn. Off: all six faces whole (the paper's).
-  bool footprint = true;
-  // Direct by default: it renders the same pixels as the copy (a test checks) without the
-  // copy's cost; `copy` is the paper's path.
-  FaceTransfer transfer = FaceTransfer::direct;
-  SphereArrays sphere_arrays = SphereArrays::buffers;
-  FaceLayout layout = FaceLayout::atlas;
-  AtlasLookup atlas_lookup = AtlasLookup::per_pixel;
-  // Layout atlas, per-pixel lookup, a scene seen from outside its bounding box: the plan drops
-  // the tiles through which no pixel can see the box (physics/direction_cap.h: the box's cap of
-  // rest directions; FaceAtlasOptions::scene_cap), and the lookup shades only the output
-  // rectangle of that cap, aberrated, clearing the rest to the background colour, which is
-  // what those pixels would have shown. Off: every seen tile rendered, every pixel looked up.
-  bool scene_footprint = true;
-  // Face resolution for the 1/D rule (face_size = 0): texels per output pixel where the face
-  // is most magnified; 1 keeps every output pixel its own texel, 0.5 halves each face's edge.
-  double face_texels_per_pixel = 1.0;
-  Effects effects;
-  double illuminant_k = 6500.0;      // Doppler: the blackbody temperature the scene is lit by
-  double exposure_ev = 0.0;          // 8-bit output only: radiance times 2^EV before tone mapping
-  Tonemap tonemap = Tonemap::clamp;  // 8-bit output only; float output stays linear
-  bool doppler_channel = false;      // float output: Frame::doppler holds D per pixel
-  Background background;
-  // Method polygon: each triangle split into 4^n before its vertices are aberrated (0..4).
-  int polygon_subdivision = 0;
-  // Colour of output pixels the sphere does not cover (there should be none; tests use a
-  // sentinel to find holes). Linear RGBA.
-  glm::vec4 uncovered_color{0.0f, 0.0f, 0.0f, 1.0f};
-};
-
-// Adaptive tessellation (the default) aims each face's interpolation error at this many output
-// pixels; chosen by measurement (docs/benchmarks.md, "Sphere tessellation") to stay under half a pixel.
-inline constexpr double kTessellationTargetPx = 0.25;
-inline constexpr int kMaxAdaptiveCells = 512;
-inline constexpr int kMaxFaceSize = 4096;
-// Layout atlas: what one more tile costs against texels, for the planner's choice of tiles per
-// face: a fixed part (the scene pass's state and draw calls, the sphere's draw call) plus a
-// part per scene triangle (vertex work repeated per tile). Measured on llvmpipe
-// (docs/design/renderer.md).
-inline constexpr double kAtlasTileCostTexels = 1024.0;
-inline constexpr double kAtlasTileCostPerTriangle = 1.0;
-
-// Per-stage wall-clock times of one frame in milliseconds, each stage closed by glFinish so
-// that GL work is charged to the stage that issued it (the paper's Table 1 portions).
-struct StageTimings {
-  double faces_render = 0;    // normal rendering of the cube faces (or the plain frame)
-  double faces_transfer = 0;  // frame buffer -> texture copies
-  double sphere = 0;          // sphere coordinates (when rebuilt) + drawing the sphere
-  double readback = 0;        // glReadPixels into memory
-  double encode = 0;          // PNG / EXR encoding (filled by the caller that encodes)
-  double total = 0;
-};
-
-struct Frame {
-  int width = 0, height = 0;
-  bool is_float = false;
-  image::Image8 srgb;    // when !is_float: sRGB-encoded RGBA8
-  image::ImageF linear;  // when is_float: linear RGBA float
-  StageTimings timings;
-  int face_size = 0;     // the largest face's edge (layout atlas: the atlas's), texels
-  int tessellation = 0;  // the largest cell count of any face
-  // Method sphere: each face's edge in texels, how many faces were rendered and how many
-  // texels (rectangles, summed) were rendered and transferred.
-  std::array<int, 6> face_sizes{};
-  int faces_rendered = 0;
-  long long texels_rendered = 0;
-  int tiles_rendered = 0;  // layout atlas: tiles rendered (one scene draw each)
-  // Per-pixel atlas lookup: output pixels looked up (RenderSettings::scene_footprint: those in
-  // the scene's rectangle); 0 when the frame has no per-pixel lookup.
-  long long lookup_pixels = 0;
-  int quirk_fences = 0;  // fences placed by DriverQuirks::fence_every_triangles
-  // RenderSettings::doppler_channel: the Doppler factor D of each pixel's viewing direction,
-  // rows top to bottom (0 where the projection shows no sky).
-  std::vector<float> doppler;
-};
+struct GpuScene;  // gpu_scene.h: a scene's GL objects (UploadedScene holds one)
 
 class Renderer {
  public:
@@ -208,5 +64,8 @@ class Renderer {
   struct State;
   std::unique_ptr<State> s_;
 };
+
+// Live GL objects (textures, buffers, ...) over every context of the process.
+long live_gl_objects();
 
 }  // namespace terrell::pipeline

@@ -445,6 +445,92 @@ Status submit(const gl::Api& gl, const GpuPrimitive& p, FenceBudget* budget) {
   return {};
 }
 
+// One primitive of one instance to draw, with its material and distance from the eye.
+struct DrawItem {
+  const scene::Instance* instance;
+  const GpuPrimitive* prim;
+  const scene::Material* material;
+  float distance;
+};
+
+// The items a camera sees: opaque and masked ones, and blended ones sorted back to front.
+// With `cull`, primitives whose box lies outside the camera's frustum are left out (a face or
+// atlas tile sees a sixth of the sky or less; llvmpipe would shade and bin all their
+// vertices); not when vertices are aberrated (method polygon): they move out of their boxes.
+void collect_items(const GpuScene& gpu, const std::vector<GpuMesh>& meshes,
+                   const SceneCamera& camera, bool cull, std::vector<DrawItem>& opaque,
+                   std::vector<DrawItem>& blended) {
+  static const scene::Material kDefaultMaterial{};
+  const scene::Scene& s = *gpu.scene;
+  const auto planes =
+      physics::frustum_planes(glm::dmat4(camera.projection) * glm::dmat4(camera.view));
+  for (const scene::Instance& inst : s.instances) {
+    if (inst.mesh < 0 || static_cast<std::size_t>(inst.mesh) >= meshes.size()) continue;
+    for (const GpuPrimitive& p : meshes[static_cast<std::size_t>(inst.mesh)].primitives) {
+      if (cull &&
+          physics::box_outside_frustum(planes, glm::dmat4(inst.world), glm::dvec3(p.bounds_min),
+                                       glm::dvec3(p.bounds_max))) {
+        continue;
+      }
+      const scene::Material* m =
+          (p.material >= 0 && static_cast<std::size_t>(p.material) < s.materials.size())
+              ? &s.materials[static_cast<std::size_t>(p.material)]
+              : &kDefaultMaterial;
+      const float d = glm::length(glm::vec3(inst.world[3]) - camera.eye);
+      (m->alpha_mode == scene::AlphaMode::blend ? blended : opaque).push_back({&inst, &p, m, d});
+    }
+  }
+  std::stable_sort(blended.begin(), blended.end(),
+                   [](const DrawItem& a, const DrawItem& b) { return a.distance > b.distance; });
+}
+
+const GpuTexture* texture_of(const GpuScene& gpu, const scene::TextureRef& ref) {
+  if (ref.texture < 0 || static_cast<std::size_t>(ref.texture) >= gpu.textures.size())
+    return nullptr;
+  return &gpu.textures[static_cast<std::size_t>(ref.texture)];
+}
+
+std::array<const scene::TextureRef*, kTextureSlots> texture_slots(const scene::Material& m) {
+  return {&m.base_color_texture, &m.metallic_roughness_texture, &m.normal_texture,
+          &m.occlusion_texture, &m.emissive_texture};
+}
+
+// The key bits a draw sets for every lit item: the lights' count, types and ranges.
+std::uint64_t lights_key_of(const LightBlock& lights) {
+  std::uint64_t k = static_cast<std::uint64_t>(lights.count) << key::kLightCount;
+  for (int i = 0; i < lights.count; ++i) {
+    k |= static_cast<std::uint64_t>(lights.type[i]) << (key::kLightTypes + 2 * i);
+    if (lights.range[i] > 0.0f) k |= 1ull << (key::kLightRanged + i);
+  }
+  return k;
+}
+
+// Which variant draws a primitive with a material: the features it uses and nothing else.
+std::uint64_t variant_key(const GpuScene& gpu, const DrawItem& it, bool aberrate,
+                          std::uint64_t lights_key) {
+  const scene::Material& m = *it.material;
+  std::uint64_t k = (aberrate ? 1ull << key::kAberrate : 0) | (m.unlit ? 1ull << key::kUnlit : 0) |
+                    (static_cast<std::uint64_t>(m.alpha_mode == scene::AlphaMode::opaque ? 0
+                                                : m.alpha_mode == scene::AlphaMode::mask ? 1
+                                                                                         : 2)
+                     << key::kAlpha) |
+                    (it.prim->has_colors ? 1ull << key::kColors : 0);
+  const auto slots = texture_slots(m);
+  for (int i = 0; i < kTextureSlots; ++i) {
+    const bool lit_only = i == 1 || i == 2 || i == 3;  // unused by unlit materials
+    if (texture_of(gpu, *slots[i]) == nullptr || (m.unlit && lit_only)) continue;
+    k |= 1ull << (key::kTex + i);
+    if (slots[i]->texcoord == 1) k |= 1ull << (key::kTexUv1 + i);
+    if (!is_identity(slots[i]->transform)) k |= 1ull << (key::kTexXform + i);
+  }
+  if (!m.unlit) {
+    k |= lights_key;
+    if (it.prim->has_normals) k |= 1ull << key::kNormals;
+    if (it.prim->has_tangents && (k & (1ull << (key::kTex + 2))) != 0) k |= 1ull << key::kTangents;
+  }
+  return k;
+}
+
 }  // namespace
 
 Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& camera,
@@ -469,12 +555,7 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
   const glm::mat4 view_proj = camera.projection * camera.view;
   const LightBlock lights = gather_lights(s);
   const bool aberrate = camera.aberration_beta != glm::vec3(0.0f);
-  // The key bits this draw sets for every lit item: the lights' count, types and ranges.
-  std::uint64_t lights_key = static_cast<std::uint64_t>(lights.count) << key::kLightCount;
-  for (int i = 0; i < lights.count; ++i) {
-    lights_key |= static_cast<std::uint64_t>(lights.type[i]) << (key::kLightTypes + 2 * i);
-    if (lights.range[i] > 0.0f) lights_key |= 1ull << (key::kLightRanged + i);
-  }
+  const std::uint64_t lights_key = lights_key_of(lights);
   // The per-frame uniforms, once for each program this draw uses.
   auto set_frame_uniforms = [&](Variant& v) {
     if (v.frame == frame) return;
@@ -494,80 +575,13 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
   };
 
   // Opaque and masked first; blended instances afterwards, back to front.
-  struct Item {
-    const scene::Instance* instance;
-    const GpuPrimitive* prim;
-    const scene::Material* material;
-    float distance;
-  };
-  static const scene::Material kDefaultMaterial{};
-  std::vector<Item> opaque, blended;
+  std::vector<DrawItem> opaque, blended;
   const std::vector<GpuMesh>& meshes = meshes_override != nullptr ? *meshes_override : gpu.meshes;
-  // Primitives whose box lies outside the camera's frustum are not drawn (a face or atlas tile
-  // sees a sixth of the sky or less; llvmpipe would shade and bin all their vertices). Not when
-  // vertices are aberrated (method polygon): they move out of their boxes.
-  const bool cull = !aberrate;
-  const auto planes =
-      physics::frustum_planes(glm::dmat4(camera.projection) * glm::dmat4(camera.view));
-  for (const scene::Instance& inst : s.instances) {
-    if (inst.mesh < 0 || static_cast<std::size_t>(inst.mesh) >= meshes.size()) continue;
-    for (const GpuPrimitive& p : meshes[static_cast<std::size_t>(inst.mesh)].primitives) {
-      if (cull &&
-          physics::box_outside_frustum(planes, glm::dmat4(inst.world), glm::dvec3(p.bounds_min),
-                                       glm::dvec3(p.bounds_max))) {
-        continue;
-      }
-      const scene::Material* m =
-          (p.material >= 0 && static_cast<std::size_t>(p.material) < s.materials.size())
-              ? &s.materials[static_cast<std::size_t>(p.material)]
-              : &kDefaultMaterial;
-      const float d = glm::length(glm::vec3(inst.world[3]) - camera.eye);
-      (m->alpha_mode == scene::AlphaMode::blend ? blended : opaque).push_back({&inst, &p, m, d});
-    }
-  }
-  std::stable_sort(blended.begin(), blended.end(),
-                   [](const Item& a, const Item& b) { return a.distance > b.distance; });
+  collect_items(gpu, meshes, camera, !aberrate, opaque, blended);
 
-  auto texture_of = [&](const scene::TextureRef& ref) -> const GpuTexture* {
-    if (ref.texture < 0 || static_cast<std::size_t>(ref.texture) >= gpu.textures.size())
-      return nullptr;
-    return &gpu.textures[static_cast<std::size_t>(ref.texture)];
-  };
-  auto texture_slots = [](const scene::Material& m) {
-    return std::array<const scene::TextureRef*, kTextureSlots>{
-        &m.base_color_texture, &m.metallic_roughness_texture, &m.normal_texture,
-        &m.occlusion_texture, &m.emissive_texture};
-  };
-  // Which variant draws a primitive with a material: the features it uses and nothing else.
-  auto key_of = [&](const Item& it) {
-    const scene::Material& m = *it.material;
-    std::uint64_t k = (aberrate ? 1ull << key::kAberrate : 0) |
-                      (m.unlit ? 1ull << key::kUnlit : 0) |
-                      (static_cast<std::uint64_t>(m.alpha_mode == scene::AlphaMode::opaque ? 0
-                                                  : m.alpha_mode == scene::AlphaMode::mask ? 1
-                                                                                           : 2)
-                       << key::kAlpha) |
-                      (it.prim->has_colors ? 1ull << key::kColors : 0);
-    const auto slots = texture_slots(m);
-    for (int i = 0; i < kTextureSlots; ++i) {
-      const bool lit_only = i == 1 || i == 2 || i == 3;  // unused by unlit materials
-      if (texture_of(*slots[i]) == nullptr || (m.unlit && lit_only)) continue;
-      k |= 1ull << (key::kTex + i);
-      if (slots[i]->texcoord == 1) k |= 1ull << (key::kTexUv1 + i);
-      if (!is_identity(slots[i]->transform)) k |= 1ull << (key::kTexXform + i);
-    }
-    if (!m.unlit) {
-      k |= lights_key;
-      if (it.prim->has_normals) k |= 1ull << key::kNormals;
-      if (it.prim->has_tangents && (k & (1ull << (key::kTex + 2))) != 0)
-        k |= 1ull << key::kTangents;
-    }
-    return k;
-  };
-
-  auto draw_items = [&](const std::vector<Item>& items) -> Status {
-    for (const Item& it : items) {
-      auto v = variant(gl, key_of(it));
+  auto draw_items = [&](const std::vector<DrawItem>& items) -> Status {
+    for (const DrawItem& it : items) {
+      auto v = variant(gl, variant_key(gpu, it, aberrate, lights_key));
       if (!v) return v.error();
       Variant& var = **v;
       gl.UseProgram(var.program.id());
@@ -588,7 +602,7 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
       gl.Uniform1f(L.alpha_cutoff, m.alpha_cutoff);
       const auto slots = texture_slots(m);
       for (int i = 0; i < kTextureSlots; ++i) {
-        const GpuTexture* t = texture_of(*slots[i]);
+        const GpuTexture* t = texture_of(gpu, *slots[i]);
         if (t == nullptr) continue;  // the variant does not sample this slot
         gl.ActiveTexture(static_cast<GLenum>(GL_TEXTURE0 + i));
         const bool srgb = i == 0 || i == 4;  // base colour and emissive are sRGB-encoded

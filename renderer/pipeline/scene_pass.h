@@ -12,7 +12,7 @@
 
 #include "renderer/core/result.h"
 #include "renderer/gl/objects.h"
-#include "renderer/pipeline/driver_quirks.h"
+#include "renderer/pipeline/fence_budget.h"
 #include "renderer/pipeline/gpu_scene.h"
 
 namespace terrell::pipeline {

@@ -11,25 +11,6 @@
 
 namespace terrell::pipeline {
 
-Result<Tonemap> parse_tonemap(const std::string& name) {
-  if (name == "clamp") return Tonemap::clamp;
-  if (name == "reinhard") return Tonemap::reinhard;
-  if (name == "aces") return Tonemap::aces;
-  return make_error(ErrorCode::invalid_argument,
-                    "tonemap must be 'clamp', 'reinhard' or 'aces' (got '" + name + "')",
-                    "image.tonemap");
-}
-
-const char* to_string(Tonemap tonemap) {
-  switch (tonemap) {
-    case Tonemap::clamp: return "clamp";
-    case Tonemap::reinhard: return "reinhard";
-    case Tonemap::aces: return "aces";
-    case Tonemap::none: break;
-  }
-  return "none";
-}
-
 namespace {
 
 const char* const kFragmentShader = R"(

@@ -8,8 +8,8 @@
 //     at the same pixel, and the pixel's direction gives its Doppler factor D;
 //   - an equirectangular environment image as the background, drawn into the rest-frame faces
 //     (no aberration) or under the `polygon` method's scene (with aberration).
-// Effects (physics.md): searchlight scales radiance by D^4; Doppler applies the colour model's
-// 3x3 matrix for D (physics/doppler_color.h), tabulated over log D in a 1-D texture.
+// Effects (docs/physics.md): searchlight scales radiance by D^4; Doppler applies the colour
+// model's 3x3 matrix for D (physics/doppler_color.h), tabulated over log D in a 1-D texture.
 #pragma once
 
 #include <memory>
@@ -21,12 +21,9 @@
 #include "renderer/core/result.h"
 #include "renderer/gl/objects.h"
 #include "renderer/physics/projection.h"
+#include "renderer/pipeline/frame.h"
 
 namespace terrell::pipeline {
-
-enum class Tonemap { none, clamp, reinhard, aces };  // none: linear values out (EXR)
-Result<Tonemap> parse_tonemap(const std::string& name);
-const char* to_string(Tonemap tonemap);
 
 enum class SkySource {
   cube,      // a cube map sampled along the (rest-frame) direction

@@ -2,9 +2,10 @@
 // device index is an error that says so.
 #include <gtest/gtest.h>
 
-#include "api/render_job.h"
 #include "renderer/context/context.h"
+#include "renderer/pipeline/uploaded_scene.h"
 #include "renderer/scene/box_room.h"
+#include "service/render_job.h"
 #include "tests/gl/gl_fixture.h"
 
 namespace terrell::testing {
@@ -16,14 +17,14 @@ Result<image::Image8> render_room(context::Backend backend) {
   auto ctx = context::create_context(o);
   if (!ctx) return ctx.error();
   const scene::Scene room = scene::make_box_room();
-  auto gpu = pipeline::upload_scene((*ctx)->gl(), room);
+  auto gpu = pipeline::UploadedScene::upload(**ctx, room);
   if (!gpu) return gpu.error();
   auto r = pipeline::Renderer::create(**ctx);
   if (!r) return r.error();
   api::RenderRequest req;
   req.image.width = req.image.height = 128;
   req.observer.velocity = glm::dvec3(0, 0, -0.9);
-  auto out = api::render_to_image(*r, *gpu, req);
+  auto out = service::render_to_image(*r, *gpu, req);
   if (!out) return out.error();
   return image::decode8(out->bytes);
 }

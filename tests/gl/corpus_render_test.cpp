@@ -7,8 +7,9 @@
 
 #include <gtest/gtest.h>
 
-#include "api/render_job.h"
+#include "renderer/pipeline/uploaded_scene.h"
 #include "renderer/scene/loader.h"
+#include "service/render_job.h"
 #include "tests/gl/gl_fixture.h"
 #include "tests/support/test_support.h"
 
@@ -39,14 +40,14 @@ TEST_F(CorpusRenderTest, EverySceneRendersOrIsRejected) {
       ++rejected;
       continue;
     }
-    auto gpu = pipeline::upload_scene(gl(), *s);
+    auto gpu = pipeline::UploadedScene::upload(*ctx_, *s);
     ASSERT_TRUE(gpu) << gpu.error().message;
     for (const auto method : {pipeline::Method::sphere, pipeline::Method::plain}) {
       api::RenderRequest req;
       req.image.width = req.image.height = 96;
       req.observer.velocity = glm::dvec3(0.0, 0.0, -0.5);
       req.render.method = method;
-      auto out = api::render_to_image(*renderer_, *gpu, req);
+      auto out = service::render_to_image(*renderer_, *gpu, req);
       ASSERT_TRUE(out) << out.error().message;
       EXPECT_GT(out->bytes.size(), 100u);
     }

@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "renderer/pipeline/driver_quirks.h"
+#include "renderer/pipeline/fence_budget.h"
 
 namespace terrell::testing {
 namespace {

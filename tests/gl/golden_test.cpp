@@ -9,9 +9,10 @@
 
 #include <gtest/gtest.h>
 
-#include "api/render_job.h"
+#include "renderer/pipeline/uploaded_scene.h"
 #include "renderer/scene/box_room.h"
 #include "renderer/scene/loader.h"
+#include "service/render_job.h"
 #include "tests/gl/gl_fixture.h"
 #include "tests/support/test_support.h"
 
@@ -27,9 +28,9 @@ class GoldenTest : public GlTest {
  public:
   void check(const scene::Scene& s, const api::RenderRequest& req, const std::string& name) {
     SCOPED_TRACE(name);
-    auto gpu = pipeline::upload_scene(gl(), s);
+    auto gpu = pipeline::UploadedScene::upload(*ctx_, s);
     ASSERT_TRUE(gpu) << gpu.error().message;
-    auto out = api::render_to_image(*renderer_, *gpu, req);
+    auto out = service::render_to_image(*renderer_, *gpu, req);
     ASSERT_TRUE(out) << out.error().message;
     const std::string golden = golden_dir() + "/" + name + ".png";
     if (updating()) {

@@ -1,8 +1,8 @@
-// Terrell GL tests for issue 5 against analytic results: the methods cubemap, exact and
-// polygon at beta = 0 equal a plain render; a sphere's outline stays a circle on the sky in an
-// equirect panorama at beta = 0.9; a white plane under a blackbody illuminant is seen with the
-// chromaticity of a blackbody at D T (Doppler); a uniform sky ahead grows by D^4 (searchlight);
-// EXR carries D per pixel. (Markers per method: pipeline_test.cpp.)
+// Terrell GL tests of the methods and effects against analytic results (docs/physics.md): the
+// methods cubemap, exact and polygon at beta = 0 equal a plain render; a sphere's outline stays
+// a circle on the sky in an equirect panorama at beta = 0.9; a white plane under a blackbody
+// illuminant is seen with the chromaticity of a blackbody at D T (Doppler); a uniform sky ahead
+// grows by D^4 (searchlight); EXR carries D per pixel. (Markers per method: pipeline_test.cpp.)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -11,13 +11,14 @@
 
 #include <gtest/gtest.h>
 
-#include "api/render_job.h"
 #include "renderer/physics/camera.h"
 #include "renderer/physics/doppler_color.h"
 #include "renderer/physics/projection.h"
 #include "renderer/physics/relativity.h"
 #include "renderer/pipeline/gpu_scene.h"
+#include "renderer/pipeline/uploaded_scene.h"
 #include "renderer/scene/box_room.h"
+#include "service/render_job.h"
 #include "tests/gl/gl_fixture.h"
 #include "tests/gl/test_scenes.h"
 
@@ -270,7 +271,7 @@ TEST_F(MethodsTest, SearchlightScalesAUniformSkyByDToTheFourth) {
 
 TEST_F(MethodsTest, ExrCarriesTheDopplerFactorPerPixel) {
   const scene::Scene room = scene::make_box_room();
-  auto gpu = pipeline::upload_scene(gl(), room);
+  auto gpu = pipeline::UploadedScene::upload(*ctx_, room);
   ASSERT_TRUE(gpu);
   api::RenderRequest req;
   req.observer.velocity = glm::dvec3(0.3, 0.0, -0.8);
@@ -278,7 +279,7 @@ TEST_F(MethodsTest, ExrCarriesTheDopplerFactorPerPixel) {
   req.image.height = 64;
   req.image.format = api::ImageFormat::exr;
   req.image.doppler_channel = true;
-  auto out = api::render_to_image(*renderer_, *gpu, req);
+  auto out = service::render_to_image(*renderer_, *gpu, req);
   ASSERT_TRUE(out) << out.error().message;
   std::vector<std::string> names;
   auto img = image::decodef(out->bytes, 0, &names);

@@ -11,12 +11,14 @@
 
 #include <gtest/gtest.h>
 
-#include "api/render_job.h"
 #include "renderer/gl/objects.h"
 #include "renderer/physics/camera.h"
 #include "renderer/physics/relativity.h"
 #include "renderer/pipeline/gpu_scene.h"
+#include "renderer/pipeline/scene_pass.h"
+#include "renderer/pipeline/uploaded_scene.h"
 #include "renderer/scene/box_room.h"
+#include "service/render_job.h"
 #include "tests/gl/gl_fixture.h"
 #include "tests/gl/test_scenes.h"
 
@@ -271,14 +273,14 @@ TEST_F(PipelineTest, ExrValuesRoundTrip) {
 
 TEST_F(PipelineTest, SameRequestSameBytes) {
   const scene::Scene room = scene::make_box_room();
-  auto gpu = pipeline::upload_scene(gl(), room);
+  auto gpu = pipeline::UploadedScene::upload(*ctx_, room);
   ASSERT_TRUE(gpu);
   api::RenderRequest req;
   req.observer.velocity = glm::dvec3(0.3, 0.1, -0.8);
   req.image.width = 200;
   req.image.height = 120;
-  auto a = api::render_to_image(*renderer_, *gpu, req);
-  auto b = api::render_to_image(*renderer_, *gpu, req);
+  auto a = service::render_to_image(*renderer_, *gpu, req);
+  auto b = service::render_to_image(*renderer_, *gpu, req);
   ASSERT_TRUE(a && b);
   EXPECT_EQ(a->bytes, b->bytes);
 }

@@ -260,6 +260,22 @@ TEST(FaceAtlas, ShrinksEveryTileAlikeToFitASmallLimit) {
   EXPECT_LE(a.height, 256);
 }
 
+// A tile wanting far more than the limit is capped and shrinks only once its scaled want falls
+// below the cap; an atlas just over the limit then needs many small shrinking steps.
+TEST(FaceAtlas, FitsTheLimitWhenATileWantsFarMore) {
+  FaceAtlasOptions o;
+  o.max_size = 1024;
+  o.tile_cost_texels = 1024.0;  // the renderer's cost for an empty scene
+  const FaceAtlas a = plan_face_atlas(glm::dvec3(0.0, 0.0, -0.99), view_of(1024, 1024), o);
+  EXPECT_LT(a.scale, 1.0);
+  EXPECT_LE(a.width, 1024);
+  EXPECT_LE(a.height, 1024);
+  for (const AtlasTile& t : a.tiles) {
+    EXPECT_LE(t.x + t.width + 2 * a.gutter, a.width);
+    EXPECT_LE(t.y + t.height + 2 * a.gutter, a.height);
+  }
+}
+
 TEST(FaceAtlas, GroupByTilesKeepsEveryTriangleInItsTile) {
   SphereMesh mesh = build_sphere_mesh(glm::dvec3(0.0, 0.0, -0.9), {16, 32, 16, 16, 64, 32});
   std::multiset<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>> before, after;
