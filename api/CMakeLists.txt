@@ -1,5 +1,5 @@
 # Request types, validation, request parsing (JSON, multipart), problem details, batch paths and
-# the OpenAPI document. No civetweb, no GL calls.
+# the OpenAPI document. No civetweb, no GL.
 
 # api/openapi.yaml -> a generated .cpp holding it as a raw string literal. Regenerated (at
 # configure time, which a change to the YAML triggers) whenever the YAML changes.
@@ -24,8 +24,12 @@ const char* openapi_yaml() { return kOpenApiYaml; }
 }  // namespace terrell::api
 ")
 
-add_library(terrell_api STATIC render_request.cpp render_job.cpp problem.cpp request_json.cpp
-                               multipart.cpp batch_path.cpp ${TERRELL_OPENAPI_CPP})
-target_link_libraries(terrell_api PUBLIC terrell_pipeline terrell_scene terrell_physics terrell_image
-                      PRIVATE nlohmann_json::nlohmann_json)
+add_library(terrell_api STATIC render_request.cpp problem.cpp base64.cpp
+                               json_document.cpp json_reader.cpp render_request_json.cpp
+                               batch_request_json.cpp multipart.cpp multipart_request.cpp
+                               batch_path.cpp ${TERRELL_OPENAPI_CPP})
+# GL-free: the request types name the frame's plain data (renderer/pipeline/frame.h, header
+# only) and link no pipeline, context or GL (scripts/check_layers.py checks the includes).
+target_link_libraries(terrell_api PUBLIC terrell_scene terrell_physics terrell_image
+                      nlohmann_json::nlohmann_json)
 terrell_warnings(terrell_api)

@@ -1,4 +1,4 @@
-// Terrell api: multipart/form-data (RFC 7578 over RFC 2046 framing), see request_json.h. The body
+// Terrell api: multipart/form-data (RFC 7578 over RFC 2046 framing), see multipart.h. The body
 // is scanned with std::string searches only, so no read goes past its end; malformed framing,
 // a missing close delimiter and parts without a Content-Disposition are errors.
 #include <cstddef>
@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-#include "api/request_json.h"
+#include "api/multipart.h"
 
 namespace terrell::api {
 

@@ -11,13 +11,10 @@
 namespace terrell::api {
 
 Result<ImageFormat> parse_format(const std::string& name) {
-  if (name == "png") return ImageFormat::png;
-  if (name == "exr") return ImageFormat::exr;
-  return make_error(ErrorCode::invalid_argument,
-                    "format must be 'png' or 'exr' (got '" + name + "')", "image.format");
+  return parse_enum(kImageFormatNames, name, "format", "image.format");
 }
 
-const char* to_string(ImageFormat format) { return format == ImageFormat::png ? "png" : "exr"; }
+const char* to_string(ImageFormat format) { return enum_name(kImageFormatNames, format); }
 const char* content_type(ImageFormat format) {
   return format == ImageFormat::png ? "image/png" : "image/x-exr";
 }
@@ -82,8 +79,11 @@ Status validate(const RenderRequest& r, const Limits& limits) {
     return bad("image.width", "must be twice image.height for an equirect image (got " +
                                   std::to_string(im.width) + "x" + std::to_string(im.height) + ")");
   }
-  if (!(std::isfinite(im.exposure) && std::abs(im.exposure) <= 64.0)) {
-    return bad("image.exposure", "must be in [-64, 64] EV");
+  if (!(std::isfinite(im.exposure) && std::abs(im.exposure) <= pipeline::kMaxExposureEv)) {
+    return bad("image.exposure",
+               "must be in " +
+                   pipeline::range_text(-pipeline::kMaxExposureEv, pipeline::kMaxExposureEv) +
+                   " EV");
   }
   if (im.doppler_channel && im.format != ImageFormat::exr) {
     return bad("image.doppler_channel", "needs image.format \"exr\"");
@@ -97,13 +97,19 @@ Status validate(const RenderRequest& r, const Limits& limits) {
                "must be one of none, rle, zip, zips, piz, pxr24, b44, b44a, dwaa, dwab (got \"" +
                    im.exr_compression.substr(0, 32) + "\")");
   }
-  if (!(std::isfinite(r.render.illuminant_k) && r.render.illuminant_k >= 1000.0 &&
-        r.render.illuminant_k <= 40000.0)) {
-    return bad("render.illuminant_k", "must be in [1000, 40000] K");
+  if (!(std::isfinite(r.render.illuminant_k) &&
+        r.render.illuminant_k >= pipeline::kMinIlluminantK &&
+        r.render.illuminant_k <= pipeline::kMaxIlluminantK)) {
+    return bad("render.illuminant_k",
+               "must be in " +
+                   pipeline::range_text(pipeline::kMinIlluminantK, pipeline::kMaxIlluminantK) +
+                   " K");
   }
-  if (r.render.polygon_subdivision < 0 || r.render.polygon_subdivision > 4) {
+  if (r.render.polygon_subdivision < 0 ||
+      r.render.polygon_subdivision > pipeline::kMaxPolygonSubdivision) {
     return bad("render.polygon_subdivision",
-               "must be in [0, 4] (got " + std::to_string(r.render.polygon_subdivision) + ")");
+               "must be in " + pipeline::range_text(0, pipeline::kMaxPolygonSubdivision) +
+                   " (got " + std::to_string(r.render.polygon_subdivision) + ")");
   }
   if (r.render.polygon_subdivision > 0 && r.render.method != pipeline::Method::polygon) {
     return bad("render.polygon_subdivision", "needs render.method \"polygon\"");

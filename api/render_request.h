@@ -3,6 +3,7 @@
 // into a fully specified pipeline::View. No civetweb, no GL.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -12,12 +13,16 @@
 #include <glm/glm.hpp>
 
 #include "renderer/core/result.h"
-#include "renderer/pipeline/renderer.h"
+#include "renderer/pipeline/frame.h"
 #include "renderer/scene/scene.h"
 
 namespace terrell::api {
 
 enum class ImageFormat { png, exr };
+inline constexpr std::array<EnumName<ImageFormat>, 2> kImageFormatNames{{
+    {ImageFormat::png, "png"},
+    {ImageFormat::exr, "exr"},
+}};
 Result<ImageFormat> parse_format(const std::string& name);
 const char* to_string(ImageFormat format);
 const char* content_type(ImageFormat format);  // image/png, image/x-exr

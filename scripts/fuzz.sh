@@ -6,8 +6,9 @@
 #   TERRELL_FUZZ_SECONDS=3600 ./scripts/fuzz.sh fuzz_gltf  # an hour on one target
 # Seeds: ../shared/scenes (TERRELL_SCENES_DIR) for scenes and images, tests/fuzz/corpus for
 # requests; the growing corpus stays in build-fuzz/corpus/<target>. A crash leaves its input in
-# build-fuzz/artifacts/ and fails the script: turn it into a regression test
-# (tests/unit/fuzz_regression_test.cpp) and fix it.
+# build-fuzz/artifacts/ and fails the script: turn it into a regression test in the unit suite
+# of the code it reached (tests/unit/scene_test.cpp for fuzz_gltf, api_test.cpp or
+# multipart_test.cpp for fuzz_request, image_test.cpp for fuzz_image) and fix it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs="${TERRELL_FUZZ_RUNS:-20000}"

@@ -8,8 +8,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 # -O1 -g1: the optimisation level ASan's documentation suggests, and line tables for the
-# reports (-O2 -g with both sanitizers compiled api/request_json.cpp in 46 s here, -O1 -g1 in
-# 17 s). NDEBUG as in RelWithDebInfo, so the checks run over the code CI builds.
+# reports (-O2 -g with both sanitizers compiled the request reader, then one 1,150-line file, in
+# 46 s here, -O1 -g1 in 17 s). NDEBUG as in RelWithDebInfo, so the checks run over the code CI builds.
 flags="-fsanitize=address,undefined -fno-omit-frame-pointer"
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTERRELL_WERROR=ON \
   -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \

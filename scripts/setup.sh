@@ -10,7 +10,7 @@ packages=(
   libegl-dev libgl-dev libopengl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libosmesa6-dev
   # libraries
   libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libopenimageio-dev
-  libcivetweb-dev prometheus-cpp-dev libssl-dev
+  libcivetweb-dev prometheus-cpp-dev libssl-dev libcli11-dev
   # the README's curl example; tests
   curl
   libgtest-dev libgmock-dev zlib1g-dev

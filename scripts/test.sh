@@ -6,4 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 ./scripts/build.sh
+# The layering, from the compiler's dependency output: no GL header outside
+# renderer/{gl,context,pipeline}, and each folder includes only the layers below it.
+python3 scripts/check_layers.py build
 ctest --test-dir build --output-on-failure --parallel 2 --timeout 900

@@ -2,13 +2,18 @@
 find_package(civetweb REQUIRED)
 find_package(prometheus-cpp REQUIRED)
 find_package(OpenSSL REQUIRED)
-add_library(terrell_service STATIC allocator.cpp cli.cpp crash_report.cpp scene_files.cpp)
+find_package(CLI11 REQUIRED)
+add_library(terrell_service STATIC allocator.cpp cli.cpp crash_report.cpp options.cpp scene_files.cpp)
 target_sources(terrell_service PRIVATE app.cpp config.cpp http_server.cpp metrics.cpp render_pool.cpp
                                        memory_budget.cpp scene_store.cpp serve.cpp)
-target_sources(terrell_service PRIVATE batch_manager.cpp batch_cli.cpp)
-target_link_libraries(terrell_service PUBLIC terrell_api terrell_context terrell_scene terrell_image
-                      civetweb::civetweb prometheus-cpp::core OpenSSL::Crypto Threads::Threads
-                      PRIVATE nlohmann_json::nlohmann_json)
+target_sources(terrell_service PRIVATE batch_manager.cpp batch_cli.cpp batch_folder.cpp
+                                       batch_runner.cpp batch_spec.cpp batch_store.cpp file_io.cpp
+                                       tar_writer.cpp render_job.cpp)
+# Public: what the service's headers name (the tests include them); the rest private.
+target_link_libraries(terrell_service PUBLIC terrell_api terrell_pipeline terrell_context
+                      terrell_scene terrell_image CLI11::CLI11 Threads::Threads
+                      PRIVATE civetweb::civetweb prometheus-cpp::core OpenSSL::Crypto
+                      nlohmann_json::nlohmann_json)
 terrell_warnings(terrell_service)
 
 add_executable(terrell main.cpp)

@@ -9,11 +9,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/base64.h"
+#include "api/batch_request_json.h"
+#include "api/multipart.h"
+#include "api/multipart_request.h"
 #include "api/openapi.h"
 #include "api/problem.h"
-#include "api/render_job.h"
-#include "api/request_json.h"
-#include "renderer/gl/objects.h"
+#include "api/render_request_json.h"
+#include "api/timings_json.h"
+#include "renderer/pipeline/renderer.h"
 
 namespace terrell::service {
 
@@ -43,9 +47,9 @@ HttpResponse json_response(int status, const json& body) {
   return r;
 }
 
-// The stages as api::timings_json writes them, plus the service's own two.
+// The stages as api::timings_to_json writes them, plus the service's own two.
 json timings_object(const pipeline::StageTimings& t, double queue_ms, double scene_load_ms) {
-  json j = json::parse(api::timings_json(t));
+  json j = api::timings_to_json(t);
   j["queue"] = queue_ms;
   j["scene_load"] = scene_load_ms;
   return j;
@@ -176,7 +180,7 @@ HttpResponse App::route(const HttpRequest& req, std::string* name) {
       metrics_.set_batches_pending(static_cast<double>(batches_->batches_pending()));
       metrics_.set_batch_disk_bytes(static_cast<double>(batches_->disk_bytes()));
     }
-    metrics_.set_gl_objects(static_cast<double>(gl::live_objects()));
+    metrics_.set_gl_objects(static_cast<double>(pipeline::live_gl_objects()));
     metrics_.set_gpu_scene_cache_bytes(readiness_.gpu_scene_bytes());
     if (memory_ != nullptr) {
       metrics_.set_memory_budget(
@@ -342,7 +346,7 @@ HttpResponse App::post_render(const HttpRequest& req) {
   task.deadline = deadline;
   auto result = renderer_.render(task);
   if (!result) return problem_response(result.error());
-  const api::RenderOutput& out = result->output;
+  const RenderOutput& out = result->output;
   metrics_.observe_render(out.timings, result->queue_ms, scene_load_ms);
 
   HttpResponse r;

@@ -1,9 +1,6 @@
 // Terrell service: `terrell batch`, a batch rendered locally in shards (see batch_cli.h).
 #include "service/batch_cli.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -12,19 +9,22 @@
 #include <map>
 #include <memory>
 #include <optional>
-#include <set>
 #include <string>
 #include <system_error>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
-#include "api/render_job.h"
-#include "api/request_json.h"
+#include "api/batch_request_json.h"
 #include "api/timings_json.h"
 #include "renderer/context/context.h"
+#include "renderer/pipeline/renderer.h"
+#include "renderer/pipeline/uploaded_scene.h"
 #include "renderer/scene/box_room.h"
 #include "renderer/scene/loader.h"
+#include "service/file_io.h"
+#include "service/options.h"
+#include "service/render_job.h"
 #include "service/scene_files.h"
 
 namespace terrell::service {
@@ -34,11 +34,8 @@ namespace {
 namespace fs = std::filesystem;
 using ojson = nlohmann::ordered_json;
 
-const char* const kBatchUsage = R"(usage:
-  terrell batch FILE --out DIR [--shard i/n] [--scene SCENE_FILE] [--backend egl|osmesa]
-                [--egl-device N]
-
-FILE is a batch as POST /v1/batches takes it (JSON). Frames k with k % n == i are rendered
+const char* const kBatchNotes =
+    R"(FILE is a batch as POST /v1/batches takes it (JSON). Frames k with k % n == i are rendered
 (default --shard 0/1: all), in order, to DIR/frame_000000.png (or .exr); frames already in DIR
 are skipped, so a restarted job resumes. --scene renders the frames in a .gltf/.glb from disk
 instead of the file's scene. Per-frame timings: DIR/timings_shard_<i>_of_<n>.json.
@@ -76,109 +73,50 @@ struct Options {
   bool help = false;
 };
 
-// "--name value" and "--name=value"; one positional argument (FILE).
+// The options of `terrell batch`, bound to o's fields; each may be given once.
+void declare_options(CLI::App& app, Options& o) {
+  app.name("terrell batch");
+  app.description("A batch rendered locally in shards, without the HTTP service.");
+  app.footer(kBatchNotes);
+  options::argument(app, "FILE", o.file, "the batch (JSON, a POST /v1/batches body)");
+  options::value(app, "out", "DIR", "folder of the frames (required)",
+                 [&o](const std::string& v) -> Status {
+                   if (v.empty()) {
+                     return make_error(ErrorCode::invalid_argument, "--out needs a folder", "out");
+                   }
+                   o.out = v;
+                   return {};
+                 });
+  options::value(app, "shard", "i/n", "render the frames k with k % n == i",
+                 [&o](const std::string& v) -> Status {
+                   auto s = parse_shard(v);
+                   if (!s) return s.error();
+                   o.shard = *s;
+                   return {};
+                 })
+      ->default_str("0/1");
+  options::text(app, "scene", o.scene, "SCENE_FILE", "a .gltf/.glb instead of the file's scene");
+  options::gl_context(app, o.context);
+  for (CLI::Option* opt : app.get_options()) {
+    if (opt != app.get_help_ptr()) opt->multi_option_policy(CLI::MultiOptionPolicy::Throw);
+  }
+}
+
 Result<Options> parse_args(int argc, char** argv, int first) {
   Options o;
-  std::set<std::string> seen;
-  bool have_file = false;
-  for (int i = first; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      o.help = true;
-      return o;
-    }
-    if (a.rfind("--", 0) != 0) {
-      if (have_file) {
-        return make_error(ErrorCode::invalid_argument,
-                          "one batch FILE expected (got '" + o.file + "' and '" + a + "')");
-      }
-      o.file = a;
-      have_file = true;
-      continue;
-    }
-    std::string name = a.substr(2), value;
-    const auto eq = name.find('=');
-    if (eq != std::string::npos) {
-      value = name.substr(eq + 1);
-      name = name.substr(0, eq);
-    } else {
-      if (name != "out" && name != "shard" && name != "scene" && name != "backend" &&
-          name != "egl-device") {
-        return make_error(ErrorCode::invalid_argument, "unknown option --" + name, name);
-      }
-      if (i + 1 >= argc) {
-        return make_error(ErrorCode::invalid_argument, "--" + name + " needs a value", name);
-      }
-      value = argv[++i];
-    }
-    if (!seen.insert(name).second) {
-      return make_error(ErrorCode::invalid_argument, "--" + name + " given twice", name);
-    }
-    if (name == "out") {
-      if (value.empty()) {
-        return make_error(ErrorCode::invalid_argument, "--out needs a folder", name);
-      }
-      o.out = value;
-    } else if (name == "shard") {
-      auto s = parse_shard(value);
-      if (!s) return s.error();
-      o.shard = *s;
-    } else if (name == "scene") {
-      o.scene = value;
-    } else if (name == "backend") {
-      auto b = context::parse_backend(value);
-      if (!b) return Error{ErrorCode::invalid_argument, "--backend: " + b.error().message, name};
-      o.context.backend = *b;
-    } else if (name == "egl-device") {
-      bool digits = !value.empty() && value.size() <= 6;
-      for (char c : value) digits = digits && c >= '0' && c <= '9';
-      if (!digits) {
-        return make_error(ErrorCode::invalid_argument,
-                          "--egl-device expects a device index >= 0 (got '" + value + "')", name);
-      }
-      o.context.egl_device = std::stoi(value);
-    } else {
-      return make_error(ErrorCode::invalid_argument, "unknown option --" + name, name);
-    }
+  CLI::App app;
+  declare_options(app, o);
+  auto parsed = options::parse(app, argc, argv, first);
+  if (!parsed) return parsed.error();
+  if (*parsed == options::Parsed::help) {
+    o.help = true;
+    return o;
   }
-  if (!have_file) {
+  if (app.count("FILE") == 0) {
     return make_error(ErrorCode::invalid_argument, "the batch FILE is missing", "FILE");
   }
   if (o.out.empty()) return make_error(ErrorCode::invalid_argument, "--out DIR is required", "out");
   return o;
-}
-
-// Writes DIR/name via DIR/name.tmp and a rename: the file is whole or absent.
-Status write_atomic(const fs::path& path, const void* data, std::size_t size) {
-  fs::path tmp = path;
-  tmp += ".tmp";
-  auto err = [&](const std::string& what, int e) {
-    ::unlink(tmp.c_str());
-    return make_error(ErrorCode::io, what + " '" + path.string() + "': " +
-                                         std::error_code(e, std::generic_category()).message());
-  };
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) return err("cannot create", errno);
-  const auto* p = static_cast<const char*>(data);
-  while (size > 0) {
-    const ssize_t n = ::write(fd, p, size);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int e = errno;
-      ::close(fd);
-      return err("cannot write", e);
-    }
-    p += n;
-    size -= static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0) {
-    const int e = errno;
-    ::close(fd);
-    return err("cannot write", e);
-  }
-  if (::close(fd) != 0) return err("cannot write", errno);
-  if (::rename(tmp.c_str(), path.c_str()) != 0) return err("cannot rename into", errno);
-  return {};
 }
 
 // The whole file, or nullopt when it cannot be read.
@@ -206,8 +144,6 @@ struct FrameTimings {
   double wall_ms = 0.0;  // render_to_image as this process saw it
 };
 
-ojson timings_object(const pipeline::StageTimings& t) { return ojson::parse(api::timings_json(t)); }
-
 // The shard's timings file: every frame of this shard that has them (a restarted shard keeps
 // those of the frames it rendered before), plus totals.
 Status write_timings(const fs::path& path, const Shard& shard, std::size_t frames_total,
@@ -218,22 +154,17 @@ Status write_timings(const fs::path& path, const Shard& shard, std::size_t frame
     ojson f;
     f["frame"] = n;
     f["wall_ms"] = t.wall_ms;
-    f["timings"] = timings_object(t.timings);
+    f["timings"] = api::timings_to_json(t.timings);
     frames.push_back(std::move(f));
-    sum.faces_render += t.timings.faces_render;
-    sum.faces_transfer += t.timings.faces_transfer;
-    sum.sphere += t.timings.sphere;
-    sum.readback += t.timings.readback;
-    sum.encode += t.timings.encode;
-    sum.total += t.timings.total;
+    sum += t.timings;
   }
   ojson j;
   j["shard"] = std::to_string(shard.index) + "/" + std::to_string(shard.count);
   j["frames_total"] = frames_total;
   j["frames"] = std::move(frames);
-  j["totals"] = timings_object(sum);
+  j["totals"] = api::timings_to_json(sum);
   const std::string text = j.dump(2) + "\n";
-  return write_atomic(path, text.data(), text.size());
+  return write_file_atomic(path, text, true);
 }
 
 // Timings of an earlier run of this shard, for frames whose images are present.
@@ -257,14 +188,19 @@ std::map<std::size_t, FrameTimings> read_timings(const fs::path& path) {
 
 }  // namespace
 
-const char* batch_usage() { return kBatchUsage; }
+std::string batch_usage() {
+  Options o;
+  CLI::App app;
+  declare_options(app, o);
+  return options::help(app);
+}
 
 int run_batch_cli(int argc, char** argv, int first_arg) {
   auto parsed = parse_args(argc, argv, first_arg);
   if (!parsed) return fail(kExitArgs, describe(parsed.error()) + " (see terrell batch --help)");
   const Options& o = *parsed;
   if (o.help) {
-    std::cout << kBatchUsage;
+    std::cout << batch_usage();
     return 0;
   }
 
@@ -345,7 +281,7 @@ int run_batch_cli(int argc, char** argv, int first_arg) {
   // GL: one context, one upload, one renderer for the whole shard.
   auto ctx = context::create_context(o.context);
   if (!ctx) return fail(kExitGl, "cannot create a GL context: " + describe(ctx.error()));
-  auto gpu = pipeline::upload_scene((*ctx)->gl(), scene);
+  auto gpu = pipeline::UploadedScene::upload(**ctx, scene);
   if (!gpu) return fail(exit_code_for(gpu.error()), "scene upload: " + describe(gpu.error()));
   auto renderer = pipeline::Renderer::create(**ctx);
   if (!renderer) return fail(kExitGl, describe(renderer.error()));
@@ -355,15 +291,15 @@ int run_batch_cli(int argc, char** argv, int first_arg) {
     const std::size_t n = todo[i];
     const auto& request = body->frames[n];
     const auto t0 = std::chrono::steady_clock::now();
-    auto image = api::render_to_image(*renderer, *gpu, request);
+    auto image = render_to_image(*renderer, *gpu, request);
     if (!image) {
       return fail(exit_code_for(image.error()),
                   "frame " + std::to_string(n) + ": " + describe(image.error()));
     }
     const auto t1 = std::chrono::steady_clock::now();
     const fs::path path = out_dir / frame_file(n, request.image.format);
-    if (auto st = write_atomic(path, image->bytes.data(), image->bytes.size()); !st) {
-      return fail(kExitInput, "--out: " + st.error().message);
+    if (auto st = write_file_atomic(path, image->bytes.data(), image->bytes.size(), true); !st) {
+      return fail(kExitInput, "--out: " + path.string() + ": " + st.error().message);
     }
     timings[n] =
         FrameTimings{image->timings, std::chrono::duration<double, std::milli>(t1 - t0).count()};

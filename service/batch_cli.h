@@ -49,8 +49,8 @@ inline bool in_shard(std::size_t frame, const Shard& shard) {
   return frame % static_cast<std::size_t>(shard.count) == static_cast<std::size_t>(shard.index);
 }
 
-// The usage text of `terrell batch`.
-const char* batch_usage();
+// The help text of `terrell batch` (its options and notes).
+std::string batch_usage();
 
 // Runs `terrell batch`; argv[first_arg] is the first argument after "batch". Returns the exit
 // code: 0, 2 (bad argument), 3 (bad input: batch file, scene, writing DIR), 4 (GL).

@@ -19,16 +19,22 @@
 #include <iostream>
 #include <iterator>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include "api/render_job.h"
+#include "api/timings_json.h"
 #include "renderer/context/context.h"
 #include "renderer/image/image.h"
+#include "renderer/pipeline/renderer.h"
+#include "renderer/pipeline/uploaded_scene.h"
 #include "renderer/scene/box_room.h"
 #include "renderer/scene/loader.h"
 #include "service/batch_cli.h"
+#include "service/config.h"
+#include "service/options.h"
+#include "service/render_job.h"
 #include "service/scene_files.h"
 #include "service/serve.h"
 
@@ -36,78 +42,23 @@ namespace terrell::service {
 
 namespace {
 
-const char* const kUsage = R"(usage:
-  terrell render [--scene FILE [--gltf-scene N]] [--position x,y,z] [--orientation x,y,z,w | --look-at x,y,z [--up x,y,z]]
-                 [--velocity bx,by,bz] [--width W] [--height H] [--fov-y DEG] [--format png|exr]
-                 [--method sphere|cubemap|exact|polygon|plain] [--face-size N] [--tessellation N]
-                 [--polygon-subdivision N]
-                 [--doppler] [--searchlight] [--illuminant-k K] [--projection perspective|equirect|fisheye]
-                 [--exposure EV] [--tonemap clamp|reinhard|aces] [--doppler-channel]
-                 [--png-level 0-9] [--exr-compression none|rle|zip|zips|piz|pxr24|b44|b44a|dwaa|dwab]
-                 [--background color:r,g,b | stars[:count[:seed[:brightness]]] | env:FILE]
-                 [--backend egl|osmesa] [--egl-device N] [--out FILE] [--timings] [--repeat N]
-  terrell info [--backend egl|osmesa] [--egl-device N]
-  terrell serve [--port P] [--host H] [--workers N] [--data-dir DIR] [--backend egl|osmesa]
-                [--egl-device N] [--queue N] [--timeout-ms MS] [--max-body-bytes B]
-                [--scene-cache-bytes B] [--http-threads N] [--max-image-pixels N] [--max-frames N]
-                [--max-batches N] [--header-timeout-ms MS] [--max-requests-per-client N]
-                [--drain-timeout-ms MS] [--memory-budget-bytes B] [--gpu-cache-bytes B]
-                [--max-concurrent-loads N] [--batch-ttl-s S] [--max-disk-bytes B]
-                [--min-free-bytes B]   (each also as TERRELL_PORT, TERRELL_HOST, ...)
-                SIGTERM/SIGINT drain and exit 0; SIGHUP is logged and ignored (nothing to reload)
-  terrell compare ACTUAL GOLDEN [--tolerance 5] [--max-fraction 0.001] [--min-psnr 40] [--out PREFIX]
-                (exit 0 when they match: the goldens' rule; else writes PREFIX.actual/.diff.png)
-  terrell healthcheck [--port P] [--path /healthz]   (exit 0 when 127.0.0.1:P answers 200; for HEALTHCHECK)
-  terrell batch FILE --out DIR [--shard i/n] [--scene FILE] [--backend egl|osmesa] [--egl-device N]
+using options::kAnyInt;
 
-With no --scene, the built-in box room is rendered; with no --velocity too, it is seen at
+const char* const kIntro =
+    R"(Terrell: special-relativistic rendering, from the command line or as an HTTP service.
+Usage: terrell [COMMAND] [OPTIONS]     (no command: render with the defaults)
+Commands: render, info, serve, batch, compare, healthcheck; terrell COMMAND --help shows one.
+)";
+
+const char* const kRenderNotes =
+    R"(With no --scene, the built-in box room is rendered; with no --velocity too, it is seen at
 beta = 0.9 toward its far wall (velocity 0,0,-0.9). Output defaults to frame.png / frame.exr.
 --timings prints the per-stage times (ms) as one JSON object on stdout; with --repeat N the
 frame is rendered N times and the times are the medians over frames 2..N (the first frame
 compiles shaders). --doppler-channel adds the Doppler factor D as a fifth EXR channel.
 An equirect image without --height is 2:1 (--width 1024 by default).
+Exit codes: 2 bad argument, 3 bad scene or file, 4 GL.
 )";
-
-struct CliError {
-  std::string option;
-  std::string message;
-};
-
-Result<std::vector<double>> parse_numbers(const std::string& option, const std::string& text,
-                                          std::size_t n) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    char* end = nullptr;
-    const double v = std::strtod(item.c_str(), &end);
-    if (item.empty() || end == item.c_str() || *end != '\0') {
-      return make_error(ErrorCode::invalid_argument,
-                        "--" + option + " expects " + std::to_string(n) +
-                            " comma-separated numbers (got '" + text + "')",
-                        option);
-    }
-    out.push_back(v);
-  }
-  if (out.size() != n) {
-    return make_error(ErrorCode::invalid_argument,
-                      "--" + option + " expects " + std::to_string(n) +
-                          " comma-separated numbers (got '" + text + "')",
-                      option);
-  }
-  return out;
-}
-
-Result<int> parse_int(const std::string& option, const std::string& text) {
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0' || errno != 0 || v < -1000000000L || v > 1000000000L) {
-    return make_error(ErrorCode::invalid_argument,
-                      "--" + option + " expects an integer (got '" + text + "')", option);
-  }
-  return static_cast<int>(v);
-}
 
 pipeline::StageTimings median_timings(std::vector<pipeline::StageTimings> runs) {
   auto median = [&](double pipeline::StageTimings::*field) {
@@ -163,125 +114,117 @@ int fail(const Error& e) {
   }
 }
 
-// Parses "--name value" and "--name=value" pairs; flags listed in `flags` take no value.
-Result<std::map<std::string, std::string>> parse_options(int argc, char** argv, int first,
-                                                         const std::vector<std::string>& known,
-                                                         const std::vector<std::string>& flags) {
-  std::map<std::string, std::string> opts;
-  for (int i = first; i < argc; ++i) {
-    std::string a = argv[i];
-    if (a.rfind("--", 0) != 0) {
-      return make_error(ErrorCode::invalid_argument, "unexpected argument '" + a + "'");
-    }
-    std::string name = a.substr(2), value;
-    const auto eq = name.find('=');
-    const bool has_eq = eq != std::string::npos;
-    if (has_eq) {
-      value = name.substr(eq + 1);
-      name = name.substr(0, eq);
-    }
-    const bool is_flag = std::find(flags.begin(), flags.end(), name) != flags.end();
-    if (!is_flag && std::find(known.begin(), known.end(), name) == known.end()) {
-      return make_error(ErrorCode::invalid_argument, "unknown option --" + name, name);
-    }
-    if (is_flag) {
-      if (has_eq)
-        return make_error(ErrorCode::invalid_argument, "--" + name + " takes no value", name);
-      opts[name] = "1";
-      continue;
-    }
-    if (!has_eq) {
-      if (i + 1 >= argc)
-        return make_error(ErrorCode::invalid_argument, "--" + name + " needs a value", name);
-      value = argv[++i];
-    }
-    opts[name] = value;
+// Parses a command's options into what `declare` bound them to: nullopt to go on, else the
+// exit code (0 once the help is printed).
+std::optional<int> parse_command(CLI::App& app, int argc, char** argv, int first) {
+  auto parsed = options::parse(app, argc, argv, first);
+  if (!parsed) return fail(parsed.error());
+  if (*parsed == options::Parsed::help) {
+    std::cout << options::help(app);
+    return 0;
   }
-  return opts;
+  return std::nullopt;
 }
 
-Result<std::unique_ptr<context::Context>> make_context(
-    const std::map<std::string, std::string>& o) {
-  context::ContextOptions copts;
-  if (auto it = o.find("backend"); it != o.end()) {
-    auto b = context::parse_backend(it->second);
-    if (!b) return Error{b.error().code, "--backend: " + b.error().message, "backend"};
-    copts.backend = *b;
-  }
-  if (auto it = o.find("egl-device"); it != o.end()) {
-    auto d = parse_int("egl-device", it->second);
-    if (!d) return d.error();
-    if (*d < 0)
-      return make_error(ErrorCode::invalid_argument, "--egl-device must be >= 0", "egl-device");
-    copts.egl_device = *d;
-  }
-  return context::create_context(copts);
+// The help of a command whose options `declare` binds to an Args.
+template <class Args>
+std::string help_of(void (*declare)(CLI::App&, Args&)) {
+  Args args;
+  CLI::App app;
+  declare(app, args);
+  return options::help(app);
+}
+
+struct CompareArgs {
+  std::string actual;
+  std::string golden;
+  image::GoldenTolerance tolerance;
+  std::string out = "compare";
+};
+
+void declare_compare(CLI::App& app, CompareArgs& a) {
+  app.name("terrell compare");
+  app.description(
+      "Checks ACTUAL against GOLDEN (the goldens' rule): exit 0 on a match, else 1 and "
+      "PREFIX.*.png.");
+  options::argument(app, "ACTUAL", a.actual, "the image to check");
+  options::argument(app, "GOLDEN", a.golden, "the golden image");
+  options::integer(app, "tolerance", a.tolerance.tolerance, -kAnyInt, kAnyInt,
+                   "largest per-channel difference (of 255) that is not counted");
+  options::number(app, "max-fraction", a.tolerance.max_fraction, "F",
+                  "fraction of pixels allowed over the tolerance");
+  options::number(app, "min-psnr", a.tolerance.min_psnr_db, "DB", "lowest PSNR allowed (dB)");
+  options::text(app, "out", a.out, "PREFIX", "where a mismatch writes its images")
+      ->default_str(a.out);
 }
 
 int cmd_compare(int argc, char** argv) {
-  if (argc < 4)
+  CompareArgs a;
+  CLI::App app;
+  declare_compare(app, a);
+  if (auto done = parse_command(app, argc, argv, 2)) return *done;
+  if (app.count("ACTUAL") == 0 || app.count("GOLDEN") == 0)
     return fail(make_error(ErrorCode::invalid_argument, "compare needs ACTUAL and GOLDEN images"));
-  auto o = parse_options(argc, argv, 4, {"tolerance", "max-fraction", "min-psnr", "out"}, {});
-  if (!o) return fail(o.error());
-  image::GoldenTolerance tol;
-  if (auto it = o->find("tolerance"); it != o->end()) {
-    auto v = parse_int("tolerance", it->second);
-    if (!v) return fail(v.error());
-    tol.tolerance = *v;
-  }
-  for (const auto& [name, dst] :
-       {std::pair<const char*, double*>{"max-fraction", &tol.max_fraction},
-        std::pair<const char*, double*>{"min-psnr", &tol.min_psnr_db}}) {
-    if (auto it = o->find(name); it != o->end()) {
-      auto v = parse_numbers(name, it->second, 1);
-      if (!v) return fail(v.error());
-      *dst = (*v)[0];
-    }
-  }
-  auto actual = image::read8(argv[2]);
+  auto actual = image::read8(a.actual);
   if (!actual) return fail(actual.error());
-  const std::string prefix = o->count("out") ? o->at("out") : std::string("compare");
-  auto st = image::check_golden(*actual, argv[3], prefix, tol);
+  auto st = image::check_golden(*actual, a.golden, a.out, a.tolerance);
   if (!st) {
     std::cerr << "terrell compare: " << st.error().message << "\n";
     return 1;
   }
-  auto golden = image::read8(argv[3]);
+  auto golden = image::read8(a.golden);
   if (golden) {
-    const image::Comparison c = image::compare(*actual, *golden, tol.tolerance);
-    std::cerr << "terrell compare: " << argv[2] << " matches " << argv[3] << " (PSNR " << c.psnr_db
-              << " dB, max diff " << c.max_abs_diff << ", " << 100.0 * c.fraction_over
-              << " % of pixels over " << tol.tolerance << ")\n";
+    const image::Comparison c = image::compare(*actual, *golden, a.tolerance.tolerance);
+    std::cerr << "terrell compare: " << a.actual << " matches " << a.golden << " (PSNR "
+              << c.psnr_db << " dB, max diff " << c.max_abs_diff << ", " << 100.0 * c.fraction_over
+              << " % of pixels over " << a.tolerance.tolerance << ")\n";
   }
   return 0;
 }
 
-// GET http://127.0.0.1:PORT/healthz with a plain socket: the container image has no curl.
-int cmd_healthcheck(int argc, char** argv) {
-  auto o = parse_options(argc, argv, 2, {"port", "path"}, {});
-  if (!o) return fail(o.error());
+struct HealthcheckArgs {
   int port = 8080;
+  std::string path = "/healthz";
+};
+
+void declare_healthcheck(CLI::App& app, HealthcheckArgs& a) {
+  app.name("terrell healthcheck");
+  app.description(
+      "GET PATH on 127.0.0.1:PORT, exit 0 on 200: the container's HEALTHCHECK (it has no curl).");
+  options::integer(app, "port", a.port, -kAnyInt, kAnyInt,
+                   "the service's port (default TERRELL_PORT, else 8080)")
+      ->default_str("");
+  options::text(app, "path", a.path, "PATH", "what to GET")->default_str(a.path);
+}
+
+int cmd_healthcheck(int argc, char** argv) {
+  HealthcheckArgs a;
   if (const char* env = std::getenv("TERRELL_PORT"); env != nullptr && *env != '\0')
-    port = std::atoi(env);
-  if (auto it = o->find("port"); it != o->end()) {
-    auto p = parse_int("port", it->second);
-    if (!p) return fail(p.error());
-    port = *p;
-  }
-  const std::string path = o->count("path") ? o->at("path") : std::string("/healthz");
-  const int status = http_get_status(port, path, 5000);
+    a.port = std::atoi(env);
+  CLI::App app;
+  declare_healthcheck(app, a);
+  if (auto done = parse_command(app, argc, argv, 2)) return *done;
+  const int status = http_get_status(a.port, a.path, 5000);
   if (status != 200) {
-    std::cerr << "terrell healthcheck: GET " << path << " on port " << port << " answered "
+    std::cerr << "terrell healthcheck: GET " << a.path << " on port " << a.port << " answered "
               << status << "\n";
     return 1;
   }
   return 0;
 }
 
+void declare_info(CLI::App& app, context::ContextOptions& c) {
+  app.name("terrell info");
+  app.description("Lists the EGL devices and the GL context that the backend gives.");
+  options::gl_context(app, c);
+}
+
 int cmd_info(int argc, char** argv) {
-  auto o = parse_options(argc, argv, 2, {"backend", "egl-device"}, {});
-  if (!o) return fail(o.error());
-  auto ctx = make_context(*o);
+  context::ContextOptions copts;
+  CLI::App app;
+  declare_info(app, copts);
+  if (auto done = parse_command(app, argc, argv, 2)) return *done;
+  auto ctx = context::create_context(copts);
   std::cout << "EGL devices:\n";
   for (const auto& d : context::list_egl_devices()) std::cout << "  " << d << "\n";
   std::cout << "OSMesa backend in this build: "
@@ -295,6 +238,15 @@ int cmd_info(int argc, char** argv) {
             << "GLSL:     " << i.glsl << "\n"
             << "max texture size: " << i.max_texture_size << "\n";
   return 0;
+}
+
+int cmd_serve(int argc, char** argv) {
+  // The help is answered here; run_serve (serve.cpp) starts the service on what parses.
+  if (serve_help_asked(argc, argv, 2)) {
+    std::cout << serve_help();
+    return 0;
+  }
+  return run_serve(argc, argv, 2);
 }
 
 // A whole local file (the CLI's user names it; the service never reads paths from requests).
@@ -318,7 +270,7 @@ Result<api::BackgroundRequest> parse_background(const std::string& text) {
                       "background");
   };
   if (text.rfind("color:", 0) == 0) {
-    auto v = parse_numbers("background", text.substr(6), 3);
+    auto v = options::parse_numbers("background", text.substr(6), 3);
     if (!v) return bad("colour needs three numbers");
     bg.kind = Kind::color;
     bg.color = glm::dvec3((*v)[0], (*v)[1], (*v)[2]);
@@ -355,112 +307,103 @@ Result<api::BackgroundRequest> parse_background(const std::string& text) {
   return bad("unknown background '" + text + "'");
 }
 
-int cmd_render(int argc, char** argv, int first) {
-  auto parsed = parse_options(
-      argc, argv, first, {"scene",        "position",       "orientation",  "look-at",
-                          "up",           "velocity",       "width",        "height",
-                          "fov-y",        "format",         "method",       "face-size",
-                          "tessellation", "backend",        "egl-device",   "out",
-                          "repeat",       "gltf-scene",     "illuminant-k", "projection",
-                          "exposure",     "tonemap",        "background",   "polygon-subdivision",
-                          "png-level",    "exr-compression"},
-      {"timings", "doppler", "searchlight", "doppler-channel"});
-  if (!parsed) return fail(parsed.error());
-  const auto& o = *parsed;
+// What `terrell render` was asked for: the request and what the CLI does around it.
+struct RenderArgs {
   api::RenderRequest req;
-  auto vec3 = [&](const char* name, std::optional<glm::dvec3>& dst) -> Status {
-    if (auto it = o.find(name); it != o.end()) {
-      auto v = parse_numbers(name, it->second, 3);
-      if (!v) return v.error();
-      dst = glm::dvec3((*v)[0], (*v)[1], (*v)[2]);
-    }
-    return {};
-  };
-  auto integer = [&](const char* name, int& dst) -> Status {
-    if (auto it = o.find(name); it != o.end()) {
-      auto v = parse_int(name, it->second);
-      if (!v) return v.error();
-      dst = *v;
-    }
-    return {};
-  };
-  std::optional<glm::dvec3> velocity;
-  for (auto st :
-       {vec3("position", req.observer.position), vec3("look-at", req.observer.look_at),
-        vec3("up", req.observer.up), vec3("velocity", velocity), integer("width", req.image.width),
-        integer("height", req.image.height), integer("face-size", req.render.face_size),
-        integer("tessellation", req.render.tessellation),
-        integer("polygon-subdivision", req.render.polygon_subdivision)}) {
-    if (!st) return fail(st.error());
+  std::optional<glm::dvec3> velocity;  // none: 0,0,-0.9 in the box room, else at rest
+  std::optional<std::string> scene;    // none: the built-in box room
+  int gltf_scene = -1;                 // scene::LoadOptions::scene
+  context::ContextOptions context;
+  std::optional<std::string> out;  // none: frame.png / frame.exr
+  bool timings = false;
+  int repeat = 1;
+};
+
+// The image and render options of `terrell render`, bound to a.req.
+void declare_render_request(CLI::App& app, RenderArgs& a) {
+  using options::integer;
+  using options::number;
+  using options::vec;
+  api::ImageRequest& image = a.req.image;
+  api::RenderOptions& render = a.req.render;
+  vec(app, "position", a.req.observer.position, "X,Y,Z", "observer position (m)");
+  vec(app, "orientation", a.req.observer.orientation, "X,Y,Z,W",
+      "observer orientation, a unit quaternion, camera -> world");
+  vec(app, "look-at", a.req.observer.look_at, "X,Y,Z", "point looked at (not with orientation)");
+  vec(app, "up", a.req.observer.up, "X,Y,Z", "up direction with --look-at (default +Y)");
+  vec(app, "velocity", a.velocity, "BX,BY,BZ", "observer velocity / c (default: see below)");
+  integer(app, "width", image.width, -kAnyInt, kAnyInt, "image width (pixels)");
+  integer(app, "height", image.height, -kAnyInt, kAnyInt, "image height (pixels)");
+  number(app, "fov-y", image.fov_y, "DEG",
+         "vertical field of view (default: scene camera's, or 90)");
+  options::choice(app, "format", image.format, api::parse_format, "png|exr", "output format");
+  options::choice(app, "method", render.method, pipeline::parse_method,
+                  "sphere|cubemap|exact|polygon|plain", "how the relativistic view is made");
+  integer(app, "face-size", render.face_size, -kAnyInt, kAnyInt, "cube face size (0: automatic)");
+  integer(app, "tessellation", render.tessellation, -kAnyInt, kAnyInt,
+          "sphere tessellation (0: default)");
+  integer(app, "polygon-subdivision", render.polygon_subdivision, -kAnyInt, kAnyInt,
+          "method polygon: triangles split into 4^N, N in [0, 4]");
+  options::flag(app, "doppler", render.effects.doppler, "Doppler colour shift");
+  options::flag(app, "searchlight", render.effects.searchlight, "searchlight (brightness) effect");
+  number(app, "illuminant-k", render.illuminant_k, "K", "colour temperature of the lights (K)");
+  options::choice(app, "projection", image.projection, physics::parse_projection,
+                  "perspective|equirect|fisheye", "image projection");
+  number(app, "exposure", image.exposure, "EV", "exposure (PNG)");
+  options::choice(app, "tonemap", image.tonemap, pipeline::parse_tonemap, "clamp|reinhard|aces",
+                  "tone mapping (PNG)");
+  options::flag(app, "doppler-channel", image.doppler_channel, "EXR: a fifth channel, D");
+  options::value(app, "png-level", "0-9", "PNG zlib level (1: fast, 9: smallest)",
+                 [&image](const std::string& v) -> Status {
+                   auto n = options::parse_numbers("png-level", v, 1);
+                   if (!n) return n.error();
+                   const double level = (*n)[0];
+                   if (level != std::floor(level) || level < 0 || level > 9) {
+                     return Error{ErrorCode::invalid_argument,
+                                  "--png-level: must be an integer in [0, 9]", "png-level"};
+                   }
+                   image.png_level = static_cast<int>(level);
+                   return {};
+                 })
+      ->default_str(std::to_string(image.png_level));
+  options::text(app, "exr-compression", image.exr_compression,
+                "none|rle|zip|zips|piz|pxr24|b44|b44a|dwaa|dwab", "EXR compression")
+      ->default_str(image.exr_compression);
+  options::value(app, "background", "SPEC",
+                 "color:r,g,b | stars[:count[:seed[:brightness]]] | env:FILE",
+                 [&a](const std::string& v) -> Status {
+                   auto bg = parse_background(v);
+                   if (!bg) return bg.error();
+                   a.req.background = std::move(*bg);
+                   return {};
+                 });
+}
+
+void declare_render(CLI::App& app, RenderArgs& a) {
+  app.name("terrell render");
+  app.description("Renders one frame to a file (the default command).");
+  app.footer(kRenderNotes);
+  options::text(app, "scene", a.scene, "FILE", ".gltf (data: URIs or files beside it) or .glb");
+  options::integer(app, "gltf-scene", a.gltf_scene, -kAnyInt, kAnyInt,
+                   "which glTF scene (default: the file's)")
+      ->default_str("");
+  declare_render_request(app, a);
+  options::gl_context(app, a.context);
+  options::text(app, "out", a.out, "FILE", "output file (default frame.png / frame.exr)");
+  options::flag(app, "timings", a.timings, "per-stage times (ms) as JSON on stdout");
+  options::integer(app, "repeat", a.repeat, 1, 100000, "render N times (timings: medians)");
+}
+
+// The defaults that depend on other options, then the request's validation, naming options.
+Status complete_request(const CLI::App& app, RenderArgs& a) {
+  api::RenderRequest& req = a.req;
+  if (req.image.projection == physics::Projection::equirect && app.count("--height") == 0) {
+    if (app.count("--width") == 0) req.image.width = 1024;
+    req.image.height = std::max(1, req.image.width / 2);
   }
-  if (auto it = o.find("orientation"); it != o.end()) {
-    auto v = parse_numbers("orientation", it->second, 4);
-    if (!v) return fail(v.error());
-    req.observer.orientation = glm::dvec4((*v)[0], (*v)[1], (*v)[2], (*v)[3]);
-  }
-  if (auto it = o.find("fov-y"); it != o.end()) {
-    auto v = parse_numbers("fov-y", it->second, 1);
-    if (!v) return fail(v.error());
-    req.image.fov_y = (*v)[0];
-  }
-  if (auto it = o.find("format"); it != o.end()) {
-    auto f = api::parse_format(it->second);
-    if (!f) return fail(Error{f.error().code, "--format: " + f.error().message, "format"});
-    req.image.format = *f;
-  }
-  if (auto it = o.find("method"); it != o.end()) {
-    auto m = pipeline::parse_method(it->second);
-    if (!m) return fail(Error{m.error().code, "--method: " + m.error().message, "method"});
-    req.render.method = *m;
-  }
-  auto number = [&](const char* name, double& dst) -> Status {
-    if (auto it = o.find(name); it != o.end()) {
-      auto v = parse_numbers(name, it->second, 1);
-      if (!v) return v.error();
-      dst = (*v)[0];
-    }
-    return {};
-  };
-  for (auto st :
-       {number("illuminant-k", req.render.illuminant_k), number("exposure", req.image.exposure)}) {
-    if (!st) return fail(st.error());
-  }
-  req.render.effects.doppler = o.count("doppler") != 0;
-  req.render.effects.searchlight = o.count("searchlight") != 0;
-  req.image.doppler_channel = o.count("doppler-channel") != 0;
-  if (auto it = o.find("png-level"); it != o.end()) {
-    auto v = parse_numbers("png-level", it->second, 1);
-    if (!v) return fail(v.error());
-    const double level = (*v)[0];
-    if (level != std::floor(level) || level < 0 || level > 9) {
-      return fail(Error{ErrorCode::invalid_argument, "--png-level: must be an integer in [0, 9]",
-                        "png-level"});
-    }
-    req.image.png_level = static_cast<int>(level);
-  }
-  if (auto it = o.find("exr-compression"); it != o.end()) req.image.exr_compression = it->second;
-  if (auto it = o.find("projection"); it != o.end()) {
-    auto p = physics::parse_projection(it->second);
-    if (!p) return fail(Error{p.error().code, "--projection: " + p.error().message, "projection"});
-    req.image.projection = *p;
-    if (*p == physics::Projection::equirect && !o.count("height")) {
-      if (!o.count("width")) req.image.width = 1024;
-      req.image.height = std::max(1, req.image.width / 2);
-    }
-  }
-  if (auto it = o.find("tonemap"); it != o.end()) {
-    auto t = pipeline::parse_tonemap(it->second);
-    if (!t) return fail(Error{t.error().code, "--tonemap: " + t.error().message, "tonemap"});
-    req.image.tonemap = *t;
-  }
-  if (auto it = o.find("background"); it != o.end()) {
-    auto bg = parse_background(it->second);
-    if (!bg) return fail(bg.error());
-    req.background = std::move(*bg);
-  }
-  const bool builtin = o.find("scene") == o.end();
   // The demo default: the box room at beta = 0.9 toward its far wall.
-  req.observer.velocity = velocity.value_or(builtin ? glm::dvec3(0.0, 0.0, -0.9) : glm::dvec3(0.0));
+  req.observer.velocity =
+      a.velocity.value_or(a.scene ? glm::dvec3(0.0) : glm::dvec3(0.0, 0.0, -0.9));
   if (auto st = api::validate(req); !st) {
     Error e = st.error();
     // Name the CLI option rather than the API field.
@@ -488,56 +431,52 @@ int cmd_render(int argc, char** argv, int first) {
         {"scene.background.environment", "--background"}};
     if (auto it = kOption.find(e.field); it != kOption.end())
       e.message = it->second + ": " + e.message;
-    return fail(e);
+    return e;
   }
+  return {};
+}
 
-  scene::Scene scene;
-  if (builtin) {
-    scene = scene::make_box_room();
-  } else {
-    auto files = read_scene_files(o.at("scene"));
-    if (!files)
-      return fail(Error{files.error().code, "--scene: " + files.error().message, "scene"});
-    scene::LoadOptions lo;
-    lo.main_file = files->main_file;
-    if (auto st = integer("gltf-scene", lo.scene); !st) return fail(st.error());
-    auto loaded = scene::load_gltf(files->files, lo);
-    if (!loaded) {
-      Error e = loaded.error();
-      e.message = "--scene " + o.at("scene") + ": " + e.message +
-                  (e.field.empty() ? "" : " (at " + e.field + ")");
-      return fail(e);
-    }
-    scene = std::move(*loaded);
-    for (const auto& w : scene.warnings) std::cerr << "terrell: warning: " << w << "\n";
+// --scene's file (and the files it names), else the box room.
+Result<scene::Scene> load_scene(const RenderArgs& a) {
+  if (!a.scene) return scene::make_box_room();
+  auto files = read_scene_files(*a.scene);
+  if (!files) return Error{files.error().code, "--scene: " + files.error().message, "scene"};
+  scene::LoadOptions lo;
+  lo.main_file = files->main_file;
+  lo.scene = a.gltf_scene;
+  auto loaded = scene::load_gltf(files->files, lo);
+  if (!loaded) {
+    Error e = loaded.error();
+    e.message =
+        "--scene " + *a.scene + ": " + e.message + (e.field.empty() ? "" : " (at " + e.field + ")");
+    return e;
   }
+  for (const auto& w : loaded->warnings) std::cerr << "terrell: warning: " << w << "\n";
+  return std::move(*loaded);
+}
 
-  auto ctx = make_context(o);
+// Renders the frame --repeat times and writes it (and the timings) out.
+int render_and_write(const RenderArgs& a, const scene::Scene& scene) {
+  auto ctx = context::create_context(a.context);
   if (!ctx) return fail(ctx.error());
-  auto gpu = pipeline::upload_scene((*ctx)->gl(), scene);
+  auto gpu = pipeline::UploadedScene::upload(**ctx, scene);
   if (!gpu) return fail(gpu.error());
   auto renderer = pipeline::Renderer::create(**ctx);
   if (!renderer) return fail(renderer.error());
-  int repeat = 1;
-  if (auto st = integer("repeat", repeat); !st) return fail(st.error());
-  if (repeat < 1 || repeat > 100000) {
-    return fail(
-        make_error(ErrorCode::invalid_argument, "--repeat must be in [1, 100000]", "repeat"));
-  }
-  auto out = api::render_to_image(*renderer, *gpu, req);
+  auto out = render_to_image(*renderer, *gpu, a.req);
   if (!out) return fail(out.error());
   std::vector<pipeline::StageTimings> runs;
-  for (int i = 1; i < repeat; ++i) {
-    auto again = api::render_to_image(*renderer, *gpu, req);
+  for (int i = 1; i < a.repeat; ++i) {
+    auto again = render_to_image(*renderer, *gpu, a.req);
     if (!again) return fail(again.error());
     runs.push_back(again->timings);
   }
   if (!runs.empty()) out->timings = median_timings(runs);
   const std::string path =
-      o.count("out") ? o.at("out") : std::string("frame.") + api::to_string(req.image.format);
+      a.out.value_or(std::string("frame.") + api::to_string(a.req.image.format));
   if (auto st = image::write_file(path, out->bytes); !st) return fail(st.error());
-  if (o.count("timings")) {
-    std::cout << api::timings_json(out->timings) << std::endl;
+  if (a.timings) {
+    std::cout << api::timings_to_json(out->timings).dump() << std::endl;
   } else {
     std::cerr << "terrell: wrote " << path << " (" << out->view.width << "x" << out->view.height
               << ", " << out->bytes.size() << " bytes)\n";
@@ -545,27 +484,64 @@ int cmd_render(int argc, char** argv, int first) {
   return 0;
 }
 
+int cmd_render(int argc, char** argv, int first) {
+  RenderArgs a;
+  CLI::App app;
+  declare_render(app, a);
+  if (auto done = parse_command(app, argc, argv, first)) return *done;
+  if (auto st = complete_request(app, a); !st) return fail(st.error());
+  auto scene = load_scene(a);
+  if (!scene) return fail(scene.error());
+  return render_and_write(a, *scene);
+}
+
+int cmd_batch(int argc, char** argv) { return run_batch_cli(argc, argv, 2); }
+
+// The commands, in the order `terrell --help` shows them.
+struct Command {
+  const char* name;
+  int (*run)(int argc, char** argv);
+  std::string (*help)();
+};
+
+const Command kCommands[] = {
+    {"render", [](int argc, char** argv) { return cmd_render(argc, argv, 2); },
+     [] { return help_of(declare_render); }},
+    {"info", cmd_info, [] { return help_of(declare_info); }},
+    {"serve", cmd_serve, serve_help},
+    {"batch", cmd_batch, batch_usage},
+    {"compare", cmd_compare, [] { return help_of(declare_compare); }},
+    {"healthcheck", cmd_healthcheck, [] { return help_of(declare_healthcheck); }},
+};
+
+std::string cli_help() {
+  std::string text = kIntro;
+  for (const Command& c : kCommands) {
+    std::string help = c.help();
+    while (!help.empty() && help.back() == '\n') help.pop_back();
+    text += "\n" + help + "\n";
+  }
+  return text;
+}
+
 }  // namespace
 
 int run_cli(int argc, char** argv) {
   if (argc < 2) return cmd_render(argc, argv, 1);
   const std::string cmd = argv[1];
-  if (cmd == "render") return cmd_render(argc, argv, 2);
-  if (cmd == "info") return cmd_info(argc, argv);
-  if (cmd == "serve") return run_serve(argc, argv, 2);
-  if (cmd == "healthcheck") return cmd_healthcheck(argc, argv);
-  if (cmd == "compare") return cmd_compare(argc, argv);
-  if (cmd == "batch") return run_batch_cli(argc, argv, 2);
+  for (const Command& c : kCommands) {
+    if (cmd == c.name) return c.run(argc, argv);
+  }
   // For the crash-report test only (tests/e2e/reliability_test.cpp): dies of SIGSEGV.
   if (cmd == "crash-report-test") {
     std::raise(SIGSEGV);
     return 70;
   }
   if (cmd == "--help" || cmd == "-h" || cmd == "help") {
-    std::cout << kUsage;
+    std::cout << cli_help();
     return 0;
   }
-  std::cerr << "terrell: unknown command '" << cmd << "'\n" << kUsage;
+  std::cerr << "terrell: unknown command '" << cmd << "'\n" << kIntro;
   return 2;
 }
 

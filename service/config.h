@@ -1,5 +1,6 @@
 // Terrell service: `terrell serve` settings, from flags and TERRELL_* environment variables
-// (flags win). Every limit here is reported by GET /v1/info.
+// (--NAME is also TERRELL_NAME, upper case with '_' for '-'; flags win). Every limit here is
+// reported by GET /v1/info; `terrell serve --help` lists them with their defaults.
 #pragma once
 
 #include <cstddef>
@@ -19,7 +20,8 @@ struct ServiceConfig {
   int workers = 0;  // render workers; 0 = the machine's cores
   // civetweb connection threads: 256 so that the slow-client attack (64 clients sending their
   // heads a byte a second, 32 holding a refused body) leaves over half of them free; a waiting
-  // thread costs an untouched stack and a 64 KiB buffer (measured: docs/service.md, "Connection threads").
+  // thread costs an untouched stack and a 64 KiB buffer (measured: docs/service.md, "Connection
+  // threads").
   int http_threads = 256;
   int header_timeout_ms = 5000;            // the whole request head, then the connection closes
   int max_requests_per_client = 64;        // per client address; 0 = no cap (behind a proxy)
@@ -42,5 +44,9 @@ struct ServiceConfig {
 
 // Parses `terrell serve` options (argv[first..]) over the environment's TERRELL_* values.
 Result<ServiceConfig> parse_serve_args(int argc, char** argv, int first);
+
+// Whether argv[first..] asks for `terrell serve`'s help (-h, --help), and that help.
+bool serve_help_asked(int argc, char** argv, int first);
+std::string serve_help();
 
 }  // namespace terrell::service

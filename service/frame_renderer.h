@@ -7,8 +7,8 @@
 #include <memory>
 #include <string>
 
-#include "api/render_job.h"
 #include "renderer/scene/scene.h"
+#include "service/render_job.h"
 
 namespace terrell::service {
 
@@ -23,7 +23,7 @@ struct RenderTask {
 };
 
 struct RenderResult {
-  api::RenderOutput output;
+  RenderOutput output;
   double queue_ms = 0.0;  // time spent waiting for a worker
 };
 

@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "renderer/pipeline/renderer.h"
+#include "renderer/pipeline/frame.h"
 
 namespace terrell::service {
 

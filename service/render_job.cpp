@@ -1,13 +1,11 @@
-// Terrell api: request -> image bytes (see render_job.h).
-#include "api/render_job.h"
+// Terrell service: request -> image bytes (see render_job.h).
+#include "service/render_job.h"
 
 #include <chrono>
 #include <cmath>
 #include <memory>
 
-#include <nlohmann/json.hpp>
-
-namespace terrell::api {
+namespace terrell::service {
 
 namespace {
 
@@ -19,7 +17,7 @@ struct EnvironmentCache {
 };
 
 Result<std::shared_ptr<const image::ImageF>> decode_environment(
-    const std::shared_ptr<const std::vector<std::uint8_t>>& bytes, const Limits& limits) {
+    const std::shared_ptr<const std::vector<std::uint8_t>>& bytes, const api::Limits& limits) {
   thread_local EnvironmentCache cache;
   if (cache.bytes == bytes && cache.image) return cache.image;
   auto decoded = image::decodef(*bytes, limits.max_environment_pixels);
@@ -58,24 +56,25 @@ Result<std::shared_ptr<const image::ImageF>> decode_environment(
 
 }  // namespace
 
-Result<RenderedFrame> render_frame(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
-                                   const RenderRequest& request, const Limits& limits,
+Result<RenderedFrame> render_frame(pipeline::Renderer& renderer,
+                                   const pipeline::UploadedScene& scene,
+                                   const api::RenderRequest& request, const api::Limits& limits,
                                    const StopToken& stop) {
-  if (auto st = validate(request, limits); !st) return st.error();
-  auto view = resolve_view(request, *scene.scene);
+  if (auto st = api::validate(request, limits); !st) return st.error();
+  auto view = api::resolve_view(request, scene.scene());
   if (!view) return view.error();
   pipeline::RenderSettings settings;
   settings.method = request.render.method;
   settings.face_size = request.render.face_size;
   settings.tessellation = request.render.tessellation;
-  settings.linear_float = request.image.format == ImageFormat::exr;
+  settings.linear_float = request.image.format == api::ImageFormat::exr;
   settings.effects = request.render.effects;
   settings.illuminant_k = request.render.illuminant_k;
   settings.polygon_subdivision = request.render.polygon_subdivision;
   settings.exposure_ev = request.image.exposure;
   settings.tonemap = request.image.tonemap;
   settings.doppler_channel = request.image.doppler_channel;
-  const BackgroundRequest& bg = request.background;
+  const api::BackgroundRequest& bg = request.background;
   settings.background.kind = bg.kind;
   settings.background.color = glm::vec3(bg.color);
   settings.background.star_count = bg.star_count;
@@ -86,7 +85,7 @@ Result<RenderedFrame> render_frame(pipeline::Renderer& renderer, const pipeline:
     if (!env) return env.error();
     settings.background.environment = *env;
   }
-  auto frame = renderer.render(scene, *view, settings, stop);
+  auto frame = renderer.render(scene.gpu(), *view, settings, stop);
   if (!frame) return frame.error();
   if (!frame->doppler.empty() && frame->is_float) {
     // RGBA + D per pixel.
@@ -119,7 +118,7 @@ Result<RenderOutput> encode_frame(RenderedFrame&& rendered) {
   out.tessellation = frame.tessellation;
   out.timings = frame.timings;
   const auto t0 = std::chrono::steady_clock::now();
-  Result<std::vector<std::uint8_t>> bytes = out.format == ImageFormat::png
+  Result<std::vector<std::uint8_t>> bytes = out.format == api::ImageFormat::png
                                                 ? image::encode_png(frame.srgb, rendered.png)
                                                 : image::encode_exr(frame.linear, rendered.exr);
   if (!bytes) return bytes.error();
@@ -130,22 +129,12 @@ Result<RenderOutput> encode_frame(RenderedFrame&& rendered) {
   return out;
 }
 
-Result<RenderOutput> render_to_image(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
-                                     const RenderRequest& request, const Limits& limits) {
+Result<RenderOutput> render_to_image(pipeline::Renderer& renderer,
+                                     const pipeline::UploadedScene& scene,
+                                     const api::RenderRequest& request, const api::Limits& limits) {
   auto rendered = render_frame(renderer, scene, request, limits);
   if (!rendered) return rendered.error();
   return encode_frame(std::move(*rendered));
 }
 
-std::string timings_json(const pipeline::StageTimings& t) {
-  nlohmann::ordered_json j;
-  j["faces_render"] = t.faces_render;
-  j["faces_transfer"] = t.faces_transfer;
-  j["sphere"] = t.sphere;
-  j["readback"] = t.readback;
-  j["encode"] = t.encode;
-  j["total"] = t.total;
-  return j.dump();
-}
-
-}  // namespace terrell::api
+}  // namespace terrell::service

@@ -1,5 +1,5 @@
-// Terrell api: one render from request to encoded bytes, the code path the CLI and the HTTP
-// service share (the same request gives the same bytes).
+// Terrell service: one render from request to encoded bytes, the code path the CLI, the batch
+// runner and the HTTP service share (the same request gives the same bytes).
 #pragma once
 
 #include <cstdint>
@@ -8,14 +8,14 @@
 
 #include "api/render_request.h"
 #include "renderer/image/image.h"
-#include "renderer/pipeline/gpu_scene.h"
 #include "renderer/pipeline/renderer.h"
+#include "renderer/pipeline/uploaded_scene.h"
 
-namespace terrell::api {
+namespace terrell::service {
 
 struct RenderOutput {
   std::vector<std::uint8_t> bytes;  // PNG or EXR
-  ImageFormat format = ImageFormat::png;
+  api::ImageFormat format = api::ImageFormat::png;
   pipeline::StageTimings timings;  // encode and total include the encoding
   pipeline::View view;             // the view actually rendered (defaults resolved)
   int face_size = 0;
@@ -26,7 +26,7 @@ struct RenderOutput {
 // encoding (any thread) overlaps the GL thread's next frame.
 struct RenderedFrame {
   pipeline::Frame frame;
-  ImageFormat format = ImageFormat::png;
+  api::ImageFormat format = api::ImageFormat::png;
   image::PngOptions png;  // the request's image.png_level
   image::ExrOptions exr;  // the request's image.exr_compression
   pipeline::View view;    // the view actually rendered (defaults resolved)
@@ -34,17 +34,17 @@ struct RenderedFrame {
 
 // Validates, resolves and renders. The renderer's context must be current. `stop` ends the
 // render early (deadline_exceeded) when it fires.
-Result<RenderedFrame> render_frame(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
-                                   const RenderRequest& request, const Limits& limits = {},
-                                   const StopToken& stop = {});
+Result<RenderedFrame> render_frame(pipeline::Renderer& renderer,
+                                   const pipeline::UploadedScene& scene,
+                                   const api::RenderRequest& request,
+                                   const api::Limits& limits = {}, const StopToken& stop = {});
 // Encodes a rendered frame (PNG or EXR); needs no GL context.
 Result<RenderOutput> encode_frame(RenderedFrame&& rendered);
 
 // render_frame then encode_frame on this thread. The renderer's context must be current.
-Result<RenderOutput> render_to_image(pipeline::Renderer& renderer, const pipeline::GpuScene& scene,
-                                     const RenderRequest& request, const Limits& limits = {});
+Result<RenderOutput> render_to_image(pipeline::Renderer& renderer,
+                                     const pipeline::UploadedScene& scene,
+                                     const api::RenderRequest& request,
+                                     const api::Limits& limits = {});
 
-// The timings as one JSON object with millisecond values, keys in the paper's order.
-std::string timings_json(const pipeline::StageTimings& t);
-
-}  // namespace terrell::api
+}  // namespace terrell::service

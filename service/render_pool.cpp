@@ -6,8 +6,8 @@
 #include <list>
 #include <utility>
 
-#include "renderer/pipeline/gpu_scene.h"
 #include "renderer/pipeline/renderer.h"
+#include "renderer/pipeline/uploaded_scene.h"
 #include "service/scene_store.h"
 
 namespace terrell::service {
@@ -17,7 +17,7 @@ struct RenderPool::Job {
   Clock::time_point enqueued;
   // The worker renders and reads back; the caller's thread encodes (RenderPool::render), so a
   // worker starts its next frame while the last one is still being encoded.
-  std::promise<Result<std::pair<api::RenderedFrame, double>>> promise;  // frame, queue ms
+  std::promise<Result<std::pair<RenderedFrame, double>>> promise;  // frame, queue ms
   std::atomic<bool> abandoned{false};  // the caller gave up (deadline): skip if not started
 };
 
@@ -126,7 +126,7 @@ Result<RenderResult> RenderPool::render(const RenderTask& task) {
   }
   auto rendered = future.get();
   if (!rendered) return rendered.error();
-  auto out = api::encode_frame(std::move(rendered->first));
+  auto out = encode_frame(std::move(rendered->first));
   if (!out) return out.error();
   return RenderResult{std::move(*out), rendered->second};
 }
@@ -134,8 +134,8 @@ Result<RenderResult> RenderPool::render(const RenderTask& task) {
 namespace {
 
 // One worker's uploaded scenes, least recently used last, bounded in count and bytes. An entry
-// keeps no CPU data: ScenePass reads materials, instances and lights through GpuScene::scene,
-// which is pointed at the job's own scene (alive for the job) while it renders. Keys are
+// keeps no CPU data: the renderer reads materials, instances and lights through the upload,
+// which is bound to the job's own scene (alive for the job) while it renders. Keys are
 // content-addressed ("sha256:...", "builtin:..."), so a key names one content.
 class GpuCache {
  public:
@@ -143,7 +143,7 @@ class GpuCache {
   ~GpuCache() { entries_.clear(); }  // before the context goes: GL objects are deleted here
 
   // The uploaded scene for the task, uploading it (and evicting) when it is not here.
-  Result<pipeline::GpuScene*> get(const gl::Api& gl, const RenderTask& task) {
+  Result<pipeline::UploadedScene*> get(const context::Context& context, const RenderTask& task) {
     for (auto it = entries_.begin(); it != entries_.end(); ++it) {
       if (it->key != task.scene_key) continue;
       entries_.splice(entries_.begin(), entries_, it);
@@ -157,14 +157,14 @@ class GpuCache {
       largest_image = std::max(largest_image, im.rgba8.size());
     auto held = hold(estimate + largest_image);
     if (!held) return held.error();
-    auto gpu = pipeline::upload_scene(gl, *task.scene);
+    auto gpu = pipeline::UploadedScene::upload(context, *task.scene);
     if (!gpu) return gpu.error();
     held->shrink_to(estimate);
-    if (gpu->gpu_bytes > estimate) {
-      (void)held->grow(gpu->gpu_bytes - estimate, "the uploaded scene");  // best effort
+    if (gpu->gpu_bytes() > estimate) {
+      (void)held->grow(gpu->gpu_bytes() - estimate, "the uploaded scene");  // best effort
     }
     entries_.push_front({task.scene_key, std::move(*gpu), std::move(*held), 0});
-    entries_.front().bytes = std::max(estimate, entries_.front().gpu.gpu_bytes);
+    entries_.front().bytes = std::max(estimate, entries_.front().gpu.gpu_bytes());
     bytes_ += entries_.front().bytes;
     // The newest entry stays even when it alone is over the bytes (one scene is bounded by the
     // scene limits); the others go.
@@ -189,14 +189,14 @@ class GpuCache {
  private:
   struct Entry {
     std::string key;
-    pipeline::GpuScene gpu;
+    pipeline::UploadedScene gpu;
     MemoryBudget::Reservation memory;
     std::size_t bytes = 0;
   };
 
   // What uploading the scene will allocate at least: its vertex and index arrays and every
   // image with mipmaps (4/3) in one colour space. A texture used both as sRGB and as linear
-  // data is uploaded twice; the reservation grows to GpuScene::gpu_bytes after the upload.
+  // data is uploaded twice; the reservation grows to the upload's gpu_bytes() after it.
   static std::size_t upload_estimate(const scene::Scene& scene) {
     std::size_t images = 0;
     for (const auto& im : scene.images) images += im.rgba8.size();
@@ -228,20 +228,23 @@ class GpuCache {
 
 // Renders one job on this worker: its scene uploaded (or cached), the frame read back. The
 // job's deadline and its abandoned flag stop the render between draw chunks.
-Result<std::pair<api::RenderedFrame, double>> render_job(
-    const gl::Api& gl, pipeline::Renderer& renderer, GpuCache& cache, const RenderTask& task,
-    Clock::time_point enqueued, const std::atomic<bool>& abandoned, const api::Limits& limits) {
+Result<std::pair<RenderedFrame, double>> render_job(const context::Context& context,
+                                                    pipeline::Renderer& renderer, GpuCache& cache,
+                                                    const RenderTask& task,
+                                                    Clock::time_point enqueued,
+                                                    const std::atomic<bool>& abandoned,
+                                                    const api::Limits& limits) {
   const double queue_ms =
       std::chrono::duration<double, std::milli>(Clock::now() - enqueued).count();
   if (abandoned || Clock::now() > task.deadline) {
     return make_error(ErrorCode::deadline_exceeded, "the request's deadline passed in the queue");
   }
-  auto gpu = cache.get(gl, task);
+  auto gpu = cache.get(context, task);
   if (!gpu) return gpu.error();
-  (*gpu)->scene = task.scene.get();  // alive for this job (RenderTask::scene)
+  (*gpu)->rebind(task.scene.get());  // alive for this job (RenderTask::scene)
   const StopToken stop{task.deadline, &abandoned};
-  auto out = api::render_frame(renderer, **gpu, task.request, limits, stop);
-  (*gpu)->scene = nullptr;
+  auto out = render_frame(renderer, **gpu, task.request, limits, stop);
+  (*gpu)->rebind(nullptr);
   if (!out) return out.error();
   return std::make_pair(std::move(*out), queue_ms);
 }
@@ -297,10 +300,10 @@ void RenderPool::worker_main(int index) {
       running_.push_back(job);
       ++busy_;
     }
-    Result<std::pair<api::RenderedFrame, double>> result =
+    Result<std::pair<RenderedFrame, double>> result =
         make_error(ErrorCode::internal, "not rendered");
     try {
-      result = render_job(ctx->gl(), *renderer, *cache, job->task, job->enqueued, job->abandoned,
+      result = render_job(*ctx, *renderer, *cache, job->task, job->enqueued, job->abandoned,
                           options_.limits);
     } catch (const std::exception& e) {
       result = make_error(ErrorCode::internal, std::string("render worker: ") + e.what());

@@ -12,7 +12,7 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
-#include "api/request_json.h"
+#include "api/base64.h"
 #include "tests/support/test_support.h"
 #include "tests/support/zero_png.h"
 

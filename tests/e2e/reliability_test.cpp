@@ -907,7 +907,7 @@ TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
       warmup, renders, requests.size(), secs, rss_warm, rss_end, growth, gl_warm, gl_end);
   EXPECT_EQ(failures.load(), 0);
   EXPECT_GT(rss_warm, 0);
-  // TERRELL_SOAK_RSS_CHECK=1 enforces the issue's < 5 % on the trend (the end-point growth
+  // TERRELL_SOAK_RSS_CHECK=1 enforces the goal of < 5 % on the trend (the end-point growth
   // from the one sample after warm-up is printed above, not judged: it carries that sample's
   // swing).
   if (env_int("TERRELL_SOAK_RSS_CHECK", 0) == 1) {

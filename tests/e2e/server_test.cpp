@@ -170,8 +170,8 @@ std::string cli_render(const std::string& args, const std::string& out) {
   return bytes ? std::string(bytes->begin(), bytes->end()) : std::string();
 }
 
-// Issue 5 through both front ends: the same request gives the same bytes over HTTP as from
-// the CLI (one code path), for every method, effect, projection and background.
+// Both front ends: the same request gives the same bytes over HTTP as from the CLI (one code
+// path), for every method, effect, projection and background.
 TEST_F(ServerTest, MethodsEffectsPanoramasAndBackgroundsMatchTheCli) {
   const std::string dir = temp_dir("issue5");
   struct Case {

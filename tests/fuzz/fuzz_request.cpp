@@ -6,8 +6,11 @@
 #include <cstdint>
 #include <string>
 
+#include "api/batch_request_json.h"
+#include "api/multipart.h"
+#include "api/multipart_request.h"
 #include "api/render_request.h"
-#include "api/request_json.h"
+#include "api/render_request_json.h"
 #include "renderer/scene/loader.h"
 
 namespace {

@@ -14,8 +14,9 @@ add_executable(terrell_unit_tests
   api_test.cpp
   multipart_test.cpp
   batch_path_test.cpp
-  driver_quirks_test.cpp)
-target_link_libraries(terrell_unit_tests PRIVATE terrell_api terrell_physics terrell_scene
+  frame_plan_test.cpp)
+# The frame plan is the pipeline's GL-free part: its tests link the pipeline but make no context.
+target_link_libraries(terrell_unit_tests PRIVATE terrell_api terrell_pipeline terrell_physics terrell_scene
                       terrell_image terrell_testsupport nlohmann_json::nlohmann_json
                       ZLIB::ZLIB GTest::gtest_main)
 terrell_warnings(terrell_unit_tests)
@@ -29,7 +30,7 @@ terrell_warnings(terrell_batch_tests)
 gtest_discover_tests(terrell_batch_tests DISCOVERY_TIMEOUT 60)
 
 # HTTP handlers without a server (fake renderer behind FrameRenderer).
-add_executable(terrell_service_tests app_test.cpp memory_budget_test.cpp scene_store_test.cpp)
+add_executable(terrell_service_tests app_test.cpp memory_budget_test.cpp scene_store_test.cpp options_test.cpp)
 target_link_libraries(terrell_service_tests PRIVATE terrell_service terrell_testsupport GTest::gtest_main
                       nlohmann_json::nlohmann_json)
 terrell_warnings(terrell_service_tests)

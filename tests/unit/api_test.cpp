@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -12,10 +13,12 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
+#include "api/base64.h"
+#include "api/batch_request_json.h"
 #include "api/openapi.h"
 #include "api/problem.h"
 #include "api/render_request.h"
-#include "api/request_json.h"
+#include "api/render_request_json.h"
 #include "renderer/physics/camera.h"
 
 namespace terrell::api {
@@ -704,7 +707,7 @@ TEST(RequestJson, NulByteIsMalformedNotEndOfInput) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Issue 5's fields: methods, effects, projections, tone mapping, backgrounds.
+// The fields of methods, effects, projections, tone mapping and backgrounds.
 
 TEST(RenderJson, EffectsProjectionsAndBackgrounds) {
   bool malformed = true;
@@ -811,6 +814,119 @@ TEST(RenderJson, EffectAndProjectionErrors) {
   auto f = parse_render_json(R"({"image": {"projection": "fisheye", "fov_y": 270}})", {}, nullptr);
   ASSERT_TRUE(f);
   EXPECT_TRUE(validate(f->request));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The writer: to_json is the body a client would post, and reads back to an equal request.
+
+TEST(RenderRequestJson, ToJsonReadsBackToAnEqualRequest) {
+  RenderRequest r;
+  r.observer.position = glm::dvec3(1.5, -2.25, 1.0 / 3.0);
+  r.observer.orientation = glm::dvec4(0.1, 0.2, 0.3, 0.9273618495495703);
+  r.observer.look_at = glm::dvec3(-4.0, 2.5e-7, 1e300);
+  r.observer.up = glm::dvec3(0.0, 0.0, 1.0);
+  r.observer.velocity = glm::dvec3(0.1, -0.7, 0.6999999999999999);
+  r.image.width = 640;
+  r.image.height = 320;
+  r.image.fov_y = 47.123456789012345;
+  r.image.format = ImageFormat::exr;
+  r.image.projection = physics::Projection::fisheye;
+  r.image.exposure = -1.25;
+  r.image.tonemap = pipeline::Tonemap::aces;
+  r.image.doppler_channel = true;
+  r.image.png_level = 7;
+  r.image.exr_compression = "piz";
+  r.render.method = pipeline::Method::polygon;
+  r.render.face_size = 256;
+  r.render.tessellation = 48;
+  r.render.effects.doppler = true;
+  r.render.effects.searchlight = true;
+  r.render.illuminant_k = 5123.5;
+  r.render.polygon_subdivision = 3;
+  const auto sky = std::make_shared<const std::vector<std::uint8_t>>(
+      std::vector<std::uint8_t>{0x89, 'P', 'N', 'G', 0, 1, 2, 255});
+
+  using Kind = pipeline::Background::Kind;
+  std::vector<BackgroundRequest> backgrounds(5);
+  backgrounds[1].kind = Kind::color;
+  backgrounds[1].color = glm::dvec3(0.25, 0.5, 1.0 / 3.0);
+  backgrounds[2].kind = Kind::stars;
+  backgrounds[2].star_count = 777;
+  backgrounds[2].star_seed = 42;
+  backgrounds[2].star_brightness = 0.3;
+  backgrounds[3].kind = Kind::environment;  // bytes only: environment_base64
+  backgrounds[3].environment = sky;
+  backgrounds[4].kind = Kind::environment;  // a multipart upload's file: by its name
+  backgrounds[4].environment_file = "sky.png";
+  backgrounds[4].environment = sky;
+
+  for (std::size_t i = 0; i < backgrounds.size(); ++i) {
+    SCOPED_TRACE("background " + std::to_string(i));
+    r.background = backgrounds[i];
+    const std::string text = to_json(r);
+    EXPECT_EQ(to_json_value(r).dump(), text);
+    bool malformed = true;
+    auto back = parse_render_json(text, {}, &malformed);
+    ASSERT_TRUE(back) << back.error().message << "\n" << text;
+    EXPECT_FALSE(malformed);
+    EXPECT_EQ(back->scene.kind, SceneSpec::Kind::builtin);
+    const RenderRequest& q = back->request;
+
+    EXPECT_EQ(q.observer.position, r.observer.position);
+    EXPECT_EQ(q.observer.orientation, r.observer.orientation);
+    EXPECT_EQ(q.observer.look_at, r.observer.look_at);
+    EXPECT_EQ(q.observer.up, r.observer.up);
+    EXPECT_EQ(q.observer.velocity, r.observer.velocity);
+
+    EXPECT_EQ(q.image.width, r.image.width);
+    EXPECT_EQ(q.image.height, r.image.height);
+    EXPECT_EQ(q.image.fov_y, r.image.fov_y);
+    EXPECT_EQ(q.image.format, r.image.format);
+    EXPECT_EQ(q.image.projection, r.image.projection);
+    EXPECT_EQ(q.image.exposure, r.image.exposure);
+    EXPECT_EQ(q.image.tonemap, r.image.tonemap);
+    EXPECT_EQ(q.image.doppler_channel, r.image.doppler_channel);
+    EXPECT_EQ(q.image.png_level, r.image.png_level);
+    EXPECT_EQ(q.image.exr_compression, r.image.exr_compression);
+
+    EXPECT_EQ(q.render.method, r.render.method);
+    EXPECT_EQ(q.render.face_size, r.render.face_size);
+    EXPECT_EQ(q.render.tessellation, r.render.tessellation);
+    EXPECT_EQ(q.render.effects.doppler, r.render.effects.doppler);
+    EXPECT_EQ(q.render.effects.searchlight, r.render.effects.searchlight);
+    EXPECT_EQ(q.render.illuminant_k, r.render.illuminant_k);
+    EXPECT_EQ(q.render.polygon_subdivision, r.render.polygon_subdivision);
+
+    const BackgroundRequest& bg = q.background;
+    EXPECT_EQ(bg.kind, r.background.kind);
+    EXPECT_EQ(bg.color, r.background.color);
+    EXPECT_EQ(bg.environment_file, r.background.environment_file);
+    if (i == 3) {
+      ASSERT_NE(bg.environment, nullptr);
+      EXPECT_EQ(*bg.environment, *sky);
+    } else {
+      // A named file's bytes travel as its multipart part, not in the JSON.
+      EXPECT_EQ(bg.environment, nullptr);
+    }
+    EXPECT_EQ(bg.star_count, r.background.star_count);
+    EXPECT_EQ(bg.star_seed, r.background.star_seed);
+    EXPECT_EQ(bg.star_brightness, r.background.star_brightness);
+
+    // The shape a client posts: the background inside "scene", the effects inside "render".
+    const json j = json::parse(text);
+    EXPECT_FALSE(j.contains("background"));
+    EXPECT_EQ(j.contains("scene"), i != 0);
+    EXPECT_TRUE(j["render"]["effects"]["searchlight"].get<bool>());
+  }
+
+  // A default request reads back as the defaults (no fov_y, no observer pose).
+  auto defaults = parse_render_json(to_json(RenderRequest{}), {}, nullptr);
+  ASSERT_TRUE(defaults);
+  EXPECT_FALSE(defaults->request.observer.position);
+  EXPECT_FALSE(defaults->request.observer.orientation);
+  EXPECT_FALSE(defaults->request.image.fov_y);
+  EXPECT_EQ(defaults->request.image.width, ImageRequest{}.width);
+  EXPECT_EQ(defaults->request.background.kind, Kind::scene);
 }
 
 }  // namespace

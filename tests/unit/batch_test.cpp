@@ -381,7 +381,7 @@ TEST(BatchManager, RestartFinishesWithoutRenderingAnyFrameTwice) {
   body.frames[10].render.face_size = 256;
   body.frames[10].render.tessellation = 48;
   body.frames[11].observer.velocity = glm::dvec3(0.1, -0.7, 0.6999999999999999);
-  // Issue 5's fields.
+  // The methods', effects', projections' and backgrounds' fields.
   body.frames[9].image.projection = physics::Projection::equirect;
   body.frames[9].image.exposure = -1.25;
   body.frames[9].image.tonemap = pipeline::Tonemap::aces;

@@ -1,5 +1,6 @@
-// Terrell physics: the Doppler colour model against the three requirements of physics.md and
-// against colorimetry computed here from the formulas (Planck, CIE 1960 uv).
+// Terrell physics: the Doppler colour model against the three requirements of docs/physics.md
+// ("Doppler colour") and against colorimetry computed here from the formulas (Planck, CIE 1960
+// uv).
 #include <cmath>
 
 #include <gtest/gtest.h>

@@ -9,7 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/request_json.h"
+#include "api/multipart.h"
+#include "api/multipart_request.h"
 
 namespace terrell::api {
 namespace {

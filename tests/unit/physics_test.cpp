@@ -1,5 +1,5 @@
 // Terrell physics tests: aberration, Doppler, cube faces, camera and the aberrated sphere.
-// Expectations are computed from the formulas in ../shared/physics.md, and cross-checked
+// Expectations are computed from the formulas in docs/physics.md, and cross-checked
 // against its worked numbers.
 #include <algorithm>
 #include <cmath>

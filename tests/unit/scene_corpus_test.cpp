@@ -1,7 +1,8 @@
-// Terrell scene loader conformance tests: every .gltf/.glb of the shared corpus (see
-// ../shared/scenes/LICENSES.md), loaded from a FileSet of all files in its folder. Valid models
-// must load with the expected contents; negative ones must fail with an error that names the
-// problem (or, for NoPosition, load with a warning and draw nothing). Skips without the corpus.
+// Terrell scene loader conformance tests: every .gltf/.glb of the conformance corpus (kept
+// outside the repository with its own licences; README.md, "Tests"), loaded from a FileSet of
+// all files in its folder. Valid models must load with the expected contents; negative ones
+// must fail with an error that names the problem (or, for NoPosition, load with a warning and
+// draw nothing). Skips without the corpus.
 
 #include <gtest/gtest.h>
 
