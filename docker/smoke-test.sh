@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the Terrell image and runs it for real: with `docker` where a daemon answers, else
-# rootful podman (runc, cgroupfs, storage in a work folder, ../shared/containers.md), making a
-# local debian:bookworm base with debootstrap when no registry can be reached. Starts the
+# rootful podman (runc, cgroupfs, storage in a work folder; docker/README.md, "The smoke test"),
+# making a local debian:bookworm base with debootstrap when no registry can be reached. Starts the
 # container with its port on 127.0.0.1 only, waits for /readyz, posts scenes and checks the
 # frames against the goldens the integration tests use, checks /metrics, stops it with SIGTERM
 # (it must exit 0), and removes its storage. Prints sizes and timings.

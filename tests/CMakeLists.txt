@@ -25,6 +25,7 @@ target_link_libraries(terrell_sphere_error PRIVATE terrell_physics)
 terrell_warnings(terrell_sphere_error)
 
 # The benchmark (not a test; see tests/bench/terrell_bench.cpp for the command).
-add_executable(terrell_bench bench/terrell_bench.cpp)
+add_executable(terrell_bench bench/terrell_bench.cpp bench/markdown_report.cpp
+  bench/side_by_side.cpp)
 target_link_libraries(terrell_bench PRIVATE terrell_pipeline terrell_context terrell_scene terrell_image)
 terrell_warnings(terrell_bench)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 7: the HTTP service under load. `terrell serve` on a free port, one fixed render request
+# The HTTP service under load. `terrell serve` on a free port, one fixed render request
 # (box room, β = 0.9 toward the far wall, 512², PNG) POSTed by wrk (tests/bench/http_load.lua,
 # which records every request's latency by response status) with 1, 2, 4 and 8 concurrent
 # clients, DURATION seconds each, for each worker setting in WORKERS ("default" = the service's

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The peer of issue 7: pyrender (PyPI `pyrender-maintained`) rendering a glTF plainly.
+"""The benchmark's peer: pyrender (PyPI `pyrender-maintained`) rendering a glTF plainly.
 
 Loads the scene with trimesh, places the camera with Terrell's default rule (outside the
 bounds, from +Z and a little above, far enough that the bounding sphere fits the vertical field

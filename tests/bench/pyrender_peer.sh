@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 7's peer: Terrell's relativistic frame (β = 0.9 forward) and its plain frame against
+# The benchmark's peer: Terrell's relativistic frame (β = 0.9 forward) and its plain frame against
 # pyrender's plain frame (PyPI `pyrender-maintained`), the same glTF, pose, field of view, size
 # and GL backend, PNG encode included, side by side in one run. Prints a markdown table.
 #

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Per-stage timings of the box room (medians of frames 2..N through `terrell render --repeat`),
-# as a markdown table: a table for docs/benchmarks.md. Usage: tests/bench/stage_timings.sh [N]
+# as a markdown table. Usage: tests/bench/stage_timings.sh [N]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 bin=./build/service/terrell

@@ -6,19 +6,24 @@
 // high-resolution supersampled exact reference (section "methods"); ablations of each optimisation;
 // scenes seen from outside with and without the scene footprint (section "footprint"); scaling
 // against output size, face size and scene size; the relativistic overhead against plain.
-// Medians over repeated frames after warm-up. Prints markdown and writes CSV. Not a test (ctest
-// does not run it).
+// Medians over repeated frames after warm-up. Prints markdown and writes CSV; `--markdown FILE`
+// also writes the whole run as a document (docs/benchmarks.md is one, markdown_report.h), and
+// `--baseline OLD_BENCH` runs an older terrell_bench alternately with this one and adds the
+// rows side by side (side_by_side.h). Not a test (ctest does not run it).
 //
 //   build-perf/tests/terrell_bench --quick            # ~5 minutes on 2 cores, llvmpipe
 //   build-perf/tests/terrell_bench --frames 15 --csv table1.csv --scenes ../shared/scenes
-#include <algorithm>
+//   build/tests/terrell_bench --quick --markdown docs/benchmarks.md
+//   build/tests/terrell_bench --only table1,footprint --baseline /tmp/old/terrell_bench
 #include <chrono>
+#include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -26,23 +31,33 @@
 
 #include "renderer/context/context.h"
 #include "renderer/image/image.h"
-#include "renderer/pipeline/gpu_scene.h"
 #include "renderer/pipeline/renderer.h"
+#include "renderer/pipeline/uploaded_scene.h"
 #include "renderer/scene/box_room.h"
 #include "renderer/scene/loader.h"
+#include "tests/bench/markdown_report.h"
+#include "tests/bench/median.h"
+#include "tests/bench/side_by_side.h"
 
 namespace {
 
 using namespace terrell;
+using bench::median;
+
+const char* const kSections[] = {"table1", "methods", "ablation", "footprint", "scaling"};
 
 struct Options {
   int frames = 9;
   int warmup = 2;
   bool quick = false;
   std::string csv = "terrell_bench.csv";
-  std::string scenes_dir;  // corpus scenes for the scene-size rows (optional)
-  std::string only;        // run only this section (table1, methods, ablation, footprint, scaling)
-  bool sphere_only = false;  // table1: method sphere (paper and default) and plain only
+  std::string scenes_dir;              // corpus scenes for the scene-size rows (optional)
+  std::vector<std::string> only;       // run only these sections (kSections; empty: all)
+  bool sphere_only = false;            // table1: method sphere (paper and default) and plain only
+  std::string markdown;                // --markdown: the document to write
+  std::string baseline;                // --baseline: the older terrell_bench to run side by side
+  int rounds = 3;                      // side by side: rounds of each binary, alternating
+  std::vector<std::string> forwarded;  // the options the baseline runs with too
 };
 
 struct Config {
@@ -78,30 +93,67 @@ struct Row {
   int max_diff = 0;
 };
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n == 0 ? 0.0 : (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
-}
-
 glm::dquat look_orientation(const std::string& look) {
   // Motion is fixed along -Z; the camera turns about +Y: sideways looks along -X.
   const double angle = look == "forward" ? 0.0 : look == "sideways" ? 90.0 : 180.0;
   return glm::angleAxis(glm::radians(angle), glm::dvec3(0, 1, 0));
 }
 
+// The console output; the tables are also kept, with a line saying what their numbers are, for
+// the markdown document.
+class Output {
+ public:
+  explicit Output(bench::MarkdownReport& report) : report_(report) {}
+
+  void heading(const std::string& title, const std::string& note) {
+    std::printf("\n### %s\n\n", title.c_str());
+    report_.section(title, note);
+  }
+  [[gnu::format(printf, 2, 3)]] void header(const char* format, ...) {
+    va_list args;
+    va_start(args, format);
+    const std::string text = vformat(format, args);
+    va_end(args);
+    std::fputs(text.c_str(), stdout);
+    report_.header_lines(text);
+  }
+  [[gnu::format(printf, 2, 3)]] void row(const char* format, ...) {
+    va_list args;
+    va_start(args, format);
+    const std::string text = vformat(format, args);
+    va_end(args);
+    std::fputs(text.c_str(), stdout);
+    std::fflush(stdout);
+    report_.row(text);
+  }
+
+ private:
+  static std::string vformat(const char* format, va_list args) {
+    va_list copy;
+    va_copy(copy, args);
+    const int n = std::vsnprintf(nullptr, 0, format, copy);
+    va_end(copy);
+    std::string s(static_cast<std::size_t>(std::max(0, n)) + 1, '\0');
+    std::vsnprintf(s.data(), s.size(), format, args);
+    s.resize(static_cast<std::size_t>(std::max(0, n)));
+    return s;
+  }
+  bench::MarkdownReport& report_;
+};
+
 class Bench {
  public:
-  Bench(Options o, pipeline::Renderer& r) : o_(std::move(o)), r_(r) {}
+  Bench(const Options& o, pipeline::Renderer& r, Output& out) : o_(o), r_(r), out_(out) {}
 
   // The view of a run: the box room's eye, or outside a corpus scene's bounds on +Z.
-  static pipeline::View view_for(const std::string& scene_name, const pipeline::GpuScene& gpu,
-                                 int size, double beta, const std::string& look) {
+  static pipeline::View view_for(const std::string& scene_name,
+                                 const pipeline::UploadedScene& uploaded, int size, double beta,
+                                 const std::string& look) {
     pipeline::View v;
     v.position = glm::dvec3(scene::kBoxRoomEyeX, scene::kBoxRoomEyeY, scene::kBoxRoomEyeZ);
     if (scene_name.rfind("box_room", 0) != 0) {
       // Corpus scenes: from +Z outside the bounds, framing the bounding sphere.
-      const auto& b = gpu.scene->bounds;
+      const auto& b = uploaded.scene().bounds;
       v.position = glm::dvec3(b.center()) +
                    glm::dvec3(0.0, 0.0, 1.6 * static_cast<double>(std::max(0.01f, b.radius())));
     }
@@ -112,16 +164,16 @@ class Bench {
   }
 
   // Measures one configuration; with `reference`, also its error against it.
-  bool run(const std::string& section, const std::string& scene_name, const pipeline::GpuScene& gpu,
-           const Config& c, int size, double beta, const std::string& look,
-           const image::Image8* reference = nullptr) {
-    const pipeline::View v = view_for(scene_name, gpu, size, beta, look);
+  bool run(const std::string& section, const std::string& scene_name,
+           const pipeline::UploadedScene& uploaded, const Config& c, int size, double beta,
+           const std::string& look, const image::Image8* reference = nullptr) {
+    const pipeline::View v = view_for(scene_name, uploaded, size, beta, look);
     pipeline::RenderSettings s = c.settings;
     if (c.paper_faces) s.face_size = size;
     std::vector<double> fr, ft, sp, rb, en, rend, tot;
     pipeline::Frame last;
     for (int i = 0; i < o_.warmup + o_.frames; ++i) {
-      auto frame = r_.render(gpu, v, s);
+      auto frame = r_.render(uploaded.gpu(), v, s);
       if (!frame) {
         std::cerr << "terrell_bench: " << frame.error().message << "\n";
         return false;
@@ -154,7 +206,7 @@ class Bench {
     row.faces = last.faces_rendered;
     row.tiles = last.tiles_rendered;
     row.mtexels = static_cast<double>(last.texels_rendered) * 1e-6;
-    row.triangles = static_cast<long long>(gpu.scene->stats.triangles);
+    row.triangles = static_cast<long long>(uploaded.scene().stats.triangles);
     row.faces_render = median(fr);
     row.faces_transfer = median(ft);
     row.sphere = median(sp);
@@ -177,35 +229,34 @@ class Bench {
     return true;
   }
 
-  void error_header(const std::string& title) {
-    std::printf("\n### %s\n\n", title.c_str());
-    std::printf(
+  void error_header(const std::string& title, const std::string& note) {
+    out_.heading(title, note);
+    out_.header(
         "| scene | method | output | beta | PSNR vs exact reference (dB) | max pixel error (of "
         "255) | render ms | fps (render) |\n|---|---|---|---|---|---|---|---|\n");
   }
 
   void print_error(const Row& r) {
-    std::printf("| %s | %s | %d² | %s | %.2f | %d | %.1f | %.1f |\n", r.scene.c_str(),
-                r.config.c_str(), r.size, fmt(r.beta).c_str(), r.psnr_db, r.max_diff, r.render,
-                1000.0 / r.render);
-    std::fflush(stdout);
+    out_.row("| %s | %s | %d² | %s | %.2f | %d | %.1f | %.1f |\n", r.scene.c_str(),
+             r.config.c_str(), r.size, fmt(r.beta).c_str(), r.psnr_db, r.max_diff, r.render,
+             1000.0 / r.render);
   }
 
-  void header(const std::string& title) {
-    std::printf("\n### %s\n\n", title.c_str());
-    std::printf(
+  void header(const std::string& title, const std::string& note) {
+    out_.heading(title, note);
+    out_.header(
         "| scene | config | output | beta | look | faces (tiles) | largest face | Mtexels | "
         "faces_render | "
         "faces_transfer | rest (sphere+readback+encode) | sphere | readback | encode | render "
         "ms | fps (render) | fps (with encode) |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    out_.header("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   }
 
   void print(const Row& r) {
     const bool plain = r.config == "plain";
     auto pct = [&](double x) { return r.total > 0 ? 100.0 * x / r.total : 0.0; };
     const double rest = r.sphere + r.readback + r.encode;
-    std::printf(
+    out_.row(
         "| %s | %s | %d² | %s | %s | %s | %s | %s | %.1f (%.0f%%) | %.1f (%.0f%%) | %.1f (%.0f%%) "
         "| "
         "%.1f | %.1f | %.1f | %.1f | %.1f | %.1f |\n",
@@ -217,7 +268,6 @@ class Bench {
         plain ? "-" : std::to_string(r.face_size).c_str(), plain ? "-" : fmt(r.mtexels).c_str(),
         r.faces_render, pct(r.faces_render), r.faces_transfer, pct(r.faces_transfer), rest,
         pct(rest), r.sphere, r.readback, r.encode, r.render, 1000.0 / r.render, 1000.0 / r.total);
-    std::fflush(stdout);
   }
 
   const Row* find(const std::string& section, const std::string& config, int size, double beta,
@@ -231,9 +281,9 @@ class Bench {
     return nullptr;
   }
 
-  bool write_csv() const {
-    std::ofstream f(o_.csv);
-    if (!f) return false;
+  // The rows so far as CSV: the file --csv writes, and what the side-by-side table reads.
+  std::string csv_text() const {
+    std::ostringstream f;
     f << "section,scene,config,output,beta,look,faces,tiles,largest_face,mtexels,triangles,faces_"
          "render_"
          "ms,"
@@ -248,10 +298,17 @@ class Bench {
         << (r.has_error ? std::to_string(r.psnr_db) : "") << ','
         << (r.has_error ? std::to_string(r.max_diff) : "") << '\n';
     }
+    return f.str();
+  }
+
+  bool write_csv() const {
+    std::ofstream f(o_.csv);
+    f << csv_text();
     return static_cast<bool>(f);
   }
 
-  const Options& options() const { return o_; }
+  // Forgets the rows (each round of a side-by-side run has its own).
+  void clear_rows() { rows_.clear(); }
 
  private:
   // A CSV field, quoted when it holds a comma or a quote (RFC 4180): config names have commas.
@@ -266,8 +323,9 @@ class Bench {
     std::snprintf(buf, sizeof buf, "%g", x);
     return buf;
   }
-  Options o_;
+  const Options& o_;
   pipeline::Renderer& r_;
+  Output& out_;
   std::vector<Row> rows_;
 };
 
@@ -322,42 +380,374 @@ bool load_corpus(const std::string& dir, const std::string& name, scene::Scene& 
 int usage() {
   std::cerr
       << "usage: terrell_bench [--quick] [--frames N] [--warmup N] [--csv FILE] [--scenes DIR]"
-         " [--only table1|methods|ablation|footprint|scaling] [--sphere-only]\n";
+         " [--only table1|methods|ablation|footprint|scaling[,...]] [--sphere-only]"
+         " [--markdown FILE] [--baseline OLD_BENCH [--rounds N (at least 3)]]\n";
   return 2;
+}
+
+bool known_section(const std::string& s) {
+  for (const char* k : kSections) {
+    if (s == k) return true;
+  }
+  return false;
+}
+
+// False on a bad command line (the caller prints the usage).
+bool parse_options(int argc, char** argv, Options& o) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
+    if (a == "--sphere-only") {
+      o.sphere_only = true;
+      o.forwarded.push_back(a);
+    } else if (a == "--quick") {
+      o.quick = true;
+      o.frames = 5;
+      o.warmup = 2;
+      o.forwarded.push_back(a);
+    } else if (a == "--frames" || a == "--warmup" || a == "--csv" || a == "--scenes" ||
+               a == "--only" || a == "--markdown" || a == "--baseline" || a == "--rounds") {
+      const char* v = next();
+      if (!v) return false;
+      if (a == "--frames") o.frames = std::max(1, std::atoi(v));
+      if (a == "--warmup") o.warmup = std::max(0, std::atoi(v));
+      if (a == "--csv") o.csv = v;
+      if (a == "--scenes") o.scenes_dir = v;
+      if (a == "--markdown") o.markdown = v;
+      if (a == "--baseline") o.baseline = v;
+      if (a == "--rounds") o.rounds = std::atoi(v);
+      if (a == "--only") {
+        std::stringstream list(v);
+        for (std::string s; std::getline(list, s, ',');) {
+          if (!known_section(s)) return false;
+          o.only.push_back(s);
+        }
+      }
+      if (a == "--frames" || a == "--warmup" || a == "--scenes") {
+        o.forwarded.insert(o.forwarded.end(), {a, v});
+      }
+    } else {
+      return false;
+    }
+  }
+  return o.rounds >= 3;
+}
+
+std::string plural(int n, const char* word) {
+  return std::to_string(n) + " " + word + (n == 1 ? "" : "s");
+}
+
+// The line under each table saying what its numbers are.
+std::string medians_note(const Options& o) {
+  return "Medians per row over " + plural(o.frames, "frame") + " after " +
+         plural(o.warmup, "warm-up frame") +
+         "; times in ms (percentages of render + PNG encode), fps = 1000 / median ms.";
+}
+
+const char* const kLegend =
+    "Box room unless a row names a scene: eye at the room camera, motion along −Z toward the far "
+    "wall, the camera turned about +Y (sideways looks along −X); PNG level 1 encode measured in "
+    "the same loop. \"paper\" = six N² faces (N = output size), 32² cells, `glCopyTexSubImage2D`, "
+    "client arrays, all faces whole; \"default\" = the face atlas (tiles sized by the 1/D rule, "
+    "unseen tiles skipped, rendered straight into the atlas), adaptive sphere in buffer objects. "
+    "\"faces (tiles)\" = faces with a tile rendered (tiles rendered). Measured by other tools: "
+    "the sphere's tessellation error in [design/tessellation.md](design/tessellation.md); the "
+    "pyrender peer, the service under load and HTTP against the CLI in "
+    "[measurements-service.md](measurements-service.md).\n";
+
+// The configurations every section draws from.
+struct Configs {
+  Config paper{"sphere, paper (N² faces, 32² cells, copy, client arrays)", paper_settings(), true};
+  Config deflt{"sphere, default", pipeline::RenderSettings{}, false};
+  Config plain{"plain", pipeline::RenderSettings{}, false};
+  std::vector<Config> others;  // the other methods, at their defaults
+
+  Configs() {
+    plain.settings.method = pipeline::Method::plain;
+    for (pipeline::Method m :
+         {pipeline::Method::cubemap, pipeline::Method::exact, pipeline::Method::polygon}) {
+      Config c{pipeline::to_string(m), pipeline::RenderSettings{}, false};
+      c.settings.method = m;
+      others.push_back(c);
+    }
+  }
+};
+
+// One run of the sections asked for; `ok` turns false at the first row that fails, and the
+// rows after it are skipped.
+struct Suite {
+  const Options& o;
+  const context::Context& ctx;
+  pipeline::Renderer& renderer;
+  Bench& bench;
+  const pipeline::UploadedScene& room;
+  const Configs& c;
+  bool ok = true;
+  const std::vector<double> betas = {0.0, 0.5, 0.9, 0.99};
+  const std::vector<std::string> looks = {"forward", "sideways", "backward"};
+
+  bool want(const char* s) const {
+    return o.only.empty() || std::find(o.only.begin(), o.only.end(), s) != o.only.end();
+  }
+};
+
+// Corpus scenes by name from --scenes, after `first` (those not found are left out).
+std::vector<std::pair<std::string, scene::Scene>> corpus_scenes(
+    const Options& o, std::vector<std::pair<std::string, scene::Scene>> first,
+    std::initializer_list<const char*> names) {
+  if (!o.scenes_dir.empty()) {
+    for (const char* name : names) {
+      scene::Scene sc;
+      if (load_corpus(o.scenes_dir, name, sc)) first.emplace_back(name, std::move(sc));
+    }
+  }
+  return first;
+}
+
+void run_table1(Suite& s) {
+  s.bench.header("Table 1: box room, motion along -Z", medians_note(s.o));
+  for (int size : {512, 1024}) {
+    for (const auto& look : s.looks) {
+      for (double beta : s.betas) {
+        s.ok = s.ok && s.bench.run("table1", "box_room", s.room, s.c.paper, size, beta, look);
+        s.ok = s.ok && s.bench.run("table1", "box_room", s.room, s.c.deflt, size, beta, look);
+        for (const Config& c : s.c.others) {
+          if (s.o.sphere_only) break;
+          s.ok = s.ok && s.bench.run("table1", "box_room", s.room, c, size, beta, look);
+        }
+      }
+      s.ok = s.ok && s.bench.run("table1", "box_room", s.room, s.c.plain, size, 0.0, look);
+    }
+  }
+}
+
+// False when a scene or the reference cannot be rendered at all.
+bool run_methods(Suite& s) {
+  s.bench.error_header(
+      "Methods against the exact reference (method exact, 2 face texels per output pixel, "
+      "rendered at 2x and box-filtered), moving toward the scene",
+      "PSNR and largest pixel error of each method's last frame against the reference; render "
+      "ms: " +
+          medians_note(s.o));
+  std::vector<std::pair<std::string, scene::Scene>> first;
+  first.emplace_back("box_room", scene::make_box_room());
+  auto scenes =
+      corpus_scenes(s.o, std::move(first), {"MetalRoughSpheresNoTextures", "OrientationTest"});
+  std::vector<Config> methods = {s.c.deflt, s.c.paper};
+  methods.insert(methods.end(), s.c.others.begin(), s.c.others.end());
+  Config subdivided{"polygon, subdivided x64", pipeline::RenderSettings{}, false};
+  subdivided.settings.method = pipeline::Method::polygon;
+  subdivided.settings.polygon_subdivision = 3;
+  methods.push_back(subdivided);
+  const int size = 512;
+  for (auto& [name, sc] : scenes) {
+    auto g = pipeline::UploadedScene::upload(s.ctx, sc);
+    if (!g) return false;
+    for (double beta : {0.5, 0.9, 0.99}) {
+      pipeline::RenderSettings ref_settings;
+      ref_settings.method = pipeline::Method::exact;
+      ref_settings.face_texels_per_pixel = 2.0;
+      auto ref = s.renderer.render(g->gpu(), Bench::view_for(name, *g, 2 * size, beta, "forward"),
+                                   ref_settings);
+      if (!ref) {
+        std::cerr << "terrell_bench: reference: " << ref.error().message << "\n";
+        return false;
+      }
+      const image::Image8 reference = image::downsample(ref->srgb, 2);
+      for (const Config& c : methods) {
+        s.ok = s.ok && s.bench.run("methods", name, *g, c, size, beta, "forward", &reference);
+      }
+    }
+  }
+  return true;
+}
+
+void run_ablation(Suite& s) {
+  s.bench.header("Ablation: beta = 0.9 forward, one optimisation off (or changed) at a time",
+                 medians_note(s.o));
+  std::vector<Config> configs;
+  configs.push_back(s.c.deflt);
+  Config c = s.c.deflt;
+  c.name = "default, faces layout (one texture per face)";
+  c.settings.layout = pipeline::FaceLayout::faces;
+  configs.push_back(c);
+  c = s.c.deflt;
+  c.name = "default, footprint off";
+  c.settings.footprint = false;
+  configs.push_back(c);
+  c = s.c.deflt;
+  c.name = "default, atlas drawn as the sphere's triangles (adaptive cells)";
+  c.settings.atlas_lookup = pipeline::AtlasLookup::triangles;
+  configs.push_back(c);
+  c.name = "default, atlas drawn as the sphere's triangles, client arrays";
+  c.settings.sphere_arrays = pipeline::SphereArrays::client;
+  configs.push_back(c);
+  c = s.c.deflt;
+  c.name = "default, copy transfer (the paper's glCopyTexSubImage2D)";
+  c.settings.transfer = pipeline::FaceTransfer::copy;
+  configs.push_back(c);
+  c = s.c.deflt;
+  c.name = "default, 0.5 texels/px";
+  c.settings.face_texels_per_pixel = 0.5;
+  configs.push_back(c);
+  c = s.c.paper;
+  c.name = "paper + footprint";
+  c.settings.footprint = true;
+  configs.push_back(c);
+  c = s.c.paper;
+  c.name = "paper + footprint + buffers + direct";
+  c.settings.footprint = true;
+  c.settings.sphere_arrays = pipeline::SphereArrays::buffers;
+  c.settings.transfer = pipeline::FaceTransfer::direct;
+  configs.push_back(c);
+  configs.push_back(s.c.paper);
+  for (int size : {512, 1024}) {
+    for (const Config& k : configs)
+      s.ok = s.ok && s.bench.run("ablation", "box_room", s.room, k, size, 0.9, "forward");
+  }
+}
+
+// False when a scene cannot be uploaded.
+bool run_footprint(Suite& s) {
+  s.bench.header(
+      "Scene footprint: scenes seen from outside their box, moving toward them (forward), "
+      "with RenderSettings::scene_footprint (default) and without",
+      medians_note(s.o));
+  std::vector<std::pair<std::string, scene::Scene>> first;
+  first.emplace_back("room_outside", scene::make_box_room());  // framed from outside
+  auto scenes = corpus_scenes(s.o, std::move(first),
+                              {"BoxTextured", "AlphaBlendModeTest", "MetalRoughSpheresNoTextures"});
+  Config off = s.c.deflt;
+  off.name = "default, scene footprint off";
+  off.settings.scene_footprint = false;
+  for (auto& [name, sc] : scenes) {
+    auto g = pipeline::UploadedScene::upload(s.ctx, sc);
+    if (!g) return false;
+    for (int size : {512, 1024}) {
+      for (double beta : s.betas) {
+        s.ok = s.ok && s.bench.run("footprint", name, *g, s.c.deflt, size, beta, "forward");
+        s.ok = s.ok && s.bench.run("footprint", name, *g, off, size, beta, "forward");
+      }
+    }
+  }
+  return true;
+}
+
+// False when a scene cannot be uploaded.
+bool run_scaling(Suite& s) {
+  s.bench.header("Scaling: output size (beta = 0.9 forward)", medians_note(s.o));
+  const std::vector<int> sizes = s.o.quick ? std::vector<int>{256, 512, 1024, 2048}
+                                           : std::vector<int>{256, 512, 768, 1024, 1536, 2048};
+  for (int size : sizes) {
+    s.ok = s.ok && s.bench.run("scale_output", "box_room", s.room, s.c.deflt, size, 0.9, "forward");
+    s.ok = s.ok && s.bench.run("scale_output", "box_room", s.room, s.c.plain, size, 0.0, "forward");
+  }
+  s.bench.header("Scaling: face size (uniform faces, 32² cells, 512² output, beta = 0.9 forward)",
+                 medians_note(s.o));
+  for (int face : {128, 256, 512, 1024, 2048}) {
+    Config c = s.c.paper;
+    c.paper_faces = false;
+    c.settings.face_size = face;
+    c.name = "paper faces " + std::to_string(face) + "²";
+    s.ok = s.ok && s.bench.run("scale_face", "box_room", s.room, c, 512, 0.9, "forward");
+    c.settings.footprint = true;
+    c.name = "paper faces " + std::to_string(face) + "² + footprint";
+    s.ok = s.ok && s.bench.run("scale_face", "box_room", s.room, c, 512, 0.9, "forward");
+  }
+  s.bench.header("Scaling: scene size (512², beta = 0.9 forward; box room with k nested copies)",
+                 medians_note(s.o));
+  std::vector<std::pair<std::string, scene::Scene>> first;
+  for (int k : {1, 4, 16}) first.emplace_back("box_room x" + std::to_string(k), nested_box_room(k));
+  auto scenes =
+      corpus_scenes(s.o, std::move(first),
+                    {"MetalRoughSpheresNoTextures", "AlphaBlendModeTest", "OrientationTest"});
+  for (auto& [name, sc] : scenes) {
+    auto g = pipeline::UploadedScene::upload(s.ctx, sc);
+    if (!g) return false;
+    s.ok = s.ok && s.bench.run("scale_scene", name, *g, s.c.deflt, 512, 0.9, "forward");
+    s.ok = s.ok && s.bench.run("scale_scene", name, *g, s.c.plain, 512, 0.0, "forward");
+  }
+  return true;
+}
+
+// Side by side, same run: relativistic frame vs Terrell's own plain frame.
+void print_ratios(Suite& s, Output& out) {
+  out.heading("Ratios (same run)",
+              "Table 1's relativistic rows over its plain frame, medians of this run (ms).");
+  out.header("| what | relativistic ms | plain ms | ratio |\n|---|---|---|---|\n");
+  for (int size : {512, 1024}) {
+    for (const Config* cfg : {&s.c.deflt, &s.c.paper}) {
+      const Row* rel = s.bench.find("table1", cfg->name, size, 0.9, "forward");
+      const Row* pl = s.bench.find("table1", "plain", size, 0.0, "forward");
+      if (rel && pl) {
+        out.row("| %s, %d², β = 0.9 forward, to readback | %.1f | %.1f | %.2f |\n",
+                cfg->name.c_str(), size, rel->render, pl->render, rel->render / pl->render);
+        out.row("| %s, %d², β = 0.9 forward, with PNG encode | %.1f | %.1f | %.2f |\n",
+                cfg->name.c_str(), size, rel->total, pl->total, rel->total / pl->total);
+      }
+    }
+  }
+}
+
+// Every section asked for, then the ratios; false on a failure that ends the run (exit 4).
+bool run_round(Suite& s, Output& out) {
+  if (s.want("table1")) run_table1(s);
+  if (s.want("methods") && !run_methods(s)) return false;
+  if (s.want("ablation")) run_ablation(s);
+  if (s.want("footprint") && !run_footprint(s)) return false;
+  if (s.want("scaling") && !run_scaling(s)) return false;
+  print_ratios(s, out);
+  return true;
+}
+
+// One run of the baseline: once per section asked for (an older binary takes one --only
+// section), each with its own CSV in `dir`; their rows go to `runs`.
+bool run_baseline(const Options& o, const std::string& dir, int round,
+                  std::vector<bench::RunTimes>& runs) {
+  bench::RunTimes run;
+  std::vector<std::string> sections = o.only;
+  if (sections.empty()) sections.emplace_back();
+  for (std::size_t k = 0; k < sections.size(); ++k) {
+    const std::string stem = dir + "/baseline-" + std::to_string(round) + "-" + std::to_string(k);
+    std::vector<std::string> argv = {o.baseline};
+    argv.insert(argv.end(), o.forwarded.begin(), o.forwarded.end());
+    if (!sections[k].empty()) argv.insert(argv.end(), {"--only", sections[k]});
+    argv.insert(argv.end(), {"--csv", stem + ".csv"});
+    std::printf("\nRound %d of %d: baseline %s%s%s\n", round + 1, o.rounds, o.baseline.c_str(),
+                sections[k].empty() ? "" : " --only ", sections[k].c_str());
+    std::fflush(stdout);
+    std::string error;
+    std::ifstream csv;
+    if (bench::run_child(argv, stem + ".log", error)) csv.open(stem + ".csv");
+    std::stringstream text;
+    text << csv.rdbuf();
+    if (error.empty() && !bench::parse_run_csv(text.str(), run, error))
+      error += " in " + stem + ".csv";
+    if (!error.empty()) {
+      std::cerr << "terrell_bench: baseline: " << error << " (its output: " << stem << ".log)\n";
+      return false;
+    }
+  }
+  runs.push_back(std::move(run));
+  return true;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
-    if (a == "--sphere-only") {
-      o.sphere_only = true;
-    } else if (a == "--quick") {
-      o.quick = true;
-      o.frames = 5;
-      o.warmup = 2;
-    } else if (a == "--frames" || a == "--warmup" || a == "--csv" || a == "--scenes" ||
-               a == "--only") {
-      const char* v = next();
-      if (!v) return usage();
-      if (a == "--frames") o.frames = std::max(1, std::atoi(v));
-      if (a == "--warmup") o.warmup = std::max(0, std::atoi(v));
-      if (a == "--csv") o.csv = v;
-      if (a == "--scenes") o.scenes_dir = v;
-      if (a == "--only") o.only = v;
-    } else {
-      return usage();
-    }
-  }
+  if (!parse_options(argc, argv, o)) return usage();
+  bench::DocumentHeader doc;
+  doc.command = bench::regenerate_command(argc, argv);
+  doc.legend = kLegend;
+  doc.load_at_start = bench::load_average();
   auto ctx = context::create_context({});
   if (!ctx) {
     std::cerr << "terrell_bench: " << ctx.error().message << "\n";
     return 4;
   }
   const auto& info = (*ctx)->info();
+  doc.gl = info;
   const char* threads = std::getenv("LP_NUM_THREADS");
   std::printf(
       "# terrell_bench\n\n%s, %s, %s (%s); LP_NUM_THREADS=%s; %d warm-up + %d measured frames "
@@ -366,216 +756,70 @@ int main(int argc, char** argv) {
       threads ? threads : "(unset)", o.warmup, o.frames);
   auto renderer = pipeline::Renderer::create(**ctx);
   if (!renderer) return 4;
-  Bench bench(o, *renderer);
+  bench::MarkdownReport report;
+  Output out(report);
+  Bench runner(o, *renderer, out);
 
   const scene::Scene room = scene::make_box_room();
-  auto gpu = pipeline::upload_scene((*ctx)->gl(), room);
-  if (!gpu) return 4;
+  auto uploaded_room = pipeline::UploadedScene::upload(**ctx, room);
+  if (!uploaded_room) return 4;
+  const Configs configs;
+  Suite suite{o, **ctx, *renderer, runner, *uploaded_room, configs};
 
-  Config paper{"sphere, paper (N² faces, 32² cells, copy, client arrays)", paper_settings(), true};
-  Config deflt{"sphere, default", pipeline::RenderSettings{}, false};
-  Config plain{"plain", pipeline::RenderSettings{}, false};
-  plain.settings.method = pipeline::Method::plain;
-  std::vector<Config> others;  // issue 5's methods, at their defaults
-  for (pipeline::Method m :
-       {pipeline::Method::cubemap, pipeline::Method::exact, pipeline::Method::polygon}) {
-    Config c{pipeline::to_string(m), pipeline::RenderSettings{}, false};
-    c.settings.method = m;
-    others.push_back(c);
+  // Side by side: the baseline and this binary alternately, each round a fresh baseline process.
+  std::string dir;
+  if (!o.baseline.empty()) {
+    std::string pattern =
+        (std::filesystem::temp_directory_path() / "terrell_bench.XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr) {
+      std::cerr << "terrell_bench: cannot create a folder in " << pattern << "\n";
+      return 1;
+    }
+    dir = pattern;
   }
-  const std::vector<double> betas = {0.0, 0.5, 0.9, 0.99};
-  const std::vector<std::string> looks = {"forward", "sideways", "backward"};
-  bool ok = true;
-  auto want = [&](const char* s) { return o.only.empty() || o.only == s; };
-
-  if (want("table1")) {
-    bench.header("Table 1: box room, motion along -Z");
-    for (int size : {512, 1024}) {
-      for (const auto& look : looks) {
-        for (double beta : betas) {
-          ok = ok && bench.run("table1", "box_room", *gpu, paper, size, beta, look);
-          ok = ok && bench.run("table1", "box_room", *gpu, deflt, size, beta, look);
-          for (const Config& c : others) {
-            if (o.sphere_only) break;
-            ok = ok && bench.run("table1", "box_room", *gpu, c, size, beta, look);
-          }
-        }
-        ok = ok && bench.run("table1", "box_room", *gpu, plain, size, 0.0, look);
+  std::vector<bench::RunTimes> old_runs, new_runs;
+  const int rounds = o.baseline.empty() ? 1 : o.rounds;
+  for (int r = 0; r < rounds; ++r) {
+    if (!o.baseline.empty()) {
+      if (!run_baseline(o, dir, r, old_runs)) return 1;
+      std::printf("\nRound %d of %d: this binary\n", r + 1, rounds);
+      report.clear();
+      runner.clear_rows();
+    }
+    if (!run_round(suite, out)) return 4;
+    if (!o.baseline.empty()) {
+      std::string error;
+      new_runs.emplace_back();
+      if (!bench::parse_run_csv(runner.csv_text(), new_runs.back(), error)) {
+        std::cerr << "terrell_bench: " << error << "\n";
+        return 1;
       }
     }
   }
-
-  if (want("methods")) {
-    bench.error_header(
-        "Methods against the exact reference (method exact, 2 face texels per output pixel, "
-        "rendered at 2x and box-filtered), moving toward the scene");
-    std::vector<std::pair<std::string, scene::Scene>> scenes;
-    scenes.emplace_back("box_room", scene::make_box_room());
-    if (!o.scenes_dir.empty()) {
-      for (const char* name : {"MetalRoughSpheresNoTextures", "OrientationTest"}) {
-        scene::Scene sc;
-        if (load_corpus(o.scenes_dir, name, sc)) scenes.emplace_back(name, std::move(sc));
-      }
-    }
-    std::vector<Config> methods = {deflt, paper};
-    methods.insert(methods.end(), others.begin(), others.end());
-    Config subdivided{"polygon, subdivided x64", pipeline::RenderSettings{}, false};
-    subdivided.settings.method = pipeline::Method::polygon;
-    subdivided.settings.polygon_subdivision = 3;
-    methods.push_back(subdivided);
-    const int size = 512;
-    for (auto& [name, sc] : scenes) {
-      auto g = pipeline::upload_scene((*ctx)->gl(), sc);
-      if (!g) return 4;
-      for (double beta : {0.5, 0.9, 0.99}) {
-        pipeline::RenderSettings ref_settings;
-        ref_settings.method = pipeline::Method::exact;
-        ref_settings.face_texels_per_pixel = 2.0;
-        auto ref = renderer->render(*g, Bench::view_for(name, *g, 2 * size, beta, "forward"),
-                                    ref_settings);
-        if (!ref) {
-          std::cerr << "terrell_bench: reference: " << ref.error().message << "\n";
-          return 4;
-        }
-        const image::Image8 reference = image::downsample(ref->srgb, 2);
-        for (const Config& c : methods) {
-          ok = ok && bench.run("methods", name, *g, c, size, beta, "forward", &reference);
-        }
-      }
-    }
+  if (!o.baseline.empty()) {
+    const bench::SideBySideTable t = bench::side_by_side_table(old_runs, new_runs);
+    out.heading("Side by side with the baseline",
+                "`" + o.baseline + "` (old) against `" + std::string(argv[0]) +
+                    "` (new), run alternately, " + plural(rounds, "round") +
+                    " each: per row the median of each binary's per-round medians of render ms "
+                    "(to readback; " +
+                    plural(o.frames, "frame") + " after " + plural(o.warmup, "warm-up frame") +
+                    "); new / old under 1: the new binary is faster.");
+    out.header("%s", t.header.c_str());
+    for (const std::string& line : t.rows) out.row("%s", line.c_str());
+    std::filesystem::remove_all(dir);
   }
-
-  if (want("ablation")) {
-    bench.header("Ablation: beta = 0.9 forward, one optimisation off (or changed) at a time");
-    std::vector<Config> configs;
-    configs.push_back(deflt);
-    Config c = deflt;
-    c.name = "default, faces layout (one texture per face)";
-    c.settings.layout = pipeline::FaceLayout::faces;
-    configs.push_back(c);
-    c = deflt;
-    c.name = "default, footprint off";
-    c.settings.footprint = false;
-    configs.push_back(c);
-    c = deflt;
-    c.name = "default, atlas drawn as the sphere's triangles (adaptive cells)";
-    c.settings.atlas_lookup = pipeline::AtlasLookup::triangles;
-    configs.push_back(c);
-    c.name = "default, atlas drawn as the sphere's triangles, client arrays";
-    c.settings.sphere_arrays = pipeline::SphereArrays::client;
-    configs.push_back(c);
-    c = deflt;
-    c.name = "default, copy transfer (the paper's glCopyTexSubImage2D)";
-    c.settings.transfer = pipeline::FaceTransfer::copy;
-    configs.push_back(c);
-    c = deflt;
-    c.name = "default, 0.5 texels/px";
-    c.settings.face_texels_per_pixel = 0.5;
-    configs.push_back(c);
-    c = paper;
-    c.name = "paper + footprint";
-    c.settings.footprint = true;
-    configs.push_back(c);
-    c = paper;
-    c.name = "paper + footprint + buffers + direct";
-    c.settings.footprint = true;
-    c.settings.sphere_arrays = pipeline::SphereArrays::buffers;
-    c.settings.transfer = pipeline::FaceTransfer::direct;
-    configs.push_back(c);
-    configs.push_back(paper);
-    for (int size : {512, 1024}) {
-      for (const Config& k : configs)
-        ok = ok && bench.run("ablation", "box_room", *gpu, k, size, 0.9, "forward");
-    }
-  }
-
-  if (want("footprint")) {
-    bench.header(
-        "Scene footprint: scenes seen from outside their box, moving toward them (forward), "
-        "with RenderSettings::scene_footprint (default) and without");
-    std::vector<std::pair<std::string, scene::Scene>> scenes;
-    scenes.emplace_back("room_outside", scene::make_box_room());  // framed from outside
-    if (!o.scenes_dir.empty()) {
-      for (const char* name :
-           {"BoxTextured", "AlphaBlendModeTest", "MetalRoughSpheresNoTextures"}) {
-        scene::Scene sc;
-        if (load_corpus(o.scenes_dir, name, sc)) scenes.emplace_back(name, std::move(sc));
-      }
-    }
-    Config off = deflt;
-    off.name = "default, scene footprint off";
-    off.settings.scene_footprint = false;
-    for (auto& [name, sc] : scenes) {
-      auto g = pipeline::upload_scene((*ctx)->gl(), sc);
-      if (!g) return 4;
-      for (int size : {512, 1024}) {
-        for (double beta : betas) {
-          ok = ok && bench.run("footprint", name, *g, deflt, size, beta, "forward");
-          ok = ok && bench.run("footprint", name, *g, off, size, beta, "forward");
-        }
-      }
-    }
-  }
-
-  if (want("scaling")) {
-    bench.header("Scaling: output size (beta = 0.9 forward)");
-    const std::vector<int> sizes = o.quick ? std::vector<int>{256, 512, 1024, 2048}
-                                           : std::vector<int>{256, 512, 768, 1024, 1536, 2048};
-    for (int size : sizes) {
-      ok = ok && bench.run("scale_output", "box_room", *gpu, deflt, size, 0.9, "forward");
-      ok = ok && bench.run("scale_output", "box_room", *gpu, plain, size, 0.0, "forward");
-    }
-    bench.header("Scaling: face size (uniform faces, 32² cells, 512² output, beta = 0.9 forward)");
-    for (int face : {128, 256, 512, 1024, 2048}) {
-      Config c = paper;
-      c.paper_faces = false;
-      c.settings.face_size = face;
-      c.name = "paper faces " + std::to_string(face) + "²";
-      ok = ok && bench.run("scale_face", "box_room", *gpu, c, 512, 0.9, "forward");
-      c.settings.footprint = true;
-      c.name = "paper faces " + std::to_string(face) + "² + footprint";
-      ok = ok && bench.run("scale_face", "box_room", *gpu, c, 512, 0.9, "forward");
-    }
-    bench.header("Scaling: scene size (512², beta = 0.9 forward; box room with k nested copies)");
-    std::vector<std::pair<std::string, scene::Scene>> scenes;
-    for (int k : {1, 4, 16})
-      scenes.emplace_back("box_room x" + std::to_string(k), nested_box_room(k));
-    if (!o.scenes_dir.empty()) {
-      for (const char* name :
-           {"MetalRoughSpheresNoTextures", "AlphaBlendModeTest", "OrientationTest"}) {
-        scene::Scene s;
-        if (load_corpus(o.scenes_dir, name, s)) scenes.emplace_back(name, std::move(s));
-      }
-    }
-    for (auto& [name, sc] : scenes) {
-      auto g = pipeline::upload_scene((*ctx)->gl(), sc);
-      if (!g) return 4;
-      ok = ok && bench.run("scale_scene", name, *g, deflt, 512, 0.9, "forward");
-      ok = ok && bench.run("scale_scene", name, *g, plain, 512, 0.0, "forward");
-    }
-  }
-
-  // Side by side, same run: relativistic frame vs Terrell's own plain frame.
-  std::printf(
-      "\n### Ratios (same run)\n\n| what | relativistic ms | plain ms | ratio "
-      "|\n|---|---|---|---|\n");
-  for (int size : {512, 1024}) {
-    for (const char* cfg :
-         {"sphere, default", "sphere, paper (N² faces, 32² cells, copy, client arrays)"}) {
-      const Row* rel = bench.find("table1", cfg, size, 0.9, "forward");
-      const Row* pl = bench.find("table1", "plain", size, 0.0, "forward");
-      if (rel && pl) {
-        std::printf("| %s, %d², β = 0.9 forward, to readback | %.1f | %.1f | %.2f |\n", cfg, size,
-                    rel->render, pl->render, rel->render / pl->render);
-        std::printf("| %s, %d², β = 0.9 forward, with PNG encode | %.1f | %.1f | %.2f |\n", cfg,
-                    size, rel->total, pl->total, rel->total / pl->total);
-      }
-    }
-  }
-  if (!bench.write_csv()) {
+  if (!runner.write_csv()) {
     std::cerr << "terrell_bench: cannot write " << o.csv << "\n";
     return 1;
   }
   std::printf("\nCSV: %s\n", o.csv.c_str());
-  return ok ? 0 : 1;
+  if (!o.markdown.empty()) {
+    if (!report.write(o.markdown, doc)) {
+      std::cerr << "terrell_bench: cannot write " << o.markdown << "\n";
+      return 1;
+    }
+    std::printf("Markdown: %s\n", o.markdown.c_str());
+  }
+  return suite.ok ? 0 : 1;
 }

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The gallery (issue 5): every method, effect, projection and background at several speeds, as
+# The gallery: every method, effect, projection and background at several speeds, as
 # PNGs and one HTML page to look at, rendered with the CLI from the built-in box room (no files
 # needed). With oiiotool (Debian: openimageio-tools) it also writes one contact sheet per row.
 #

@@ -1,6 +1,6 @@
 // Terrell tool: the sphere method's interpolation error (physics::measure_interpolation_error)
 // in output pixels, for tessellations x speeds x view directions at a given output size.
-// Prints a markdown table; the "Sphere tessellation" section of docs/benchmarks.md comes from it.
+// Prints a markdown table; docs/design/tessellation.md comes from it.
 // Usage: terrell_sphere_error [WIDTH HEIGHT FOV_Y_DEG]
 #include <cstdio>
 #include <cstdlib>
