@@ -11,8 +11,8 @@ packages=(
   # libraries
   libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libopenimageio-dev
   libcivetweb-dev prometheus-cpp-dev libssl-dev libcli11-dev
-  # the README's curl example; tests
-  curl
+  # the README's curl example; tests (python3: the layering check, scripts/check_layers.py)
+  curl python3
   libgtest-dev libgmock-dev zlib1g-dev
 )
 
