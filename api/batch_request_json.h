@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "api/request_json.h"
+#include "api/request_bodies.h"
 #include "renderer/core/result.h"
 
 namespace terrell::api {

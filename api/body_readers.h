@@ -7,7 +7,7 @@
 
 #include "api/json_reader.h"
 #include "api/render_request.h"
-#include "api/request_json.h"
+#include "api/request_bodies.h"
 #include "renderer/core/result.h"
 
 namespace terrell::api {

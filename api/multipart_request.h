@@ -1,11 +1,11 @@
 // Terrell api: multipart/form-data request bodies (render, batch, scene upload) from their parts
-// (multipart.h). Errors: see request_json.h.
+// (multipart.h). Errors: see request_bodies.h.
 #pragma once
 
 #include <vector>
 
 #include "api/multipart.h"
-#include "api/request_json.h"
+#include "api/request_bodies.h"
 #include "renderer/core/result.h"
 
 namespace terrell::api {

@@ -8,7 +8,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "api/render_request.h"
-#include "api/request_json.h"
+#include "api/request_bodies.h"
 #include "renderer/core/result.h"
 
 namespace terrell::api {

@@ -22,7 +22,7 @@
 #include <thread>
 #include <vector>
 
-#include "api/request_json.h"
+#include "api/request_bodies.h"
 #include "renderer/core/result.h"
 #include "renderer/pipeline/renderer.h"
 #include "service/frame_renderer.h"

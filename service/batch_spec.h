@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "api/render_request.h"
-#include "api/request_json.h"
+#include "api/request_bodies.h"
 
 namespace terrell::service {
 

@@ -20,7 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/render_request.h"
-#include "api/request_json.h"
+#include "api/request_bodies.h"
 #include "renderer/core/result.h"
 #include "service/batch_manager.h"
 #include "service/frame_renderer.h"

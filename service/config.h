@@ -7,7 +7,7 @@
 #include <string>
 
 #include "api/render_request.h"
-#include "api/request_json.h"
+#include "api/request_bodies.h"
 #include "renderer/context/context.h"
 #include "renderer/scene/loader.h"
 #include "service/batch_manager.h"

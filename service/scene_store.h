@@ -11,7 +11,7 @@
 #include <mutex>
 #include <string>
 
-#include "api/request_json.h"
+#include "api/request_bodies.h"
 #include "renderer/scene/loader.h"
 #include "service/batch_manager.h"
 #include "service/memory_budget.h"

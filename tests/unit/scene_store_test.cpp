@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "api/request_json.h"
+#include "api/request_bodies.h"
 #include "tests/e2e/e2e_support.h"
 
 namespace terrell::service {
