@@ -17,6 +17,7 @@
 #include "api/problem.h"
 #include "api/render_request_json.h"
 #include "api/timings_json.h"
+#include "renderer/core/clock.h"
 #include "renderer/pipeline/renderer.h"
 
 namespace terrell::service {
@@ -76,10 +77,6 @@ json scene_summary(const StoredScene& s) {
   j["textures"] = s.scene->stats.textures;
   j["memory_bytes"] = s.bytes;
   return j;
-}
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
 // Splits "/v1/batches/abc/frames/3" into {"v1", "batches", "abc", "frames", "3"}.

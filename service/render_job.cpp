@@ -1,9 +1,10 @@
 // Terrell service: request -> image bytes (see render_job.h).
 #include "service/render_job.h"
 
-#include <chrono>
 #include <cmath>
 #include <memory>
+
+#include "renderer/core/clock.h"
 
 namespace terrell::service {
 
@@ -117,14 +118,13 @@ Result<RenderOutput> encode_frame(RenderedFrame&& rendered) {
   out.face_size = frame.face_size;
   out.tessellation = frame.tessellation;
   out.timings = frame.timings;
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   Result<std::vector<std::uint8_t>> bytes = out.format == api::ImageFormat::png
                                                 ? image::encode_png(frame.srgb, rendered.png)
                                                 : image::encode_exr(frame.linear, rendered.exr);
   if (!bytes) return bytes.error();
   out.bytes = std::move(*bytes);
-  out.timings.encode =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  out.timings.encode = ms_since(t0);
   out.timings.total += out.timings.encode;
   return out;
 }

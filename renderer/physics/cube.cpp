@@ -67,4 +67,9 @@ glm::dmat4 face_view_matrix(int face, const glm::dvec3& eye) {
   return m;
 }
 
+glm::dquat face_orientation(int face) {
+  const FaceBasis& b = face_basis(face);
+  return glm::normalize(glm::quat_cast(glm::dmat3(b.right, b.up, -b.forward)));
+}
+
 }  // namespace terrell::physics

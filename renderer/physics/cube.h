@@ -8,6 +8,7 @@
 #include <array>
 
 #include <glm/glm.hpp>
+#include <glm/gtc/quaternion.hpp>
 
 namespace terrell::physics {
 
@@ -20,6 +21,8 @@ struct FaceBasis {
 };
 
 const FaceBasis& face_basis(int face);
+// The camera-local -> world rotation of face f's 90-degree camera (looking along -Z, +Y up).
+glm::dquat face_orientation(int face);
 const char* face_name(int face);  // "+x", "-x", ...
 
 // Face-local texture coordinates -> unit direction (world axes).

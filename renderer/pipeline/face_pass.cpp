@@ -1,21 +1,14 @@
 // Terrell pipeline: the face pass (see face_pass.h).
 #include "renderer/pipeline/face_pass.h"
+#include "renderer/core/clock.h"
 
 #include <algorithm>
-#include <chrono>
 
 #include <glm/gtc/matrix_transform.hpp>
 
 namespace terrell::pipeline {
 
-namespace {
-
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-}  // namespace
+namespace {}  // namespace
 
 Status FacePass::allocate_atlas(const FaceDraw& d, AtlasLookupPass& lookup) {
   const gl::Api& g = d.gl;
@@ -207,7 +200,7 @@ Status FacePass::render_face(const FaceDraw& d, int f, Frame* frame) {
   // (docs/design/renderer.md, "Headless GL facts").
   gl.Enable(GL_SCISSOR_TEST);
   gl.Scissor(rect.x, rect.y, rect.z, rect.w);
-  const SkyCamera face_cam{face_orientation(f), 1.5707963267948966, size, size};
+  const SkyCamera face_cam{physics::face_orientation(f), 1.5707963267948966, size, size};
   if (auto st =
           d.background.draw(gl, d.sky, d.settings.background, face_cam, glm::dvec3(0.0), p.clear);
       !st) {

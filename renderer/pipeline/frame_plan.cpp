@@ -2,11 +2,10 @@
 #include "renderer/pipeline/frame_plan.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <string>
 
-#include <glm/gtc/quaternion.hpp>
+#include "renderer/core/clock.h"
 
 namespace terrell::pipeline {
 
@@ -64,11 +63,6 @@ Status check_settings(const RenderSettings& settings) {
 PlanView plan_view(const View& view) {
   return PlanView{view.orientation, view.velocity, view.fov_y,
                   view.width,       view.height,   view.projection};
-}
-
-glm::dquat face_orientation(int f) {
-  const physics::FaceBasis& b = physics::face_basis(f);
-  return glm::normalize(glm::quat_cast(glm::dmat3(b.right, b.up, -b.forward)));
 }
 
 Result<FramePlan> FramePlanner::plan(const View& view, const RenderSettings& settings,
@@ -225,7 +219,7 @@ Status FramePlanner::plan_faces(const View& view, const RenderSettings& settings
 // tessellation: uniform (the paper's) when a tessellation is given, adaptive per face otherwise,
 // which depends on the view too (panoramas: the six observer-cube views).
 void FramePlanner::plan_sphere(const View& view, const RenderSettings& settings, FramePlan& p) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   const bool adaptive = settings.tessellation <= 0;
   SphereKey key;
   key.adaptive = adaptive;
@@ -246,7 +240,7 @@ void FramePlanner::plan_sphere(const View& view, const RenderSettings& settings,
               static_cast<int>(2.0 * physics::sky_pixels_per_radian(p.sky_view)), 64, 2048);
           for (int f = 0; f < physics::kFaceCount; ++f) {
             physics::PerspectiveView fv;
-            fv.orientation = face_orientation(f);
+            fv.orientation = physics::face_orientation(f);
             fv.width = fv.height = n;
             const auto c = physics::plan_face_cells(view.velocity, fv, kTessellationTargetPx, 16,
                                                     kMaxAdaptiveCells);
@@ -275,8 +269,7 @@ void FramePlanner::plan_sphere(const View& view, const RenderSettings& settings,
     if (grouped) ++sphere_version_;  // the index order changed
   }
   p.sphere_version = sphere_version_;
-  p.sphere_build_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  p.sphere_build_ms = ms_since(t0);
 }
 
 }  // namespace terrell::pipeline

@@ -99,9 +99,6 @@ struct PlanView {
 };
 PlanView plan_view(const View& view);
 
-// The camera-local -> world rotation of cube face f's 90-degree camera.
-glm::dquat face_orientation(int f);
-
 // Plans frames, keeping the costly parts (face sizes, footprints, the atlas's probes and
 // tiles, the sphere and its grouping) for the next frame that asks for the same.
 class FramePlanner {

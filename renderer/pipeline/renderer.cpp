@@ -3,9 +3,9 @@
 // sphere, the per-pixel atlas lookup, or the scene drawn directly), the sky pass (effects, tone
 // mapping, projections) and the read-back.
 #include "renderer/pipeline/renderer.h"
+#include "renderer/core/clock.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -30,11 +30,6 @@
 namespace terrell::pipeline {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 constexpr double kFaceFov = 1.5707963267948966;  // 90 degrees: a cube face's camera
 
@@ -173,7 +168,7 @@ Result<const std::vector<GpuMesh>*> Renderer::State::polygon_meshes(
 Status Renderer::State::prepare_doppler(const View& view, const RenderSettings& settings) {
   const double speed = glm::length(view.velocity);
   const DopplerKey key{speed, settings.illuminant_k};
-  if (doppler.holds(key) && doppler.value().texture) return {};
+  if (doppler.holds(key)) return {};
   constexpr int kEntries = 256;
   const double g = physics::lorentz_gamma(speed);
   // D over the whole sky: from gamma (1 - beta) behind to gamma (1 + beta) ahead, widened a
@@ -324,7 +319,8 @@ Status Renderer::State::draw_observer_cube(const FrameInputs& in, Frame& frame) 
                            static_cast<GLenum>(GL_TEXTURE_CUBE_MAP_POSITIVE_X + f),
                            observer_cube.id(), 0);
     g.Viewport(0, 0, n, n);
-    if (auto st = draw_observed(in, SkyCamera{face_orientation(f), kFaceFov, n, n}, frame); !st) {
+    if (auto st = draw_observed(in, SkyCamera{physics::face_orientation(f), kFaceFov, n, n}, frame);
+        !st) {
       return st;
     }
   }
