@@ -1,7 +1,12 @@
 #!/usr/bin/env bash
 # Installs every build and run dependency of Terrell on Debian 12 (bookworm) with apt-get.
 # Idempotent: packages already present are left as they are. Needs root (or sudo).
+#
+# Mesa comes from bookworm-backports (25.0.7) unless TERRELL_MESA=bookworm asks for bookworm's
+# own 22.3.6, whose llvmpipe has a rare crash under concurrent load (docs/known-problems.md);
+# scripts/mesa-apt.sh writes the apt source and pins. The last line says which Mesa is installed.
 set -euo pipefail
+cd "$(dirname "$0")"
 
 packages=(
   # toolchain (clang + its runtime only for the libFuzzer targets, scripts/fuzz.sh)
@@ -16,21 +21,39 @@ packages=(
   libgtest-dev libgmock-dev zlib1g-dev
 )
 
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -eq 0 ]; then
-  echo "setup: all ${#packages[@]} packages present"
-  exit 0
-fi
+# Mesa's packages here, whose version must be the one the pins choose.
+mesa_packages=(libegl-mesa0 libgl1-mesa-dri libosmesa6 libosmesa6-dev)
 
 sudo=""
 if [ "$(id -u)" -ne 0 ]; then
   command -v sudo >/dev/null || { echo "setup: run as root or install sudo" >&2; exit 1; }
   sudo="sudo"
 fi
-echo "setup: installing ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
-$sudo apt-get update -qq
-$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+mesa="${TERRELL_MESA:-backports}"
+if [ "$($sudo env TERRELL_MESA="$mesa" ./mesa-apt.sh)" = changed ]; then
+  echo "setup: apt now takes Mesa from $mesa (scripts/mesa-apt.sh); updating the package lists"
+  $sudo apt-get update -qq
+fi
+
+installed_version() { dpkg-query -W -f='${Version}' "$1" 2>/dev/null || true; }
+candidate_version() { apt-cache policy "$1" 2>/dev/null | sed -n 's/^ *Candidate: *//p'; }
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+for p in "${mesa_packages[@]}"; do
+  have=$(installed_version "$p")
+  if [ -n "$have" ] && [ "$have" != "$(candidate_version "$p")" ]; then missing+=("$p"); fi
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages present"
+else
+  echo "setup: installing ${missing[*]}"
+  $sudo apt-get update -qq
+  # --allow-downgrades: going back to bookworm's Mesa (TERRELL_MESA=bookworm) is a downgrade.
+  $sudo apt-get install -y -qq --no-install-recommends --allow-downgrades "${missing[@]}"
+fi
+echo "setup: Mesa $(installed_version libgl1-mesa-dri) installed (TERRELL_MESA=$mesa;" \
+  "the other choice: TERRELL_MESA=$([ "$mesa" = bookworm ] && echo backports || echo bookworm))"
