@@ -1137,7 +1137,32 @@ components:
           type: string
         renderer:
           type: object
-          description: Backend, EGL devices, GL vendor, renderer and version.
+          description: >-
+            The render workers' GL context: backend, EGL device, GL vendor, renderer and
+            version, and the Mesa release loaded (empty when the driver is not Mesa); the same
+            labels are on the terrell_build_info metric.
+          properties:
+            backend:
+              type: string
+            device:
+              type: string
+            gl_vendor:
+              type: string
+            gl_renderer:
+              type: string
+            gl_version:
+              type: string
+            glsl_version:
+              type: string
+            mesa_version:
+              type: string
+              examples: ['25.0.7-2~bpo12+1']
+            workers:
+              type: integer
+            workers_ready:
+              type: integer
+            queue_capacity:
+              type: integer
         ready:
           type: boolean
         not_ready_reason:

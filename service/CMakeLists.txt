@@ -14,6 +14,7 @@ target_link_libraries(terrell_service PUBLIC terrell_api terrell_pipeline terrel
                       terrell_scene terrell_image CLI11::CLI11 Threads::Threads
                       PRIVATE civetweb::civetweb prometheus-cpp::core OpenSSL::Crypto
                       nlohmann_json::nlohmann_json)
+target_compile_definitions(terrell_service PRIVATE TERRELL_VERSION="${PROJECT_VERSION}")
 terrell_warnings(terrell_service)
 
 add_executable(terrell main.cpp)

@@ -179,6 +179,11 @@ HttpResponse App::route(const HttpRequest& req, std::string* name) {
     }
     metrics_.set_gl_objects(static_cast<double>(pipeline::live_gl_objects()));
     metrics_.set_gpu_scene_cache_bytes(readiness_.gpu_scene_bytes());
+    const context::ContextInfo gl = readiness_.context_info();
+    metrics_.set_build_info({{"version", TERRELL_VERSION},
+                             {"mesa", gl.mesa},
+                             {"gl_renderer", gl.renderer},
+                             {"backend", gl.backend}});
     if (memory_ != nullptr) {
       metrics_.set_memory_budget(
           static_cast<double>(memory_->used()), static_cast<double>(memory_->peak()),
@@ -251,7 +256,7 @@ HttpResponse App::ready() {
 HttpResponse App::info() {
   json j;
   j["service"] = "terrell";
-  j["version"] = "0.1.0";
+  j["version"] = TERRELL_VERSION;
   j["renderer"] = json::parse(readiness_.info_json());
   j["ready"] = readiness_.ready();
   if (!readiness_.ready()) j["not_ready_reason"] = readiness_.why();

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "renderer/context/context.h"
 #include "service/batch_manager.h"
 #include "service/config.h"
 #include "service/frame_renderer.h"
@@ -46,6 +47,8 @@ class Readiness {
   virtual double queue_depth() const = 0;
   virtual double busy_workers() const = 0;
   virtual double gpu_scene_bytes() const { return 0.0; }  // uploaded scenes, all workers
+  // The first render worker's context (empty until one is up): the build-info metric's labels.
+  virtual context::ContextInfo context_info() const { return {}; }
 };
 
 class App {

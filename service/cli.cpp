@@ -225,7 +225,7 @@ int cmd_info(int argc, char** argv) {
   declare_info(app, copts);
   if (auto done = parse_command(app, argc, argv, 2)) return *done;
   auto ctx = context::create_context(copts);
-  std::cout << "EGL devices:\n";
+  std::cout << "terrell " << TERRELL_VERSION << "\nEGL devices:\n";
   for (const auto& d : context::list_egl_devices()) std::cout << "  " << d << "\n";
   std::cout << "OSMesa backend in this build: "
             << (context::osmesa_available_in_build() ? "yes" : "no") << "\n";
@@ -235,6 +235,7 @@ int cmd_info(int argc, char** argv) {
             << "vendor:   " << i.vendor << "\n"
             << "renderer: " << i.renderer << "\n"
             << "version:  " << i.version << "\n"
+            << "Mesa:     " << (i.mesa.empty() ? "(not Mesa)" : i.mesa) << "\n"
             << "GLSL:     " << i.glsl << "\n"
             << "max texture size: " << i.max_texture_size << "\n";
   return 0;

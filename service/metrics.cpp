@@ -1,6 +1,7 @@
 // Terrell service: Prometheus metrics (see metrics.h).
 #include "service/metrics.h"
 
+#include <mutex>
 #include <sstream>
 
 #include <prometheus/counter.h>
@@ -71,6 +72,15 @@ struct Metrics::Impl {
           .Help("Reservations the memory budget refused since start (503 or 413)")
           .Register(*registry)
           .Add({});
+  prometheus::Family<prometheus::Gauge>& build_info =
+      prometheus::BuildGauge()
+          .Name("terrell_build_info")
+          .Help(
+              "1, labelled with Terrell's version, the Mesa and GL renderer it loaded, the backend")
+          .Register(*registry);
+  std::mutex build_info_mutex;
+  std::map<std::string, std::string> build_labels;
+  prometheus::Gauge* build_gauge = nullptr;
 };
 
 namespace {
@@ -112,6 +122,15 @@ void Metrics::set_memory_budget(double used, double peak, double limit, double r
   impl_->memory.Add({{"kind", "peak"}}).Set(peak);
   impl_->memory.Add({{"kind", "limit"}}).Set(limit);
   impl_->memory_refusals.Set(refusals);
+}
+
+void Metrics::set_build_info(const std::map<std::string, std::string>& labels) {
+  std::lock_guard<std::mutex> lock(impl_->build_info_mutex);
+  if (impl_->build_gauge != nullptr && impl_->build_labels == labels) return;
+  if (impl_->build_gauge != nullptr) impl_->build_info.Remove(impl_->build_gauge);
+  impl_->build_labels = labels;
+  impl_->build_gauge = &impl_->build_info.Add(labels);
+  impl_->build_gauge->Set(1.0);
 }
 
 std::string Metrics::text() const {

@@ -1,8 +1,9 @@
 // Terrell service: Prometheus metrics (prometheus-cpp core, served as text by our own handler):
 // requests by route and status, render seconds by stage (histograms), queue depth, busy
-// workers, scene cache bytes, batches pending. Thread-safe.
+// workers, scene cache bytes, batches pending, build info. Thread-safe.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <string>
 
@@ -27,6 +28,9 @@ class Metrics {
   void set_batch_disk_bytes(double v);       // bytes the batch folders hold (the quota's count)
   // The service's memory budget: what is reserved now, the most ever, the limit, refusals.
   void set_memory_budget(double used, double peak, double limit, double refusals);
+  // terrell_build_info{...} 1: what this process is and runs on (version, Mesa, GL renderer,
+  // backend). A change of labels replaces the series.
+  void set_build_info(const std::map<std::string, std::string>& labels);
   std::string text() const;  // Prometheus text exposition format 0.0.4
 
  private:

@@ -39,6 +39,7 @@ class PoolReadiness final : public Readiness {
     j["gl_renderer"] = i.renderer;
     j["gl_version"] = i.version;
     j["glsl_version"] = i.glsl;
+    j["mesa_version"] = i.mesa;
     j["workers"] = pool_.workers();
     j["workers_ready"] = pool_.stats().workers_ready;
     j["queue_capacity"] = pool_.queue_capacity();
@@ -46,6 +47,7 @@ class PoolReadiness final : public Readiness {
   }
   double queue_depth() const override { return static_cast<double>(pool_.stats().queued); }
   double busy_workers() const override { return pool_.stats().busy; }
+  context::ContextInfo context_info() const override { return pool_.context_info(); }
   double gpu_scene_bytes() const override {
     return static_cast<double>(pool_.stats().gpu_scene_bytes);
   }

@@ -22,6 +22,14 @@ static std::string gl_string(const gl::Api& gl, GLenum name) {
   return s != nullptr ? std::string(s) : std::string();
 }
 
+std::string mesa_version(const std::string& gl_version) {
+  static const std::string kMesa = "Mesa ";
+  const std::size_t at = gl_version.find(kMesa);
+  if (at == std::string::npos) return {};
+  const std::size_t from = at + kMesa.size();
+  return gl_version.substr(from, gl_version.find(' ', from) - from);
+}
+
 Context::Context() : gl_(std::make_unique<gl::Api>()) {}
 Context::~Context() = default;
 const gl::Api& Context::gl() const { return *gl_; }
@@ -33,6 +41,7 @@ Status Context::finish_init(GetProc get_proc, void* user) {
   info_.renderer = gl_string(gl, GL_RENDERER);
   info_.version = gl_string(gl, GL_VERSION);
   info_.glsl = gl_string(gl, GL_SHADING_LANGUAGE_VERSION);
+  info_.mesa = mesa_version(info_.version);
   gl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &info_.max_texture_size);
   gl.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &info_.max_renderbuffer_size);
   GLint major = 0, minor = 0;

@@ -40,6 +40,7 @@ struct ContextInfo {
   std::string renderer;  // GL_RENDERER
   std::string version;   // GL_VERSION
   std::string glsl;      // GL_SHADING_LANGUAGE_VERSION
+  std::string mesa;      // the Mesa version in GL_VERSION ("25.0.7-2~bpo12+1"), empty if not Mesa
   int max_texture_size = 0;
   int max_renderbuffer_size = 0;
 };
@@ -75,6 +76,10 @@ Result<std::unique_ptr<Context>> create_context(const ContextOptions& options = 
 
 // The EGL devices visible to this process (index: description), for `terrell info`.
 std::vector<std::string> list_egl_devices();
+
+// The Mesa release a GL_VERSION string names ("4.5 (Compatibility Profile) Mesa 25.0.7-2~bpo12+1"
+// gives "25.0.7-2~bpo12+1"); empty when the driver is not Mesa (NVIDIA's, for one).
+std::string mesa_version(const std::string& gl_version);
 
 // Whether this build has the OSMesa backend (a build option; Mesa removed OSMesa in 25.1).
 bool osmesa_available_in_build();

@@ -106,6 +106,11 @@ TEST_F(ServerTest, HealthReadyInfoOpenApiMetrics) {
   EXPECT_EQ(j["renderer"]["workers"], 2);
   EXPECT_TRUE(j["limits"].contains("max_body_bytes"));
   EXPECT_FALSE(j["renderer"]["gl_renderer"].get<std::string>().empty());
+  const std::string gl_renderer = j["renderer"]["gl_renderer"];
+  const std::string mesa = j["renderer"]["mesa_version"];
+  if (gl_renderer.find("llvmpipe") != std::string::npos) {
+    EXPECT_FALSE(mesa.empty());
+  }
   const auto spec = http_request(port(), "GET", "/v1/openapi.yaml");
   ASSERT_EQ(spec.status, 200);
   EXPECT_NE(spec.body.find("openapi: 3.1"), std::string::npos);
@@ -118,6 +123,8 @@ TEST_F(ServerTest, HealthReadyInfoOpenApiMetrics) {
   EXPECT_NE(m.body.find("terrell_render_stage_seconds_bucket{"), std::string::npos);
   EXPECT_NE(m.body.find("terrell_render_queue_depth"), std::string::npos);
   EXPECT_NE(m.body.find("terrell_scene_cache_bytes"), std::string::npos);
+  EXPECT_NE(m.body.find("terrell_build_info{"), std::string::npos);
+  EXPECT_NE(m.body.find("mesa=\"" + mesa + "\""), std::string::npos) << m.body;
 }
 
 TEST_F(ServerTest, EmptyBodyRendersTheBoxRoomLikeTheReadme) {

@@ -57,5 +57,25 @@ TEST(Backends, InfoNamesTheRenderer) {
       << (*ctx)->info().version;
 }
 
+TEST(Backends, MesaVersionIsReadFromTheGlVersion) {
+  EXPECT_EQ(context::mesa_version("4.5 (Compatibility Profile) Mesa 25.0.7-2~bpo12+1"),
+            "25.0.7-2~bpo12+1");
+  EXPECT_EQ(context::mesa_version("4.5 (Compatibility Profile) Mesa 22.3.6"), "22.3.6");
+  EXPECT_EQ(context::mesa_version("3.3 (Core Profile) Mesa 23.1.0-devel (git-1234abcd)"),
+            "23.1.0-devel");
+  EXPECT_EQ(context::mesa_version("4.6.0 NVIDIA 550.54.14"), "");
+  EXPECT_EQ(context::mesa_version(""), "");
+}
+
+TEST(Backends, InfoNamesTheMesaItLoaded) {
+  auto ctx = context::create_context({});
+  if (!ctx) GTEST_SKIP() << "no EGL context: " << ctx.error().message;
+  const context::ContextInfo& i = (*ctx)->info();
+  if (i.renderer.find("llvmpipe") == std::string::npos)
+    GTEST_SKIP() << "not Mesa's llvmpipe: " << i.renderer;
+  EXPECT_FALSE(i.mesa.empty()) << i.version;
+  EXPECT_NE(i.version.find("Mesa " + i.mesa), std::string::npos) << i.version;
+}
+
 }  // namespace
 }  // namespace terrell::testing
