@@ -55,53 +55,231 @@ int texels_for(double want, int max_texels) {
   return std::clamp(n, 2, std::max(2, max_texels));
 }
 
+// What a rectangle of probe cells saw: the cells' AtlasProbeCell merged, and the seen cells'
+// box.
+struct RegionProbe {
+  AtlasProbeCell probe;
+  int ci0 = kCells, ci1 = -1, cj0 = kCells, cj1 = -1;  // seen cells, inclusive
+};
+
+RegionProbe merge(const RegionProbe& a, const RegionProbe& b) {
+  if (!a.probe.seen) return b;
+  if (!b.probe.seen) return a;
+  RegionProbe m;
+  m.probe.seen = true;
+  m.probe.ds = std::max(a.probe.ds, b.probe.ds);
+  m.probe.dt = std::max(a.probe.dt, b.probe.dt);
+  m.probe.s0 = std::min(a.probe.s0, b.probe.s0);
+  m.probe.s1 = std::max(a.probe.s1, b.probe.s1);
+  m.probe.t0 = std::min(a.probe.t0, b.probe.t0);
+  m.probe.t1 = std::max(a.probe.t1, b.probe.t1);
+  m.ci0 = std::min(a.ci0, b.ci0);
+  m.ci1 = std::max(a.ci1, b.ci1);
+  m.cj0 = std::min(a.cj0, b.cj0);
+  m.cj1 = std::max(a.cj1, b.cj1);
+  return m;
+}
+
+RegionProbe cell_region(const FaceProbes& cells, int ci, int cj) {
+  RegionProbe r;
+  r.probe = cells[static_cast<std::size_t>(cj * kCells + ci)];
+  if (r.probe.seen) {
+    r.ci0 = r.ci1 = ci;
+    r.cj0 = r.cj1 = cj;
+  }
+  return r;
+}
+
+// What probe cells [ci0, ci1) x [cj0, cj1) of face f, which saw `r`, need as one tile.
+TileNeed region_need(int f, const RegionProbe& r, int ci0, int ci1, int cj0, int cj1,
+                     double quality) {
+  TileNeed n;
+  n.tile.face = f;
+  n.tile.c0 = ci0;
+  n.tile.c1 = ci1;
+  n.tile.r0 = cj0;
+  n.tile.r1 = cj1;
+  const AtlasProbeCell& c = r.probe;
+  // The seen points' box padded by two texels (the grown image's margin already covers the
+  // pixels between samples), within the seen cells' box: where the view is magnified far
+  // beyond a probe cell, the points are what bound it.
+  const double pad_s = 2.0 / (c.ds * quality), pad_t = 2.0 / (c.dt * quality);
+  n.tile.s0 = std::max(grid_coordinate(r.ci0, kCells), c.s0 - pad_s);
+  n.tile.s1 = std::min(grid_coordinate(r.ci1 + 1, kCells), c.s1 + pad_s);
+  n.tile.t0 = std::max(grid_coordinate(r.cj0, kCells), c.t0 - pad_t);
+  n.tile.t1 = std::min(grid_coordinate(r.cj1 + 1, kCells), c.t1 + pad_t);
+  n.want_w = c.ds * (n.tile.s1 - n.tile.s0) * quality;
+  n.want_h = c.dt * (n.tile.t1 - n.tile.t0) * quality;
+  return n;
+}
+
 // The tiles of face f split T x T, with what they need; only tiles some probe cell sees.
 std::vector<TileNeed> face_tiles(int f, const FaceProbes& cells, int tiles, double quality) {
   std::vector<TileNeed> out;
   const int per = kCells / tiles;
   for (int j = 0; j < tiles; ++j) {
     for (int i = 0; i < tiles; ++i) {
-      bool seen = false;
-      double ds = 0.0, dt = 0.0;
-      int ci0 = kCells, ci1 = -1, cj0 = kCells, cj1 = -1;   // the seen cells' bounding box
-      double ps0 = 2.0, ps1 = -2.0, pt0 = 2.0, pt1 = -2.0;  // the seen points' bounding box
-      for (int cj = j * per; cj < (j + 1) * per; ++cj) {
-        for (int ci = i * per; ci < (i + 1) * per; ++ci) {
-          const AtlasProbeCell& c = cells[static_cast<std::size_t>(cj * kCells + ci)];
-          if (!c.seen) continue;
-          seen = true;
-          ds = std::max(ds, c.ds);
-          dt = std::max(dt, c.dt);
-          ci0 = std::min(ci0, ci);
-          ci1 = std::max(ci1, ci);
-          cj0 = std::min(cj0, cj);
-          cj1 = std::max(cj1, cj);
-          ps0 = std::min(ps0, c.s0);
-          ps1 = std::max(ps1, c.s1);
-          pt0 = std::min(pt0, c.t0);
-          pt1 = std::max(pt1, c.t1);
-        }
-      }
-      if (!seen) continue;
-      TileNeed n;
-      n.tile.face = f;
+      RegionProbe r;
+      for (int cj = j * per; cj < (j + 1) * per; ++cj)
+        for (int ci = i * per; ci < (i + 1) * per; ++ci) r = merge(r, cell_region(cells, ci, cj));
+      if (!r.probe.seen) continue;
+      TileNeed n = region_need(f, r, i * per, (i + 1) * per, j * per, (j + 1) * per, quality);
       n.tile.tiles = tiles;
       n.tile.i = i;
       n.tile.j = j;
-      // The seen points' box padded by two texels (the grown image's margin already covers the
-      // pixels between samples), within the seen cells' box: where the view is magnified far
-      // beyond a probe cell, the points are what bound it.
-      const double pad_s = 2.0 / (ds * quality), pad_t = 2.0 / (dt * quality);
-      n.tile.s0 = std::max(grid_coordinate(ci0, kCells), ps0 - pad_s);
-      n.tile.s1 = std::min(grid_coordinate(ci1 + 1, kCells), ps1 + pad_s);
-      n.tile.t0 = std::max(grid_coordinate(cj0, kCells), pt0 - pad_t);
-      n.tile.t1 = std::min(grid_coordinate(cj1 + 1, kCells), pt1 + pad_t);
-      n.want_w = ds * (n.tile.s1 - n.tile.s0) * quality;
-      n.want_h = dt * (n.tile.t1 - n.tile.t0) * quality;
       out.push_back(n);
     }
   }
   return out;
+}
+
+// What the planners minimise for a need rendered as one tile: its texels (gutter included)
+// + the tile cost.
+double tile_cost(const TileNeed& n, int max_tile, int g2, double per_tile) {
+  return static_cast<double>(texels_for(n.want_w, max_tile) + g2) *
+             (texels_for(n.want_h, max_tile) + g2) +
+         per_tile;
+}
+
+// The adaptive split of a face: a k-d tree over the probe grid's dyadic rectangles, each one
+// tile or halved along s or t, whichever of the three costs least (texels + tiles x the tile
+// cost). Every dyadic rectangle is solved once; its probe summary merges its two halves.
+constexpr int kLevels = 6;  // 2^6 = kCells probe cells an edge
+static_assert((1 << kLevels) == kCells);
+constexpr int kIntervals = 2 * kCells - 1;  // dyadic intervals of the probe grid's edge
+
+// A dyadic rectangle: 2^ls intervals along s, the ks-th of them; likewise along t.
+struct Dyadic {
+  int ls = 0, ks = 0, lt = 0, kt = 0;
+};
+
+struct KdNode {
+  bool done = false;
+  RegionProbe region;
+  double cost = 0.0;
+  int choice = -1;  // -1 unseen, 0 one tile, 1 halves along s, 2 halves along t
+};
+
+// One face's k-d plan in the making: what it costs, and a node per dyadic rectangle (about
+// 1.5 MB, made only for adaptive plans and reused face after face).
+struct KdPlan {
+  int face = 0;
+  const FaceProbes* cells = nullptr;
+  double quality = 1.0;
+  int max_tile = 2, g2 = 0;
+  double per_tile = 0.0;
+  std::vector<KdNode> nodes;
+};
+
+KdNode& kd_node(KdPlan& kd, const Dyadic& d) {
+  const int is = (1 << d.ls) - 1 + d.ks, it = (1 << d.lt) - 1 + d.kt;
+  return kd.nodes[static_cast<std::size_t>(is * kIntervals + it)];
+}
+
+TileNeed kd_need(const KdPlan& kd, const KdNode& n, const Dyadic& d) {
+  const int ws = kCells >> d.ls, wt = kCells >> d.lt;
+  return region_need(kd.face, n.region, d.ks * ws, (d.ks + 1) * ws, d.kt * wt, (d.kt + 1) * wt,
+                     kd.quality);
+}
+
+// Fills the node's region summary and cheapest cost (and those of every node below it).
+const KdNode& kd_solve(KdPlan& kd, const Dyadic& d) {
+  KdNode& n = kd_node(kd, d);
+  if (n.done) return n;
+  n.done = true;
+  double split_s = -1.0, split_t = -1.0;
+  if (d.ls < kLevels) {
+    const KdNode& a = kd_solve(kd, {d.ls + 1, 2 * d.ks, d.lt, d.kt});
+    const KdNode& b = kd_solve(kd, {d.ls + 1, 2 * d.ks + 1, d.lt, d.kt});
+    n.region = merge(a.region, b.region);
+    split_s = a.cost + b.cost;
+  }
+  if (d.lt < kLevels) {
+    const KdNode& a = kd_solve(kd, {d.ls, d.ks, d.lt + 1, 2 * d.kt});
+    const KdNode& b = kd_solve(kd, {d.ls, d.ks, d.lt + 1, 2 * d.kt + 1});
+    if (d.ls == kLevels) n.region = merge(a.region, b.region);
+    split_t = a.cost + b.cost;
+  }
+  if (d.ls == kLevels && d.lt == kLevels) n.region = cell_region(*kd.cells, d.ks, d.kt);
+  if (!n.region.probe.seen) return n;  // cost 0, no tile
+  n.choice = 0;
+  n.cost = tile_cost(kd_need(kd, n, d), kd.max_tile, kd.g2, kd.per_tile);
+  if (split_s >= 0.0 && split_s < n.cost) {
+    n.cost = split_s;
+    n.choice = 1;
+  }
+  if (split_t >= 0.0 && split_t < n.cost) {
+    n.cost = split_t;
+    n.choice = 2;
+  }
+  return n;
+}
+
+// The tiles of the solved node's cheapest split.
+void kd_collect(KdPlan& kd, const Dyadic& d, std::vector<TileNeed>* out) {
+  const KdNode& n = kd_node(kd, d);
+  if (n.choice == 0) {
+    TileNeed t = kd_need(kd, n, d);
+    t.tile.tiles = 0;
+    out->push_back(t);
+  } else if (n.choice == 1) {
+    kd_collect(kd, {d.ls + 1, 2 * d.ks, d.lt, d.kt}, out);
+    kd_collect(kd, {d.ls + 1, 2 * d.ks + 1, d.lt, d.kt}, out);
+  } else if (n.choice == 2) {
+    kd_collect(kd, {d.ls, d.ks, d.lt + 1, 2 * d.kt}, out);
+    kd_collect(kd, {d.ls, d.ks, d.lt + 1, 2 * d.kt + 1}, out);
+  }
+}
+
+// The adaptive tiles of face f (none when no probe cell of it is seen).
+std::vector<TileNeed> adaptive_face_tiles(KdPlan& kd, int f, const FaceProbes& cells) {
+  std::vector<TileNeed> out;
+  if (std::none_of(cells.begin(), cells.end(), [](const AtlasProbeCell& c) { return c.seen; })) {
+    return out;
+  }
+  kd.face = f;
+  kd.cells = &cells;
+  std::fill(kd.nodes.begin(), kd.nodes.end(), KdNode{});
+  kd_solve(kd, {});
+  kd_collect(kd, {}, &out);
+  return out;
+}
+
+// Step 3 of planning: per face, the split with the fewest texels + tiles x tile cost: T x T for
+// the best T, or the adaptive k-d split. Fills the atlas's tiles_per_face and adaptive flag.
+std::vector<TileNeed> plan_tiles(const std::array<FaceProbes, kFaceCount>& probes,
+                                 const FaceAtlasOptions& o, int max_tile, int g2,
+                                 FaceAtlas& atlas) {
+  const int max_tiles = std::min(o.max_tiles, kCells);
+  atlas.adaptive = o.adaptive;
+  KdPlan kd{0, nullptr, o.texels_per_pixel, max_tile, g2, o.tile_cost_texels, {}};
+  if (o.adaptive) kd.nodes.resize(static_cast<std::size_t>(kIntervals * kIntervals));
+  std::vector<TileNeed> needs;
+  for (int f = 0; f < kFaceCount; ++f) {
+    const FaceProbes& cells = probes[static_cast<std::size_t>(f)];
+    std::vector<TileNeed> best;
+    if (o.adaptive) {
+      best = adaptive_face_tiles(kd, f, cells);
+      if (best.empty()) continue;
+      atlas.tiles_per_face[static_cast<std::size_t>(f)] = kCells;
+    } else {
+      double best_cost = 0.0;
+      for (int tiles = 1; tiles <= max_tiles; tiles *= 2) {
+        std::vector<TileNeed> cand = face_tiles(f, cells, tiles, o.texels_per_pixel);
+        if (cand.empty()) break;  // the face is not seen at all
+        double cost = 0.0;
+        for (const TileNeed& n : cand) cost += tile_cost(n, max_tile, g2, o.tile_cost_texels);
+        if (best.empty() || cost < best_cost) {
+          best = std::move(cand);
+          best_cost = cost;
+        }
+      }
+      if (best.empty()) continue;
+      atlas.tiles_per_face[static_cast<std::size_t>(f)] = best.front().tile.tiles;
+    }
+    needs.insert(needs.end(), best.begin(), best.end());
+  }
+  return needs;
 }
 
 // Shelf packing, tallest first, into rows `width` texels wide; returns the height used.
@@ -146,6 +324,22 @@ double FaceAtlas::max_texel_angle() const {
     if (t.height > 0) a = std::max(a, (t.t1 - t.t0) / t.height);
   }
   return a;
+}
+
+std::vector<int> atlas_cell_tiles(const FaceAtlas& atlas) {
+  constexpr int kFace = kAtlasProbeCells * kAtlasProbeCells;
+  std::vector<int> cells(static_cast<std::size_t>(kFaceCount * kFace), -1);
+  for (std::size_t k = 0; k < atlas.tiles.size(); ++k) {
+    const AtlasTile& t = atlas.tiles[k];
+    if (t.face < 0 || t.face >= kFaceCount) continue;
+    for (int r = std::max(0, t.r0); r < std::min(kAtlasProbeCells, t.r1); ++r) {
+      for (int c = std::max(0, t.c0); c < std::min(kAtlasProbeCells, t.c1); ++c) {
+        cells[static_cast<std::size_t>(t.face * kFace + r * kAtlasProbeCells + c)] =
+            static_cast<int>(k);
+      }
+    }
+  }
+  return cells;
 }
 
 int atlas_tile_index(double s, int tiles) {
@@ -226,29 +420,7 @@ FaceAtlas plan_face_atlas(const FaceAtlasProbes& seen_probes, const FaceAtlasOpt
   // 3. Per face, the split with the fewest texels + tiles x tile cost.
   const int max_tile = std::max(2, o.max_size - 2 * atlas.gutter);
   const int g2 = 2 * atlas.gutter;
-  std::vector<TileNeed> needs;
-  for (int f = 0; f < kFaceCount; ++f) {
-    std::vector<TileNeed> best;
-    double best_cost = 0.0;
-    for (int tiles = 1; tiles <= std::min(o.max_tiles, kCells); tiles *= 2) {
-      std::vector<TileNeed> cand =
-          face_tiles(f, probes[static_cast<std::size_t>(f)], tiles, o.texels_per_pixel);
-      if (cand.empty()) break;  // the face is not seen at all
-      double cost = 0.0;
-      for (const TileNeed& n : cand) {
-        cost += static_cast<double>(texels_for(n.want_w, max_tile) + g2) *
-                    (texels_for(n.want_h, max_tile) + g2) +
-                o.tile_cost_texels;
-      }
-      if (best.empty() || cost < best_cost) {
-        best = std::move(cand);
-        best_cost = cost;
-      }
-    }
-    if (best.empty()) continue;
-    atlas.tiles_per_face[static_cast<std::size_t>(f)] = best.front().tile.tiles;
-    needs.insert(needs.end(), best.begin(), best.end());
-  }
+  std::vector<TileNeed> needs = plan_tiles(probes, o, max_tile, g2, atlas);
 
   // The scene's cap: tiles whose rendered part lies wholly farther from it than the margin are
   // dropped; the others keep the split and extent they have without the cap (so they render the

@@ -16,6 +16,10 @@ namespace terrell::pipeline {
 
 namespace {
 
+// The table texture: a texel per probe cell, N = kAtlasProbeCells wide, N rows a face.
+constexpr int kTableWidth = physics::kAtlasProbeCells;
+constexpr int kTableHeight = physics::kAtlasProbeCells * physics::kFaceCount;
+
 const char* const kFragmentShader = R"(
 out vec4 o_color;
 uniform vec2 u_size;        // viewport, pixels
@@ -23,8 +27,8 @@ uniform mat3 u_camera;      // camera-local -> world
 uniform vec2 u_tan_half;    // tan of half the field of view, x and y
 uniform vec3 u_beta;        // the observer's velocity
 uniform sampler2D u_atlas;
-uniform sampler2D u_table;  // texel (j T + i, face): tile (i, j)'s atlas transform; x <= 0: none
-uniform int u_tiles[6];     // T per face (0: no tile)
+uniform sampler2D u_table;  // texel (c, face N + r): probe cell (c, r)'s tile's atlas
+                            // transform; x <= 0: no tile
 uniform vec4 u_uncovered;
 #ifdef SCENE_CAP
 uniform vec3 u_cap_axis;     // the scene's cap of rest directions (unit axis)
@@ -32,9 +36,11 @@ uniform float u_cap_chord2;  // its radius as a squared chord, 4 sin^2(r / 2)
 uniform vec4 u_background;   // outside the cap
 #endif
 
-// physics::atlas_tile_index: equi-angular tiles, boundaries at tan(pi/4 (2k/T - 1)).
-int tile_index(float s, int n) {
-  return clamp(int(floor((atan(s) * 1.2732395447351628 + 1.0) * 0.5 * float(n))), 0, n - 1);
+// physics::atlas_tile_index on the probe grid: N equi-angular cells an edge, boundaries at
+// tan(pi/4 (2k/N - 1)).
+const int N = PROBE_CELLS;
+int cell_index(float s) {
+  return clamp(int(floor((atan(s) * 1.2732395447351628 + 1.0) * (0.5 * float(N)))), 0, N - 1);
 }
 
 void main() {
@@ -57,9 +63,7 @@ void main() {
     mst = n.z >= 0.0 ? vec3(n.z, n.x, -n.y) : vec3(-n.z, -n.x, -n.y);
   }
   float s = mst.y / mst.x, t = mst.z / mst.x;
-  int count = u_tiles[f];
-  vec4 xf = vec4(0.0);
-  if (count > 0) xf = texelFetch(u_table, ivec2(tile_index(t, count) * count + tile_index(s, count), f), 0);
+  vec4 xf = texelFetch(u_table, ivec2(cell_index(s), f * N + cell_index(t)), 0);
 #ifdef SCENE_CAP
   vec3 off = n - u_cap_axis;  // a chord, not an angle: exact enough in float for small caps
   if (dot(off, off) > u_cap_chord2) {
@@ -79,8 +83,7 @@ void main() {
 }  // namespace
 
 struct AtlasLookupPass::Locations {
-  GLint size, camera, tan_half, beta, atlas, table, tiles, uncovered, cap_axis, cap_chord2,
-      background;
+  GLint size, camera, tan_half, beta, atlas, table, uncovered, cap_axis, cap_chord2, background;
 };
 
 Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
@@ -91,7 +94,8 @@ Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
   for (std::size_t k = 0; k < 2; ++k) {
     const std::string vs = std::string(glsl::kVersion) + glsl::kFullScreenTriangle;
     const std::string fs = std::string(glsl::kVersion) + (k == 1 ? "#define SCENE_CAP\n" : "") +
-                           glsl::kAberrate + kFragmentShader;
+                           "#define PROBE_CELLS " + std::to_string(physics::kAtlasProbeCells) +
+                           "\n" + glsl::kAberrate + kFragmentShader;
     auto program = gl::make_program(gl, vs.c_str(), fs.c_str());
     if (!program) return program.error();
     pass.programs_[k] = std::move(*program);
@@ -104,7 +108,6 @@ Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
     l.beta = u("u_beta");
     l.atlas = u("u_atlas");
     l.table = u("u_table");
-    l.tiles = u("u_tiles");
     l.uncovered = u("u_uncovered");
     l.cap_axis = u("u_cap_axis");
     l.cap_chord2 = u("u_cap_chord2");
@@ -116,12 +119,13 @@ Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
   }
   pass.vao_ = gl::make_vertex_array(gl);
   pass.table_ = gl::make_texture(gl);
-  // The table: RGBA32F, kMaxAtlasTiles^2 texels a row, a row per face, fetched exactly.
+  // The table: RGBA32F, a texel per probe cell, fetched exactly; the layout of
+  // physics::atlas_cell_tiles.
   gl.BindTexture(GL_TEXTURE_2D, pass.table_.id());
   gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
   gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, physics::kMaxAtlasTiles * physics::kMaxAtlasTiles,
-                physics::kFaceCount, 0, GL_RGBA, GL_FLOAT, nullptr);
+  gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, kTableWidth, kTableHeight, 0, GL_RGBA, GL_FLOAT,
+                nullptr);
   gl.BindTexture(GL_TEXTURE_2D, 0);
   pass.loc_ = std::move(loc);
   if (auto st = gl::check_errors(gl, "atlas lookup set-up"); !st) return st.error();
@@ -130,18 +134,18 @@ Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
 
 void AtlasLookupPass::set_tiles(const gl::Api& gl, const physics::FaceAtlas& atlas, int atlas_width,
                                 int atlas_height) {
-  constexpr int kRow = physics::kMaxAtlasTiles * physics::kMaxAtlasTiles;
-  std::vector<glm::vec4> table(static_cast<std::size_t>(kRow * physics::kFaceCount),
-                               glm::vec4(0.0f));
-  tiles_per_face_ = {};
-  for (const physics::AtlasTile& t : atlas.tiles) {
-    if (t.tiles < 1 || t.tiles > physics::kMaxAtlasTiles) continue;  // the renderer plans fewer
-    tiles_per_face_[static_cast<std::size_t>(t.face)] = t.tiles;
-    const glm::dvec4 a = physics::atlas_uv_transform(t, atlas.gutter, atlas_width, atlas_height);
-    table[static_cast<std::size_t>(t.face * kRow + t.j * t.tiles + t.i)] = glm::vec4(a);
+  std::vector<glm::vec4> transforms(atlas.tiles.size());
+  for (std::size_t k = 0; k < atlas.tiles.size(); ++k) {
+    transforms[k] = glm::vec4(
+        physics::atlas_uv_transform(atlas.tiles[k], atlas.gutter, atlas_width, atlas_height));
+  }
+  const std::vector<int> cells = physics::atlas_cell_tiles(atlas);
+  std::vector<glm::vec4> table(cells.size(), glm::vec4(0.0f));
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    if (cells[c] >= 0) table[c] = transforms[static_cast<std::size_t>(cells[c])];
   }
   gl.BindTexture(GL_TEXTURE_2D, table_.id());
-  gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, kRow, physics::kFaceCount, GL_RGBA, GL_FLOAT,
+  gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, kTableWidth, kTableHeight, GL_RGBA, GL_FLOAT,
                    table.data());
   gl.BindTexture(GL_TEXTURE_2D, 0);
 }
@@ -162,7 +166,6 @@ void AtlasLookupPass::draw(const gl::Api& gl, const AtlasLookupParams& p) const 
   gl.Uniform2f(l.tan_half, static_cast<float>(t * aspect), static_cast<float>(t));
   const glm::vec3 beta(p.beta);
   gl.Uniform3fv(l.beta, 1, glm::value_ptr(beta));
-  gl.Uniform1iv(l.tiles, physics::kFaceCount, tiles_per_face_.data());
   gl.Uniform4fv(l.uncovered, 1, glm::value_ptr(p.uncovered));
   if (p.scene_cap) {
     const glm::vec3 cap_axis(p.scene_cap->axis);

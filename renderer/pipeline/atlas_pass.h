@@ -1,12 +1,13 @@
 // Terrell pipeline: the face atlas looked up per output pixel. For each pixel of a perspective
 // camera it takes the seen direction, maps it exactly to the rest frame (T_mapping^-1, the
 // aberration of glsl.h), finds the rest-frame face, the atlas tile holding that direction and
-// the tile's place in the atlas texture (a small table texture), and samples the atlas there
-// (bilinear, no mipmaps, as the sphere's triangles do). The sphere's triangles give the same
-// picture up to their interpolation error (physics::measure_interpolation_error, a quarter
-// pixel at the adaptive tessellation), at the cost of ~10^5 small triangles that llvmpipe sets
-// up one by one; this pass has no triangles and no interpolation error. With the plan's scene
-// cap (physics::FaceAtlas::scene_cap), a pixel whose rest direction lies outside it shows the
+// the tile's place in the atlas texture (a table texture with a texel per probe cell, so that
+// uniform and adaptive tiles are found alike), and samples the atlas there (bilinear, no
+// mipmaps, as the sphere's triangles do). The sphere's triangles give the same picture up to
+// their interpolation error (physics::measure_interpolation_error, a quarter pixel at the
+// adaptive tessellation), at the cost of ~10^5 small triangles that llvmpipe sets up one by
+// one; this pass has no triangles and no interpolation error. With the plan's scene cap
+// (physics::FaceAtlas::scene_cap), a pixel whose rest direction lies outside it shows the
 // background without reading the atlas's tiles (the plan may have dropped them).
 #pragma once
 
@@ -42,7 +43,8 @@ class AtlasLookupPass {
   static Result<AtlasLookupPass> create(const gl::Api& gl);
 
   // The plan's tiles, for an atlas texture of atlas_width x atlas_height texels: uploads the
-  // table (face, tile) -> physics::atlas_uv_transform. Call when the plan or texture changes.
+  // table (face, probe cell) -> its tile's physics::atlas_uv_transform (uniform and adaptive
+  // plans alike). Call when the plan or texture changes.
   void set_tiles(const gl::Api& gl, const physics::FaceAtlas& atlas, int atlas_width,
                  int atlas_height);
 
@@ -55,7 +57,6 @@ class AtlasLookupPass {
   gl::Texture table_;
   struct Locations;
   std::shared_ptr<const std::array<Locations, 2>> loc_;
-  std::array<int, physics::kFaceCount> tiles_per_face_{};
 };
 
 }  // namespace terrell::pipeline

@@ -67,6 +67,10 @@ enum class FaceLayout { faces, atlas };
 // interpolation error); `triangles`, the paper's textured sphere drawn tile by tile. An explicit
 // tessellation (> 0) draws the sphere.
 enum class AtlasLookup { per_pixel, triangles };
+// How the atlas cuts each face into tiles (physics::FaceAtlasOptions::adaptive): `adaptive`, a
+// k-d tree of halvings wherever a cut saves more texels than a tile costs (per-pixel lookup
+// only); `uniform`, T x T tiles for the best T per face (what the triangles always use).
+enum class AtlasSplit { adaptive, uniform };
 
 // The observer and the picture, fully resolved (no defaults left).
 struct View {
@@ -112,6 +116,7 @@ struct RenderSettings {
   SphereArrays sphere_arrays = SphereArrays::buffers;
   FaceLayout layout = FaceLayout::atlas;
   AtlasLookup atlas_lookup = AtlasLookup::per_pixel;
+  AtlasSplit atlas_split = AtlasSplit::adaptive;
   // Layout atlas, per-pixel lookup, a scene seen from outside its bounding box: the plan drops
   // the tiles through which no pixel can see the box (physics/direction_cap.h: the box's cap of
   // rest directions; FaceAtlasOptions::scene_cap), and the lookup shades only the output

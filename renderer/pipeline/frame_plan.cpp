@@ -144,6 +144,9 @@ void FramePlanner::plan_atlas(const View& view, const RenderSettings& settings,
   o.max_tiles = settings.tessellation > 0 ? std::min(physics::kMaxAtlasTiles,
                                                      settings.tessellation & -settings.tessellation)
                                           : physics::kMaxAtlasTiles;
+  // The per-pixel lookup finds tiles by probe cell, so its tiles may follow the magnification
+  // (adaptive); the sphere's triangles are grouped by a uniform T x T split.
+  o.adaptive = p.per_pixel && settings.atlas_split == AtlasSplit::adaptive;
   // RenderSettings::scene_footprint: the rest directions the scene's box lies in, from outside
   // it (none from inside: it is seen all around); widened by FaceAtlasOptions::scene_margin_texels.
   const scene::Bounds& bounds = inputs.bounds;

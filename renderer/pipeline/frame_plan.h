@@ -64,7 +64,8 @@ struct FramePlan {
   std::array<glm::ivec4, physics::kFaceCount> rects{};
   int face_edge = 0;  // the largest face's edge
   // Path atlas: the tile plan (owned by the planner, valid until its next plan) and its
-  // version (a new number whenever the planner made a new plan).
+  // version (a new number whenever the planner made a new plan). Its tiles are adaptive for
+  // the per-pixel lookup (RenderSettings::atlas_split), else uniform T x T.
   const physics::FaceAtlas* atlas = nullptr;
   std::uint64_t atlas_version = 0;
   // Path atlas looked up per output pixel (AtlasLookup::per_pixel with the adaptive sphere);

@@ -2,9 +2,11 @@
 // results (markers where the formula puts them, beta = 0 equals a plain render, a uniform sky
 // shows no seams or holes), EXR values, determinism and GL object leaks.
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -366,7 +368,9 @@ Result<image::Image8> exact_reference(pipeline::Renderer& r, const pipeline::Gpu
 // magnified point's, so its texels differ from the faces layout's; its picture must stay as
 // close to the exact reference (method exact at 2 texels per pixel, rendered at 2x and
 // box-filtered) as the faces layout's, show no hole (sentinel colour), and render far fewer
-// texels at speed. Copy and direct transfer give the same pixels.
+// texels at speed. Copy and direct transfer give the same pixels. The per-pixel lookup on the
+// triangles' uniform tiles is at least as close to the reference as the triangles, and the
+// default adaptive tiles within 1 dB of the uniform ones.
 TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
   const scene::Scene room = scene::make_box_room();
   auto gpu = pipeline::upload_scene(gl(), room);
@@ -379,6 +383,8 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
   atlas_copy.transfer = pipeline::FaceTransfer::copy;
   pipeline::RenderSettings atlas_triangles = atlas;  // the sphere drawn tile by tile
   atlas_triangles.atlas_lookup = pipeline::AtlasLookup::triangles;
+  pipeline::RenderSettings atlas_uniform = atlas;  // per pixel, the triangles' T x T tiles
+  atlas_uniform.atlas_split = pipeline::AtlasSplit::uniform;
   int index = 0;
   for (double beta : {0.0, 0.5, 0.9, 0.99}) {
     for (double angle : {0.0, 1.5707963267948966, 3.141592653589793, 0.7}) {
@@ -398,20 +404,26 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
       ASSERT_TRUE(c) << c.error().message;
       auto t = renderer_->render(*gpu, v, atlas_triangles);
       ASSERT_TRUE(t) << t.error().message;
+      auto u = renderer_->render(*gpu, v, atlas_uniform);
+      ASSERT_TRUE(u) << u.error().message;
       const auto ca = image::compare(a->srgb, ref_small);
       const auto cf = image::compare(f->srgb, ref_small);
       const auto ct = image::compare(t->srgb, ref_small);
-      const int holes = count_holes(a->srgb);
+      const auto cu = image::compare(u->srgb, ref_small);
+      const int holes = count_holes(a->srgb) + count_holes(u->srgb);
       std::printf(
-          "[ atlas ] beta %.2f angle %.2f: atlas %d tiles %.3f Mtexels PSNR %.2f dB (as "
-          "triangles %.2f dB); faces %.3f Mtexels PSNR %.2f dB\n",
+          "[ atlas ] beta %.2f angle %.2f: adaptive %d tiles %.3f Mtexels PSNR %.2f dB; uniform "
+          "%d tiles %.3f Mtexels PSNR %.2f dB (as triangles %.2f dB); faces %.3f Mtexels PSNR "
+          "%.2f dB\n",
           beta, angle, a->tiles_rendered, static_cast<double>(a->texels_rendered) * 1e-6,
-          ca.psnr_db, ct.psnr_db, static_cast<double>(f->texels_rendered) * 1e-6, cf.psnr_db);
+          ca.psnr_db, u->tiles_rendered, static_cast<double>(u->texels_rendered) * 1e-6, cu.psnr_db,
+          ct.psnr_db, static_cast<double>(f->texels_rendered) * 1e-6, cf.psnr_db);
       const std::string tag = "atlas_" + std::to_string(index++);
       if (holes > 0 || ca.psnr_db < cf.psnr_db - 3.0) {
         save_for_review(a->srgb, tag + "_atlas");
         save_for_review(f->srgb, tag + "_faces");
         save_for_review(t->srgb, tag + "_triangles");
+        save_for_review(u->srgb, tag + "_uniform");
         save_for_review(ref_small, tag + "_reference");
       }
       EXPECT_EQ(holes, 0) << "beta " << beta << ", angle " << angle;
@@ -422,10 +434,17 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
           << "beta " << beta << ", angle " << angle << ": atlas " << ca.psnr_db << " dB, faces "
           << cf.psnr_db << " dB";
       // The per-pixel lookup is T_mapping^-1 exactly; the triangles interpolate it (a quarter
-      // pixel off at most): per pixel must be at least as close to the reference.
-      EXPECT_GE(ca.psnr_db, ct.psnr_db - 0.25)
-          << "beta " << beta << ", angle " << angle << ": per pixel " << ca.psnr_db
+      // pixel off at most): per pixel, on the same (uniform) tiles, must be at least as close
+      // to the reference.
+      EXPECT_GE(cu.psnr_db, ct.psnr_db - 0.25)
+          << "beta " << beta << ", angle " << angle << ": per pixel " << cu.psnr_db
           << " dB, triangles " << ct.psnr_db << " dB";
+      // Adaptive tiles meet the same 1/D rule with fewer texels where the uniform split
+      // overshoots it, so they may lose a little of that overshoot's sharpness, never more
+      // than 1 dB.
+      EXPECT_GE(ca.psnr_db, cu.psnr_db - 1.0)
+          << "beta " << beta << ", angle " << angle << ": adaptive " << ca.psnr_db
+          << " dB, uniform " << cu.psnr_db << " dB";
       EXPECT_GT(a->tiles_rendered, 0);
       EXPECT_EQ(image::compare(c->srgb, a->srgb, 0).max_abs_diff, 0) << "copy != direct";
       // Looking along the motion at speed the whole sky crowds into the image and faces are
@@ -441,8 +460,9 @@ TEST_F(PipelineTest, FaceAtlasKeepsTheQualityOfWholeFaces) {
 }
 
 // The per-pixel atlas lookup takes its rays from the camera's own aspect and field of view: on
-// wide and tall frames it must cover every pixel and match the exact reference at least as well
-// as the sphere's triangles.
+// wide and tall frames it must cover every pixel and, on the triangles' uniform tiles, match the
+// exact reference at least as well as the sphere's triangles; the default adaptive tiles within
+// 1 dB of the uniform ones.
 TEST_F(PipelineTest, AtlasLookupCoversWideAndTallFrames) {
   const scene::Scene room = scene::make_box_room();
   auto gpu = pipeline::upload_scene(gl(), room);
@@ -451,6 +471,8 @@ TEST_F(PipelineTest, AtlasLookupCoversWideAndTallFrames) {
   lookup.uncovered_color = kHoleColor;
   pipeline::RenderSettings triangles = lookup;
   triangles.atlas_lookup = pipeline::AtlasLookup::triangles;
+  pipeline::RenderSettings uniform = lookup;  // per pixel on the triangles' T x T tiles
+  uniform.atlas_split = pipeline::AtlasSplit::uniform;
   struct Case {
     int width, height;
     double fov_deg, beta, yaw;
@@ -470,13 +492,19 @@ TEST_F(PipelineTest, AtlasLookupCoversWideAndTallFrames) {
     ASSERT_TRUE(a) << a.error().message;
     auto t = renderer_->render(*gpu, v, triangles);
     ASSERT_TRUE(t) << t.error().message;
-    const int holes = count_holes(a->srgb);
+    auto u = renderer_->render(*gpu, v, uniform);
+    ASSERT_TRUE(u) << u.error().message;
     const double pa = image::compare(a->srgb, *ref_small).psnr_db;
+    const double pu = image::compare(u->srgb, *ref_small).psnr_db;
     const double pt = image::compare(t->srgb, *ref_small).psnr_db;
-    std::printf("[ atlas ] %dx%d fov %.0f beta %.1f: per pixel %.2f dB, triangles %.2f dB\n",
-                k.width, k.height, k.fov_deg, k.beta, pa, pt);
-    EXPECT_EQ(holes, 0) << k.width << "x" << k.height;
-    EXPECT_GE(pa, pt - 0.25) << k.width << "x" << k.height;
+    std::printf(
+        "[ atlas ] %dx%d fov %.0f beta %.1f: per pixel %.2f dB (uniform tiles %.2f dB), "
+        "triangles %.2f dB\n",
+        k.width, k.height, k.fov_deg, k.beta, pa, pu, pt);
+    EXPECT_EQ(count_holes(a->srgb), 0) << k.width << "x" << k.height;
+    EXPECT_EQ(count_holes(u->srgb), 0) << k.width << "x" << k.height << " uniform tiles";
+    EXPECT_GE(pu, pt - 0.25) << k.width << "x" << k.height;
+    EXPECT_GE(pa, pu - 1.0) << k.width << "x" << k.height << " adaptive vs uniform tiles";
     EXPECT_GE(pa, 30.0) << k.width << "x" << k.height;
   }
 }
@@ -520,8 +548,9 @@ image::Image8 to_srgb8(const image::ImageF& f) {
 // picture must be the full plan's up to rasteriser rounding at other atlas offsets: almost no
 // pixel more than a level apart, no hole, no inside pixel lost, and in a sample of views no
 // further from the exact reference than the full plan by more than 1 dB (or at 40 dB and
-// above), in 8-bit, through the effects' half-float path and in float output. It must actually
-// shrink the work when flying at the scene and empty the lookup when the scene is out of view.
+// above), in 8-bit, through the effects' half-float path and in float output, on adaptive and
+// on uniform tiles. It must actually shrink the work when flying at the scene and empty the
+// lookup when the scene is out of view.
 TEST_F(PipelineTest, SceneFootprintKeepsThePicture) {
   // Textured, lit, alpha-blended tiles in a plane 5 m ahead, and a single small marker off to
   // one side: two scenes seen from outside their boxes.
@@ -534,7 +563,23 @@ TEST_F(PipelineTest, SceneFootprintKeepsThePicture) {
   doppler.effects.doppler = true;
   pipeline::RenderSettings linear = on;
   linear.linear_float = true;
-  int shrunk = 0, emptied = 0, cases = 0, referenced = 0;
+  // Each with the default adaptive tiles and with uniform ones.
+  std::vector<pipeline::RenderSettings> all_settings;
+  for (const pipeline::AtlasSplit split :
+       {pipeline::AtlasSplit::adaptive, pipeline::AtlasSplit::uniform}) {
+    for (pipeline::RenderSettings settings : {on, doppler, linear}) {
+      settings.atlas_split = split;
+      all_settings.push_back(settings);
+    }
+  }
+  // Per split (0 adaptive, 1 uniform): views where the lookup and the texels fell under a
+  // quarter, views where the lookup was empty, views, and the texels rendered with the cap.
+  struct Tally {
+    int shrunk = 0, emptied = 0, cases = 0;
+    long long texels = 0;
+  };
+  std::array<Tally, 2> tally{};
+  int cases = 0, referenced = 0;
   double worst_db = 1e9;  // psnr(on) - psnr(off) against the reference, the least
   for (const scene::Scene* sc : {&grid, &marker}) {
     auto gpu = pipeline::upload_scene(gl(), *sc);
@@ -546,16 +591,21 @@ TEST_F(PipelineTest, SceneFootprintKeepsThePicture) {
           pipeline::View v = forward_view(160);
           v.velocity = beta * motion;
           v.orientation = glm::angleAxis(yaw, glm::dvec3(0.0, 1.0, 0.0));
-          for (pipeline::RenderSettings settings : {on, doppler, linear}) {
+          std::optional<image::Image8> ref;  // the view's exact reference, when sampled
+          for (pipeline::RenderSettings settings : all_settings) {
+            const bool uniform = settings.atlas_split == pipeline::AtlasSplit::uniform;
+            Tally& t = tally[uniform ? 1 : 0];
             auto a = renderer_->render(*gpu, v, settings);
             ASSERT_TRUE(a) << a.error().message;
             settings.scene_footprint = false;
             auto b = renderer_->render(*gpu, v, settings);
             ASSERT_TRUE(b) << b.error().message;
             ++cases;
+            ++t.cases;
             const std::string what = sc->name + " beta " + std::to_string(beta) + " yaw " +
                                      std::to_string(yaw) + (settings.linear_float ? " float" : "") +
-                                     (settings.effects.doppler ? " doppler" : "");
+                                     (settings.effects.doppler ? " doppler" : "") +
+                                     (uniform ? " uniform tiles" : "");
             EXPECT_EQ(b->lookup_pixels, 160 * 160) << what;
             EXPECT_LE(a->texels_rendered, b->texels_rendered) << what;
             const image::Image8 ia = settings.linear_float ? to_srgb8(a->linear) : a->srgb;
@@ -569,8 +619,11 @@ TEST_F(PipelineTest, SceneFootprintKeepsThePicture) {
             // Against the reference in a sample of the views (the reference is slow).
             const bool sample = beta != 0.5 && beta != 0.99 && yaw != 3.14159 && motion.z == -1.0;
             if (!settings.linear_float && !settings.effects.doppler && sample) {
-              auto ref = exact_reference(*renderer_, *gpu, v);
-              ASSERT_TRUE(ref) << ref.error().message;
+              if (!ref) {
+                auto r = exact_reference(*renderer_, *gpu, v);
+                ASSERT_TRUE(r) << r.error().message;
+                ref = std::move(*r);
+              }
               const double pa = image::compare(ia, *ref).psnr_db;
               const double pb = image::compare(ib, *ref).psnr_db;
               ++referenced;
@@ -584,10 +637,11 @@ TEST_F(PipelineTest, SceneFootprintKeepsThePicture) {
               save_for_review(ib, "scene_footprint_" + std::to_string(cases) + "_off");
               return;
             }
-            if (a->lookup_pixels == 0) ++emptied;
+            t.texels += a->texels_rendered;
+            if (a->lookup_pixels == 0) ++t.emptied;
             if (a->lookup_pixels > 0 && a->lookup_pixels < 160 * 160 / 4 &&
                 a->texels_rendered * 4 < b->texels_rendered) {
-              ++shrunk;
+              ++t.shrunk;
             }
           }
         }
@@ -612,23 +666,38 @@ TEST_F(PipelineTest, SceneFootprintKeepsThePicture) {
     pipeline::View v = forward_view(160);
     v.velocity = glm::dvec3(0.0, 0.0, -beta);
     v.orientation = glm::angleAxis(glm::radians(45.0), glm::dvec3(0.0, 0.0, 1.0));
-    pipeline::RenderSettings settings = on;
-    auto a = renderer_->render(*gpu_square, v, settings);
-    ASSERT_TRUE(a) << a.error().message;
-    settings.scene_footprint = false;
-    auto b = renderer_->render(*gpu_square, v, settings);
-    ASSERT_TRUE(b) << b.error().message;
-    EXPECT_EQ(lost_pixels(a->srgb, b->srgb), 0) << "square, beta " << beta;
-    EXPECT_EQ(count_holes(a->srgb), 0) << "square, beta " << beta;
-    EXPECT_GT(a->lookup_pixels, 0);
-    EXPECT_LT(a->lookup_pixels, 160 * 160 / 2);
+    for (const pipeline::RenderSettings& with : {all_settings[0], all_settings[3]}) {
+      pipeline::RenderSettings settings = with;
+      auto a = renderer_->render(*gpu_square, v, settings);
+      ASSERT_TRUE(a) << a.error().message;
+      settings.scene_footprint = false;
+      auto b = renderer_->render(*gpu_square, v, settings);
+      ASSERT_TRUE(b) << b.error().message;
+      const bool uniform = settings.atlas_split == pipeline::AtlasSplit::uniform;
+      EXPECT_EQ(lost_pixels(a->srgb, b->srgb), 0) << "square, beta " << beta << " " << uniform;
+      EXPECT_EQ(count_holes(a->srgb), 0) << "square, beta " << beta << " " << uniform;
+      EXPECT_GT(a->lookup_pixels, 0);
+      EXPECT_LT(a->lookup_pixels, 160 * 160 / 2);
+    }
+  }
+  for (std::size_t k = 0; k < tally.size(); ++k) {
+    const Tally& t = tally[k];
+    std::printf(
+        "[ scene footprint ] %s tiles, %d views: lookup and texels under a quarter in %d, lookup "
+        "empty in %d, %.3f Mtexels in all\n",
+        k == 0 ? "adaptive" : "uniform", t.cases, t.shrunk, t.emptied,
+        static_cast<double>(t.texels) * 1e-6);
+    EXPECT_GT(t.emptied, 0) << "no view had the scene wholly out of sight";
   }
   std::printf(
-      "[ scene footprint ] %d views: lookup and texels under a quarter in %d, lookup empty in "
-      "%d; against the reference (%d views) at worst %.2f dB from the full plan\n",
-      cases, shrunk, emptied, referenced, worst_db);
-  EXPECT_GT(shrunk, cases / 8) << "the work shrank in too few views";
-  EXPECT_GT(emptied, 0) << "no view had the scene wholly out of sight";
+      "[ scene footprint ] against the reference (%d views) at worst %.2f dB from the full plan\n",
+      referenced, worst_db);
+  // On uniform tiles the work shrinks to under a quarter in more than an eighth of the views.
+  // Adaptive tiles start from a leaner full plan (the cap drops whole tiles of it, and a large
+  // adaptive tile near the scene is kept whole), so the same views must leave them no more work
+  // in all than uniform tiles.
+  EXPECT_GT(tally[1].shrunk, tally[1].cases / 8) << "the work shrank in too few views";
+  EXPECT_LE(tally[0].texels, tally[1].texels) << "adaptive tiles kept more work than uniform ones";
 }
 
 // Each material is drawn by a program compiled for its features, and a draw switches program

@@ -1,7 +1,9 @@
 // Terrell physics tests: the face atlas (physics/face_atlas.h). Expectations come from the
 // projection and aberration formulas: at beta = 0 a 90-degree view is one face at its own
 // pixel density; at speed every output pixel's rest-frame direction must land in a planned
-// tile whose texels are no coarser than the rule asks; tiles never overlap.
+// tile whose texels are no coarser than the rule asks, for uniform and adaptive splits alike;
+// tiles never overlap, nor do their probe cells; the adaptive split costs no more than the
+// uniform one.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +11,7 @@
 #include <ostream>
 #include <set>
 #include <tuple>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -28,14 +31,25 @@ PerspectiveView view_of(int w, int h, double yaw_deg = 0.0) {
   return v;
 }
 
-const AtlasTile* find_tile(const FaceAtlas& a, int face, double s, double t) {
-  const int n = a.tiles_per_face[static_cast<std::size_t>(face)];
-  if (n == 0) return nullptr;
-  const int i = atlas_tile_index(s, n), j = atlas_tile_index(t, n);
-  for (const AtlasTile& tile : a.tiles) {
-    if (tile.face == face && tile.i == i && tile.j == j) return &tile;
-  }
-  return nullptr;
+// The tile holding face point (s, t), found as the per-pixel lookup finds it: by probe cell
+// (cells = atlas_cell_tiles(a)).
+const AtlasTile* find_tile(const FaceAtlas& a, const std::vector<int>& cells, int face, double s,
+                           double t) {
+  const int c = atlas_tile_index(s, kAtlasProbeCells), r = atlas_tile_index(t, kAtlasProbeCells);
+  const int k =
+      cells[static_cast<std::size_t>((face * kAtlasProbeCells + r) * kAtlasProbeCells + c)];
+  return k < 0 ? nullptr : &a.tiles[static_cast<std::size_t>(k)];
+}
+
+// What the planner minimises: texels (gutters included) + tiles x the tile cost.
+double plan_cost(const FaceAtlas& a, const FaceAtlasOptions& o) {
+  return static_cast<double>(a.texels()) + o.tile_cost_texels * static_cast<double>(a.tiles.size());
+}
+
+FaceAtlasOptions adaptive_options() {
+  FaceAtlasOptions o;
+  o.adaptive = true;
+  return o;
 }
 
 TEST(FaceAtlas, RestFrameForwardViewIsOneFaceAtItsPixelDensity) {
@@ -45,7 +59,7 @@ TEST(FaceAtlas, RestFrameForwardViewIsOneFaceAtItsPixelDensity) {
   const FaceAtlas a = plan_face_atlas(glm::dvec3(0.0), view_of(512, 512));
   EXPECT_EQ(a.tiles_per_face[kNegZ], 1);
   EXPECT_EQ(a.tiles_per_face[kPosZ], 0) << "the face behind is not seen";
-  const AtlasTile* t = find_tile(a, kNegZ, 0.0, 0.0);
+  const AtlasTile* t = find_tile(a, atlas_cell_tiles(a), kNegZ, 0.0, 0.0);
   ASSERT_NE(t, nullptr);
   EXPECT_EQ(t->width, 512);
   EXPECT_EQ(t->height, 512);
@@ -85,18 +99,30 @@ TEST(FaceAtlas, TileIndexInvertsTheEquiAngularGrid) {
 struct Case {
   double beta;
   double yaw;  // 0 forward (motion along -Z), 90 sideways, 180 backward
+  bool adaptive = false;
 };
+
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << "beta " << c.beta << " yaw " << c.yaw << (c.adaptive ? " adaptive" : " uniform");
+}
+
+FaceAtlasOptions options_of(const Case& c) {
+  FaceAtlasOptions o;
+  o.adaptive = c.adaptive;
+  return o;
+}
 
 class AtlasAtSpeed : public ::testing::TestWithParam<Case> {};
 
 // Checks that every `step`-th output pixel lands in a planned tile, inside its rendered part,
 // and returns the most output pixels one texel step spans there. With `only`, pixels whose rest
 // direction lies outside that cap are skipped (they show the background); `checked` counts
-// the pixels checked.
+// the pixels checked; `steps` gets each checked pixel's texel step, in output pixels.
 double check_pixels_in_tiles(const FaceAtlas& a, const PerspectiveView& view,
                              const glm::dvec3& beta, int step,
                              const std::optional<DirectionCap>& only = std::nullopt,
-                             int* checked = nullptr) {
+                             int* checked = nullptr, std::vector<double>* steps = nullptr) {
+  const std::vector<int> cells = atlas_cell_tiles(a);
   double worst = 0.0;
   for (int y = 0; y < view.height; y += step) {
     for (int x = 0; x < view.width; x += step) {
@@ -106,7 +132,7 @@ double check_pixels_in_tiles(const FaceAtlas& a, const PerspectiveView& view,
       if (checked != nullptr) ++*checked;
       const FaceCoord fc = direction_to_face(rest);
       const double s = 2.0 * fc.u - 1.0, t = 2.0 * fc.v - 1.0;
-      const AtlasTile* tile = find_tile(a, fc.face, s, t);
+      const AtlasTile* tile = find_tile(a, cells, fc.face, s, t);
       if (tile == nullptr) {
         ADD_FAILURE() << "pixel " << x << "," << y << " on face " << face_name(fc.face)
                       << " has no tile";
@@ -128,8 +154,10 @@ double check_pixels_in_tiles(const FaceAtlas& a, const PerspectiveView& view,
         ADD_FAILURE() << "pixel " << x << "," << y << ": a neighbour falls behind the camera";
         return worst;
       }
-      worst = std::max(worst, glm::length(*ps - *p0) / 1e-4 * hs);
-      worst = std::max(worst, glm::length(*pt - *p0) / 1e-4 * ht);
+      const double here =
+          std::max(glm::length(*ps - *p0) / 1e-4 * hs, glm::length(*pt - *p0) / 1e-4 * ht);
+      worst = std::max(worst, here);
+      if (steps != nullptr) steps->push_back(here);
     }
   }
   return worst;
@@ -139,8 +167,9 @@ TEST_P(AtlasAtSpeed, EveryPixelLandsInATileFineEnoughForIt) {
   const Case c = GetParam();
   const glm::dvec3 beta(0.0, 0.0, -c.beta);
   const PerspectiveView view = view_of(256, 192, c.yaw);
-  const FaceAtlas a = plan_face_atlas(beta, view);
+  const FaceAtlas a = plan_face_atlas(beta, view, options_of(c));
   ASSERT_FALSE(a.tiles.empty());
+  EXPECT_EQ(a.adaptive, c.adaptive);
   EXPECT_LE(a.width, 4096);
   EXPECT_LE(a.height, 4096);
   const double worst = check_pixels_in_tiles(a, view, beta, 3);
@@ -152,7 +181,8 @@ TEST_P(AtlasAtSpeed, EveryPixelLandsInATileFineEnoughForIt) {
 
 TEST_P(AtlasAtSpeed, TilesDoNotOverlapAndFitTheAtlas) {
   const Case c = GetParam();
-  const FaceAtlas a = plan_face_atlas(glm::dvec3(0.0, 0.0, -c.beta), view_of(256, 192, c.yaw));
+  const FaceAtlas a =
+      plan_face_atlas(glm::dvec3(0.0, 0.0, -c.beta), view_of(256, 192, c.yaw), options_of(c));
   const int g = a.gutter;
   for (std::size_t p = 0; p < a.tiles.size(); ++p) {
     const AtlasTile& t = a.tiles[p];
@@ -169,10 +199,104 @@ TEST_P(AtlasAtSpeed, TilesDoNotOverlapAndFitTheAtlas) {
   }
 }
 
+TEST_P(AtlasAtSpeed, EveryProbeCellBelongsToOneTileAtMost) {
+  const Case c = GetParam();
+  const FaceAtlas a =
+      plan_face_atlas(glm::dvec3(0.0, 0.0, -c.beta), view_of(256, 192, c.yaw), options_of(c));
+  std::vector<int> claims(
+      static_cast<std::size_t>(kFaceCount * kAtlasProbeCells * kAtlasProbeCells));
+  for (const AtlasTile& t : a.tiles) {
+    ASSERT_TRUE(t.c0 >= 0 && t.c0 < t.c1 && t.c1 <= kAtlasProbeCells && t.r0 >= 0 && t.r0 < t.r1 &&
+                t.r1 <= kAtlasProbeCells);
+    // The rendered part lies inside the tile's cells.
+    EXPECT_GE(t.s0, grid_coordinate(t.c0, kAtlasProbeCells) - 1e-12);
+    EXPECT_LE(t.s1, grid_coordinate(t.c1, kAtlasProbeCells) + 1e-12);
+    EXPECT_GE(t.t0, grid_coordinate(t.r0, kAtlasProbeCells) - 1e-12);
+    EXPECT_LE(t.t1, grid_coordinate(t.r1, kAtlasProbeCells) + 1e-12);
+    for (int r = t.r0; r < t.r1; ++r)
+      for (int q = t.c0; q < t.c1; ++q)
+        ++claims[static_cast<std::size_t>((t.face * kAtlasProbeCells + r) * kAtlasProbeCells + q)];
+  }
+  EXPECT_LE(*std::max_element(claims.begin(), claims.end()), 1) << "two tiles claim one cell";
+}
+
+TEST_P(AtlasAtSpeed, CellTableNamesTheTileOfEveryClaimedCell) {
+  // atlas_cell_tiles: each probe cell's entry is the tile whose cell rectangle holds it, -1
+  // where no tile does.
+  const Case c = GetParam();
+  const FaceAtlas a =
+      plan_face_atlas(glm::dvec3(0.0, 0.0, -c.beta), view_of(256, 192, c.yaw), options_of(c));
+  const std::vector<int> cells = atlas_cell_tiles(a);
+  ASSERT_EQ(cells.size(),
+            static_cast<std::size_t>(kFaceCount * kAtlasProbeCells * kAtlasProbeCells));
+  std::size_t claimed = 0;
+  for (int f = 0; f < kFaceCount; ++f) {
+    for (int r = 0; r < kAtlasProbeCells; ++r) {
+      for (int q = 0; q < kAtlasProbeCells; ++q) {
+        const int k =
+            cells[static_cast<std::size_t>((f * kAtlasProbeCells + r) * kAtlasProbeCells + q)];
+        if (k < 0) {
+          EXPECT_EQ(k, -1);
+          continue;
+        }
+        ++claimed;
+        ASSERT_LT(static_cast<std::size_t>(k), a.tiles.size());
+        const AtlasTile& t = a.tiles[static_cast<std::size_t>(k)];
+        EXPECT_TRUE(t.face == f && q >= t.c0 && q < t.c1 && r >= t.r0 && r < t.r1)
+            << "cell " << q << "," << r << " of face " << face_name(f) << " names tile " << k;
+      }
+    }
+  }
+  std::size_t area = 0;
+  for (const AtlasTile& t : a.tiles)
+    area += static_cast<std::size_t>((t.c1 - t.c0) * (t.r1 - t.r0));
+  EXPECT_EQ(claimed, area) << "every cell of every tile is in the table";
+}
+
 INSTANTIATE_TEST_SUITE_P(Views, AtlasAtSpeed,
                          ::testing::Values(Case{0.5, 0.0}, Case{0.9, 0.0}, Case{0.99, 0.0},
                                            Case{0.9, 90.0}, Case{0.9, 180.0}, Case{0.99, 90.0},
-                                           Case{0.99, 180.0}, Case{0.0, 0.0}, Case{0.0, 45.0}));
+                                           Case{0.99, 180.0}, Case{0.0, 0.0}, Case{0.0, 45.0},
+                                           Case{0.5, 0.0, true}, Case{0.9, 0.0, true},
+                                           Case{0.99, 0.0, true}, Case{0.9, 90.0, true},
+                                           Case{0.99, 180.0, true}, Case{0.0, 45.0, true}));
+
+TEST(FaceAtlas, UniformTilesCoverTheirTByTCells) {
+  // A uniform plan's tile (i, j) of T covers probe cells [i N/T, (i + 1) N/T) and so on.
+  const FaceAtlas a = plan_face_atlas(glm::dvec3(0.0, 0.0, -0.9), view_of(512, 512));
+  ASSERT_FALSE(a.adaptive);
+  for (const AtlasTile& t : a.tiles) {
+    const int per = kAtlasProbeCells / t.tiles;
+    EXPECT_EQ(t.c0, t.i * per);
+    EXPECT_EQ(t.c1, (t.i + 1) * per);
+    EXPECT_EQ(t.r0, t.j * per);
+    EXPECT_EQ(t.r1, (t.j + 1) * per);
+  }
+}
+
+TEST(FaceAtlas, AdaptiveSplitCostsNoMoreThanTheBestUniformOne) {
+  // The k-d tree's choices include every uniform T x T split (T <= 64 >= max_tiles), so what it
+  // minimises can only fall; at speed it falls a lot: tiles follow the magnification.
+  const FaceAtlasOptions uniform;
+  const FaceAtlasOptions adaptive = adaptive_options();
+  for (const double beta : {0.5, 0.9, 0.99}) {
+    for (const double yaw : {0.0, 90.0}) {
+      const PerspectiveView view = view_of(512, 512, yaw);
+      const FaceAtlas u = plan_face_atlas(glm::dvec3(0.0, 0.0, -beta), view, uniform);
+      const FaceAtlas k = plan_face_atlas(glm::dvec3(0.0, 0.0, -beta), view, adaptive);
+      EXPECT_LE(plan_cost(k, adaptive), plan_cost(u, uniform) * (1.0 + 1e-9))
+          << "beta " << beta << " yaw " << yaw;
+      EXPECT_TRUE(std::all_of(k.tiles.begin(), k.tiles.end(),
+                              [](const AtlasTile& t) { return t.tiles == 0; }));
+    }
+  }
+  const FaceAtlas u = plan_face_atlas(glm::dvec3(0.0, 0.0, -0.99), view_of(512, 512));
+  const FaceAtlas k = plan_face_atlas(glm::dvec3(0.0, 0.0, -0.99), view_of(512, 512), adaptive);
+  // 729,287 vs 852,141 texels (default tile cost): the magnified rear of the sky at the image's
+  // corners gets small tiles, the rest large ones.
+  EXPECT_LT(static_cast<double>(k.texels()), 0.9 * static_cast<double>(u.texels()))
+      << "adaptive " << k.texels() << " vs uniform " << u.texels() << " texels at beta 0.99";
+}
 
 // A scene seen from outside its box (FaceAtlasOptions::scene_cap): the plan drops the tiles
 // through which no pixel can see it, yet every pixel whose rest direction is within the
@@ -184,10 +308,12 @@ struct SceneCase {
   double beta;       // along the direction to the box
   double look_turn;  // radians about +Y from the direction to the box
   int max_size = 4096;
+  bool adaptive = false;
 };
 
 void PrintTo(const SceneCase& c, std::ostream* os) {
-  *os << "beta " << c.beta << " turn " << c.look_turn << " max_size " << c.max_size;
+  *os << "beta " << c.beta << " turn " << c.look_turn << " max_size " << c.max_size
+      << (c.adaptive ? " adaptive" : " uniform");
 }
 
 class AtlasSceneCap : public ::testing::TestWithParam<SceneCase> {};
@@ -205,6 +331,7 @@ TEST_P(AtlasSceneCap, DropsOnlyTilesNoPixelSeesTheSceneThrough) {
   ASSERT_TRUE(cap);
   FaceAtlasOptions o;
   o.max_size = c.max_size;
+  o.adaptive = c.adaptive;
   const FaceAtlas whole = plan_face_atlas(beta, view, o);
   o.scene_cap = cap;
   const FaceAtlas culled = plan_face_atlas(beta, view, o);
@@ -213,6 +340,21 @@ TEST_P(AtlasSceneCap, DropsOnlyTilesNoPixelSeesTheSceneThrough) {
   EXPECT_EQ(culled.scene_cap->axis, cap->axis);
   EXPECT_NEAR(culled.scene_cap->radius, cap->radius + 4.0 * culled.max_texel_angle(), 1e-12);
   EXPECT_LE(culled.texels(), whole.texels());
+  EXPECT_EQ(culled.adaptive, c.adaptive);
+  EXPECT_EQ(culled.tiles.size() + static_cast<std::size_t>(culled.tiles_dropped),
+            whole.tiles.size());
+  // The tiles kept are the whole plan's: the same cells and extent, and (at the same scale)
+  // the same size.
+  for (const AtlasTile& t : culled.tiles) {
+    const bool found = std::any_of(whole.tiles.begin(), whole.tiles.end(), [&](const AtlasTile& w) {
+      return w.face == t.face && w.c0 == t.c0 && w.c1 == t.c1 && w.r0 == t.r0 && w.r1 == t.r1 &&
+             w.s0 == t.s0 && w.s1 == t.s1 && w.t0 == t.t0 && w.t1 == t.t1 &&
+             (culled.scale != whole.scale || (w.width == t.width && w.height == t.height));
+    });
+    EXPECT_TRUE(found) << "a kept tile of face " << face_name(t.face) << " at cells " << t.c0
+                       << ".." << t.c1 << " x " << t.r0 << ".." << t.r1
+                       << " is not the whole plan's";
+  }
   int checked = 0;
   const double worst = check_pixels_in_tiles(culled, view, beta, 2, culled.scene_cap, &checked);
   // (An atlas shrunk to fit max_size is coarser by its scale, with the cap or without.)
@@ -234,7 +376,35 @@ INSTANTIATE_TEST_SUITE_P(Views, AtlasSceneCap,
                                            SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.9, 0.5},
                                            SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.9, 3.14159},
                                            SceneCase{{3.0, -1.0, 8.0}, 0.3, 0.9, 0.0},
-                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.9, 0.0, 200}));
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.9, 0.0, 200},
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.9, 0.0, 4096, true},
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.99, 0.0, 4096, true},
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.0, 0.0, 4096, true},
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.9, 0.5, 4096, true},
+                                           SceneCase{{3.0, -1.0, 8.0}, 0.3, 0.9, 0.0, 4096, true},
+                                           SceneCase{{0.0, 0.45, 1.27}, 0.5, 0.9, 0.0, 200, true}));
+
+TEST(FaceAtlas, AdaptiveTilesAreNoCoarserThanUniformOnesWherePixelsNeedThem) {
+  // Both splits size a tile for the most magnified probe of its cells. The uniform split's
+  // larger tiles overshoot the 1/D rule where the magnification falls across them, and the
+  // adaptive split takes back that overshoot, but no more: at every pixel its texel step is no
+  // coarser than the uniform one's or than a pixel, whichever is larger.
+  for (const double beta : {0.5, 0.9, 0.99}) {
+    for (const double yaw : {0.0, 90.0, 180.0}) {
+      const glm::dvec3 b(0.0, 0.0, -beta);
+      const PerspectiveView view = view_of(256, 192, yaw);
+      std::vector<double> uniform, adaptive;
+      check_pixels_in_tiles(plan_face_atlas(b, view), view, b, 2, std::nullopt, nullptr, &uniform);
+      check_pixels_in_tiles(plan_face_atlas(b, view, adaptive_options()), view, b, 2, std::nullopt,
+                            nullptr, &adaptive);
+      ASSERT_EQ(uniform.size(), adaptive.size());
+      int coarser = 0;  // pixels where the adaptive texel is coarser than both
+      for (std::size_t k = 0; k < uniform.size(); ++k)
+        coarser += adaptive[k] > std::max(uniform[k], 1.0) ? 1 : 0;
+      EXPECT_EQ(coarser, 0) << "beta " << beta << " yaw " << yaw << ": of " << uniform.size();
+    }
+  }
+}
 
 TEST(FaceAtlas, RendersFarFewerTexelsThanWholeFacesAtSpeed) {
   // beta = 0.9 forward, 512^2: the per-face rule sizes each face for its most magnified spot;
@@ -263,16 +433,19 @@ TEST(FaceAtlas, ShrinksEveryTileAlikeToFitASmallLimit) {
 // A tile wanting far more than the limit is capped and shrinks only once its scaled want falls
 // below the cap; an atlas just over the limit then needs many small shrinking steps.
 TEST(FaceAtlas, FitsTheLimitWhenATileWantsFarMore) {
-  FaceAtlasOptions o;
-  o.max_size = 1024;
-  o.tile_cost_texels = 1024.0;  // the renderer's cost for an empty scene
-  const FaceAtlas a = plan_face_atlas(glm::dvec3(0.0, 0.0, -0.99), view_of(1024, 1024), o);
-  EXPECT_LT(a.scale, 1.0);
-  EXPECT_LE(a.width, 1024);
-  EXPECT_LE(a.height, 1024);
-  for (const AtlasTile& t : a.tiles) {
-    EXPECT_LE(t.x + t.width + 2 * a.gutter, a.width);
-    EXPECT_LE(t.y + t.height + 2 * a.gutter, a.height);
+  for (const bool adaptive : {false, true}) {
+    FaceAtlasOptions o;
+    o.max_size = 1024;
+    o.tile_cost_texels = 1024.0;  // the renderer's cost for an empty scene
+    o.adaptive = adaptive;
+    const FaceAtlas a = plan_face_atlas(glm::dvec3(0.0, 0.0, -0.99), view_of(1024, 1024), o);
+    EXPECT_LT(a.scale, 1.0) << "adaptive " << adaptive;
+    EXPECT_LE(a.width, 1024) << "adaptive " << adaptive;
+    EXPECT_LE(a.height, 1024) << "adaptive " << adaptive;
+    for (const AtlasTile& t : a.tiles) {
+      EXPECT_LE(t.x + t.width + 2 * a.gutter, a.width);
+      EXPECT_LE(t.y + t.height + 2 * a.gutter, a.height);
+    }
   }
 }
 

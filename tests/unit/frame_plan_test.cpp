@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -62,6 +63,58 @@ TEST(FramePlan, DefaultsTakeThePerPixelAtlasWithoutASphere) {
   EXPECT_EQ(p->clear, glm::vec4(0.25f, 0.5f, 0.75f, 1.0f));  // the scene's own background
   // Looking forward, no pixel sees the face behind the eye (+Z).
   EXPECT_EQ(p->atlas->tiles_per_face[physics::kPosZ], 0);
+  // The per-pixel lookup finds tiles by probe cell: they follow the magnification (adaptive).
+  EXPECT_TRUE(p->atlas->adaptive);
+}
+
+TEST(FramePlan, AdaptiveTilesOnlyForThePerPixelLookup) {
+  FramePlanner planner;
+  RenderSettings uniform;
+  uniform.atlas_split = pipeline::AtlasSplit::uniform;
+  auto u = planner.plan(forward(0.9), uniform, inputs());
+  ASSERT_TRUE(u) << u.error().message;
+  EXPECT_TRUE(u->per_pixel);
+  EXPECT_FALSE(u->atlas->adaptive);
+  for (const physics::AtlasTile& t : u->atlas->tiles) EXPECT_GE(t.tiles, 1);
+  // The sphere's triangles are grouped by a uniform split, whatever atlas_split says.
+  RenderSettings triangles;
+  triangles.atlas_lookup = pipeline::AtlasLookup::triangles;
+  auto t = planner.plan(forward(0.9), triangles, inputs());
+  ASSERT_TRUE(t) << t.error().message;
+  EXPECT_FALSE(t->per_pixel);
+  EXPECT_FALSE(t->atlas->adaptive);
+  ASSERT_NE(t->tile_ranges, nullptr);
+  RenderSettings tessellated;
+  tessellated.tessellation = 32;
+  auto e = planner.plan(forward(0.9), tessellated, inputs());
+  ASSERT_TRUE(e) << e.error().message;
+  EXPECT_FALSE(e->atlas->adaptive);
+}
+
+TEST(FramePlan, SplitChangeReplansTheAtlas) {
+  FramePlanner planner;
+  const View v = forward(0.99);
+  RenderSettings s;
+  auto a = planner.plan(v, s, inputs());
+  ASSERT_TRUE(a);
+  ASSERT_TRUE(a->atlas->adaptive);
+  const long long adaptive_texels = a->atlas->texels();
+  auto again = planner.plan(v, s, inputs());
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->atlas_version, a->atlas_version);  // the same plan, kept
+  s.atlas_split = pipeline::AtlasSplit::uniform;
+  auto u = planner.plan(v, s, inputs());
+  ASSERT_TRUE(u);
+  EXPECT_NE(u->atlas_version, a->atlas_version);
+  EXPECT_FALSE(u->atlas->adaptive);
+  // At beta 0.99 the adaptive split needs far fewer texels than the uniform one.
+  EXPECT_LT(adaptive_texels, u->atlas->texels());
+  s.atlas_split = pipeline::AtlasSplit::adaptive;
+  auto back = planner.plan(v, s, inputs());
+  ASSERT_TRUE(back);
+  EXPECT_NE(back->atlas_version, u->atlas_version);
+  EXPECT_TRUE(back->atlas->adaptive);
+  EXPECT_EQ(back->atlas->texels(), adaptive_texels);  // the same plan as the first
 }
 
 TEST(FramePlan, UniformFacesRenderOnlyTheRectanglesOutputPixelsSample) {
@@ -208,6 +261,39 @@ TEST(FramePlan, SceneFootprintShadesOnlyTheSceneRectangle) {
   EXPECT_FALSE(all->scene_rect.has_value());  // every pixel looked up
   EXPECT_FALSE(all->atlas->scene_cap.has_value());
   EXPECT_GE(all->atlas->tiles.size(), p->atlas->tiles.size());
+}
+
+TEST(FramePlan, SceneCapDropsAdaptiveAndUniformTilesAlike) {
+  // Flying at a box ahead: with either split the cap drops tiles, and the tiles kept are those
+  // of the plan without the cap.
+  for (const pipeline::AtlasSplit split :
+       {pipeline::AtlasSplit::adaptive, pipeline::AtlasSplit::uniform}) {
+    FramePlanner planner;
+    RenderSettings s;
+    s.atlas_split = split;
+    auto p = planner.plan(forward(0.9), s, box_ahead());
+    ASSERT_TRUE(p) << p.error().message;
+    EXPECT_EQ(p->atlas->adaptive, split == pipeline::AtlasSplit::adaptive);
+    ASSERT_TRUE(p->atlas->scene_cap.has_value());
+    // (The plan is the planner's until its next plan: what is compared is copied.)
+    const int dropped = p->atlas->tiles_dropped;
+    EXPECT_GT(dropped, 0);
+    const std::vector<physics::AtlasTile> kept = p->atlas->tiles;
+    const long long kept_texels = p->atlas->texels();
+    s.scene_footprint = false;
+    auto all = planner.plan(forward(0.9), s, box_ahead());
+    ASSERT_TRUE(all) << all.error().message;
+    EXPECT_EQ(all->atlas->adaptive, split == pipeline::AtlasSplit::adaptive);
+    EXPECT_EQ(kept.size() + static_cast<std::size_t>(dropped), all->atlas->tiles.size());
+    EXPECT_LT(kept_texels, all->atlas->texels());
+    for (const physics::AtlasTile& t : kept) {
+      EXPECT_TRUE(std::any_of(
+          all->atlas->tiles.begin(), all->atlas->tiles.end(), [&](const physics::AtlasTile& w) {
+            return w.face == t.face && w.c0 == t.c0 && w.c1 == t.c1 && w.r0 == t.r0 &&
+                   w.r1 == t.r1 && w.width == t.width && w.height == t.height;
+          }));
+    }
+  }
 }
 
 TEST(FramePlan, PanoramasGoThroughTheObserverCube) {
