@@ -11,7 +11,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include "tests/bench/median.h"
 
@@ -107,15 +109,45 @@ bool parse_run_csv(const std::string& text, RunTimes& out, std::string& error) {
   return true;
 }
 
-bool run_child(const std::vector<std::string>& argv, const std::string& log, std::string& error) {
+bool read_env_file(const std::string& path, std::vector<std::string>& out, std::string& error) {
+  std::ifstream in(path);
+  if (!in) {
+    error = "cannot read " + path;
+    return false;
+  }
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (line.find('=') == std::string::npos || line.front() == '=') {
+      error = path + ": not KEY=VALUE: " + line;
+      return false;
+    }
+    out.push_back(line);
+  }
+  return true;
+}
+
+bool run_child(const std::vector<std::string>& argv, const std::string& log, std::string& error,
+               const std::vector<std::string>& env) {
   std::vector<char*> args;
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
+  // The environment: ours, less the keys `env` sets, then `env`.
+  std::vector<char*> envp;
+  for (char** e = environ; *e != nullptr; ++e) {
+    const std::string_view kv(*e);
+    const bool replaced = std::any_of(env.begin(), env.end(), [&](const std::string& v) {
+      return kv.substr(0, kv.find('=') + 1) == std::string_view(v).substr(0, v.find('=') + 1);
+    });
+    if (!replaced) envp.push_back(*e);
+  }
+  for (const std::string& v : env) envp.push_back(const_cast<char*>(v.c_str()));
+  envp.push_back(nullptr);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+  const int rc = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), envp.data());
   posix_spawn_file_actions_destroy(&actions);
   if (rc != 0) {
     error = "cannot run " + argv[0] + ": " + std::strerror(rc);

@@ -23,8 +23,14 @@ struct RunTimes {
 bool parse_run_csv(const std::string& text, RunTimes& out, std::string& error);
 
 // Runs argv[0] (looked up in PATH when it has no slash) with `argv`, its stdout written to
-// `log`; false with `error` set unless it exits with status 0.
-bool run_child(const std::vector<std::string>& argv, const std::string& log, std::string& error);
+// `log`, in this process's environment with `env` ("KEY=VALUE" each) set over it; false with
+// `error` set unless it exits with status 0.
+bool run_child(const std::vector<std::string>& argv, const std::string& log, std::string& error,
+               const std::vector<std::string>& env = {});
+
+// The KEY=VALUE lines of an environment file (tests/tools/mesa-folder.sh writes one); false
+// with `error` set when it cannot be read or a line is not KEY=VALUE.
+bool read_env_file(const std::string& path, std::vector<std::string>& out, std::string& error);
 
 // The markdown table: row, old ms, new ms, ratio; rows in the new runs' order, then the rows
 // only the old runs have; a last row with the geometric mean of the ratios.

@@ -21,6 +21,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -51,13 +52,15 @@ struct Options {
   int warmup = 2;
   bool quick = false;
   std::string csv = "terrell_bench.csv";
-  std::string scenes_dir;              // corpus scenes for the scene-size rows (optional)
-  std::vector<std::string> only;       // run only these sections (kSections; empty: all)
-  bool sphere_only = false;            // table1: method sphere (paper and default) and plain only
-  std::string markdown;                // --markdown: the document to write
-  std::string baseline;                // --baseline: the older terrell_bench to run side by side
-  int rounds = 3;                      // side by side: rounds of each binary, alternating
-  std::vector<std::string> forwarded;  // the options the baseline runs with too
+  std::string scenes_dir;         // corpus scenes for the scene-size rows (optional)
+  std::vector<std::string> only;  // run only these sections (kSections; empty: all)
+  bool sphere_only = false;       // table1: method sphere (paper and default) and plain only
+  std::string markdown;           // --markdown: the document to write
+  std::string baseline;           // --baseline: the older terrell_bench to run side by side
+  std::string baseline_env;       // --baseline-env: KEY=VALUE lines the baseline runs with
+  std::vector<std::string> baseline_vars;  // ... as read
+  int rounds = 3;                          // side by side: rounds of each binary, alternating
+  std::vector<std::string> forwarded;      // the options the baseline runs with too
 };
 
 struct Config {
@@ -381,7 +384,10 @@ int usage() {
   std::cerr
       << "usage: terrell_bench [--quick] [--frames N] [--warmup N] [--csv FILE] [--scenes DIR]"
          " [--only table1|methods|ablation|footprint|scaling[,...]] [--sphere-only]"
-         " [--markdown FILE] [--baseline OLD_BENCH [--rounds N (at least 3)]]\n";
+         " [--markdown FILE] [--baseline OLD_BENCH] [--baseline-env FILE] [--rounds N (at least "
+         "3)]\n"
+         "  --baseline-env FILE: the baseline (this binary when --baseline is not given) runs\n"
+         "  with FILE's KEY=VALUE lines set, e.g. another Mesa (tests/tools/mesa-folder.sh)\n";
   return 2;
 }
 
@@ -406,7 +412,8 @@ bool parse_options(int argc, char** argv, Options& o) {
       o.warmup = 2;
       o.forwarded.push_back(a);
     } else if (a == "--frames" || a == "--warmup" || a == "--csv" || a == "--scenes" ||
-               a == "--only" || a == "--markdown" || a == "--baseline" || a == "--rounds") {
+               a == "--only" || a == "--markdown" || a == "--baseline" || a == "--rounds" ||
+               a == "--baseline-env") {
       const char* v = next();
       if (!v) return false;
       if (a == "--frames") o.frames = std::max(1, std::atoi(v));
@@ -415,6 +422,7 @@ bool parse_options(int argc, char** argv, Options& o) {
       if (a == "--scenes") o.scenes_dir = v;
       if (a == "--markdown") o.markdown = v;
       if (a == "--baseline") o.baseline = v;
+      if (a == "--baseline-env") o.baseline_env = v;
       if (a == "--rounds") o.rounds = std::atoi(v);
       if (a == "--only") {
         std::stringstream list(v);
@@ -429,6 +437,14 @@ bool parse_options(int argc, char** argv, Options& o) {
     } else {
       return false;
     }
+  }
+  if (!o.baseline_env.empty()) {
+    std::string error;
+    if (!bench::read_env_file(o.baseline_env, o.baseline_vars, error)) {
+      std::cerr << "terrell_bench: " << error << "\n";
+      return false;
+    }
+    if (o.baseline.empty()) o.baseline = std::filesystem::read_symlink("/proc/self/exe").string();
   }
   return o.rounds >= 3;
 }
@@ -563,8 +579,10 @@ bool run_methods(Suite& s) {
 }
 
 void run_ablation(Suite& s) {
-  s.bench.header("Ablation: beta = 0.9 forward, one optimisation off (or changed) at a time",
-                 medians_note(s.o));
+  s.bench.header(
+      "Ablation: beta = 0.9 forward, one optimisation off (or changed) at a time (and the "
+      "tiles' split at beta = 0.99)",
+      medians_note(s.o));
   std::vector<Config> configs;
   configs.push_back(s.c.deflt);
   Config c = s.c.deflt;
@@ -575,6 +593,11 @@ void run_ablation(Suite& s) {
   c.name = "default, footprint off";
   c.settings.footprint = false;
   configs.push_back(c);
+  c = s.c.deflt;
+  c.name = "default, uniform tiles (T x T per face)";
+  c.settings.atlas_split = pipeline::AtlasSplit::uniform;
+  configs.push_back(c);
+  const Config uniform_tiles = c;
   c = s.c.deflt;
   c.name = "default, atlas drawn as the sphere's triangles (adaptive cells)";
   c.settings.atlas_lookup = pipeline::AtlasLookup::triangles;
@@ -604,6 +627,11 @@ void run_ablation(Suite& s) {
   for (int size : {512, 1024}) {
     for (const Config& k : configs)
       s.ok = s.ok && s.bench.run("ablation", "box_room", s.room, k, size, 0.9, "forward");
+  }
+  // Where the tiles' split matters most: the magnified rear of the sky at beta = 0.99.
+  for (int size : {512, 1024}) {
+    for (const Config* k : {&s.c.deflt, &uniform_tiles})
+      s.ok = s.ok && s.bench.run("ablation", "box_room", s.room, *k, size, 0.99, "forward");
   }
 }
 
@@ -702,8 +730,9 @@ bool run_round(Suite& s, Output& out) {
 
 // One run of the baseline: once per section asked for (an older binary takes one --only
 // section), each with its own CSV in `dir`; their rows go to `runs`.
+// `gl` gets the GL line the baseline printed (renderer, version: which Mesa it ran on).
 bool run_baseline(const Options& o, const std::string& dir, int round,
-                  std::vector<bench::RunTimes>& runs) {
+                  std::vector<bench::RunTimes>& runs, std::string& gl) {
   bench::RunTimes run;
   std::vector<std::string> sections = o.only;
   if (sections.empty()) sections.emplace_back();
@@ -718,7 +747,11 @@ bool run_baseline(const Options& o, const std::string& dir, int round,
     std::fflush(stdout);
     std::string error;
     std::ifstream csv;
-    if (bench::run_child(argv, stem + ".log", error)) csv.open(stem + ".csv");
+    if (bench::run_child(argv, stem + ".log", error, o.baseline_vars)) csv.open(stem + ".csv");
+    std::ifstream log(stem + ".log");
+    for (std::string line; gl.empty() && std::getline(log, line);) {
+      if (line.find("LP_NUM_THREADS=") != std::string::npos) gl = line.substr(0, line.find(';'));
+    }
     std::stringstream text;
     text << csv.rdbuf();
     if (error.empty() && !bench::parse_run_csv(text.str(), run, error))
@@ -778,10 +811,11 @@ int main(int argc, char** argv) {
     dir = pattern;
   }
   std::vector<bench::RunTimes> old_runs, new_runs;
+  std::string baseline_gl;
   const int rounds = o.baseline.empty() ? 1 : o.rounds;
   for (int r = 0; r < rounds; ++r) {
     if (!o.baseline.empty()) {
-      if (!run_baseline(o, dir, r, old_runs)) return 1;
+      if (!run_baseline(o, dir, r, old_runs, baseline_gl)) return 1;
       std::printf("\nRound %d of %d: this binary\n", r + 1, rounds);
       report.clear();
       runner.clear_rows();
@@ -798,9 +832,15 @@ int main(int argc, char** argv) {
   }
   if (!o.baseline.empty()) {
     const bench::SideBySideTable t = bench::side_by_side_table(old_runs, new_runs);
+    const std::string old_name =
+        "`" + o.baseline + "`" +
+        (o.baseline_env.empty() ? "" : " with the variables of `" + o.baseline_env + "`") + " (" +
+        baseline_gl + ")";
+    const std::string new_name = "`" + std::string(argv[0]) + "` (" + info.renderer + ", " +
+                                 info.version + ", " + info.backend + ")";
     out.heading("Side by side with the baseline",
-                "`" + o.baseline + "` (old) against `" + std::string(argv[0]) +
-                    "` (new), run alternately, " + plural(rounds, "round") +
+                old_name + " (old) against " + new_name + " (new), run alternately, " +
+                    plural(rounds, "round") +
                     " each: per row the median of each binary's per-round medians of render ms "
                     "(to readback; " +
                     plural(o.frames, "frame") + " after " + plural(o.warmup, "warm-up frame") +
