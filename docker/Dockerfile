@@ -1,34 +1,56 @@
 # Terrell: headless special-relativistic rendering as an HTTP service.
 #
 #   build:   docker build -f docker/Dockerfile -t terrell .                      (CPU, Mesa llvmpipe)
+#            docker build -f docker/Dockerfile --build-arg TERRELL_MESA=bookworm ...  (Mesa 22.3.6)
 #            docker build -f docker/Dockerfile --target nvidia -t terrell:nvidia .  (NVIDIA EGL)
 #   run:     docker run -p 8080:8080 -v terrell-data:/data terrell
 #            docker run --gpus all -p 8080:8080 terrell:nvidia
 #
-# The build stage uses the same set-up script as the README; the runtime stage carries only
-# runtime libraries and runs as a non-root user.
+# The build stage uses the same set-up script as the README, Mesa from bookworm-backports
+# (25.0.7) unless TERRELL_MESA=bookworm; the runtime stage carries only the files the binary
+# loads and runs as a non-root user.
+
+ARG TERRELL_MESA=backports
 
 FROM debian:bookworm AS build
-COPY scripts/setup.sh /src/scripts/setup.sh
-RUN /src/scripts/setup.sh && rm -rf /var/lib/apt/lists/*
+ARG TERRELL_MESA
+COPY scripts/setup.sh scripts/mesa-apt.sh /src/scripts/
+RUN TERRELL_MESA="$TERRELL_MESA" /src/scripts/setup.sh && rm -rf /var/lib/apt/lists/*
 COPY . /src
 RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DTERRELL_BUILD_TESTS=OFF \
         -DTERRELL_WERROR=ON \
     && cmake --build /build --parallel "$(nproc)" \
     && cmake --install /build --prefix /opt/terrell --strip
 
-FROM debian:bookworm AS runtime
-# Mesa's EGL (device and surfaceless platforms) and llvmpipe, OSMesa, and the libraries the
-# binary links; tini forwards SIGTERM and reaps children.
-RUN apt-get update \
+# The runtime packages, installed only to take from them what the binary loads: Mesa's EGL
+# (device and surfaceless platforms) with llvmpipe, OSMesa, the libraries the binary links, and
+# tini (forwards SIGTERM, reaps children). docker/runtime-closure.sh copies their load closure,
+# less what the base image already has, into /closure.
+FROM debian:bookworm AS runtime-files
+ARG TERRELL_MESA
+SHELL ["/bin/bash", "-o", "pipefail", "-c"]
+COPY scripts/mesa-apt.sh docker/runtime-closure.sh /tmp/
+RUN find / -xdev \( -type f -o -type l \) -not -path '/proc/*' | sort > /tmp/base-files.txt \
+    && /tmp/mesa-apt.sh "$TERRELL_MESA" \
+    && apt-get update \
     && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
         libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 \
         libopenimageio2.4 libtinygltf2d libstb0 libcivetweb1 libprometheus-cpp-core1.0 libssl3 \
         tini \
-    && rm -rf /var/lib/apt/lists/* \
+    && echo "runtime: Mesa $(dpkg-query -W -f='${Version}' libegl-mesa0) (TERRELL_MESA=$TERRELL_MESA)"
+COPY --from=build /opt/terrell/bin/terrell /usr/local/bin/terrell
+RUN /tmp/runtime-closure.sh /closure /tmp/base-files.txt \
+        /usr/local/bin/terrell /usr/bin/tini \
+        /usr/lib/x86_64-linux-gnu/libEGL_mesa.so.0 /usr/lib/x86_64-linux-gnu/libOSMesa.so.8 \
+        -- /usr/share/glvnd/egl_vendor.d/50_mesa.json /usr/share/drirc.d
+
+FROM debian:bookworm AS runtime
+COPY --from=runtime-files /closure/ /
+RUN ldconfig \
+    && if ldd /usr/local/bin/terrell /usr/lib/x86_64-linux-gnu/libEGL_mesa.so.0 \
+            /usr/lib/x86_64-linux-gnu/libOSMesa.so.8 | grep 'not found'; then exit 1; fi \
     && useradd --system --uid 10001 --home-dir /data --shell /usr/sbin/nologin terrell \
     && mkdir -p /data && chown terrell:terrell /data
-COPY --from=build /opt/terrell/bin/terrell /usr/local/bin/terrell
 COPY docker/entrypoint.sh /usr/local/bin/terrell-entrypoint
 ENV TERRELL_HOST=0.0.0.0 \
     TERRELL_PORT=8080 \

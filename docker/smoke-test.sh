@@ -105,6 +105,7 @@ t0=$(date +%s)
 cached=$(( $(date +%s) - t0 ))
 size=$("${engine[@]}" image inspect "$image" --format '{{.Size}}')
 say "image built: cold ${cold} s, cached ${cached} s, size $(( size / 1000000 )) MB"
+grep -h -o '^runtime: Mesa [0-9].*\|^runtime-closure: .*' "$work.build.log" | sed 's/^/smoke: /' || true
 
 # The NVIDIA variant and the load balancer build too (they cannot be run usefully here: no GPU,
 # no compose engine). The variant must carry libglvnd's vendor file for the driver's EGL.
@@ -130,7 +131,7 @@ for _ in $(seq 1 120); do
   sleep 0.5
 done
 if [ -z "$ready" ]; then "${engine[@]}" logs terrell-smoke; say "the container did not become ready"; exit 1; fi
-say "ready: $(curl -s "127.0.0.1:${port}/v1/info" | python3 -c 'import json,sys; r=json.load(sys.stdin)["renderer"]; print(r["gl_renderer"], "-", r["workers"], "worker(s)")')"
+say "ready: $(curl -s "127.0.0.1:${port}/v1/info" | python3 -c 'import json,sys; r=json.load(sys.stdin)["renderer"]; print(r["gl_renderer"], "- Mesa", r["mesa_version"], "-", r["workers"], "worker(s)")')"
 
 out=$work.frames
 mkdir -p "$out"
