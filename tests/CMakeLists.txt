@@ -24,6 +24,11 @@ add_executable(terrell_sphere_error tools/sphere_error.cpp)
 target_link_libraries(terrell_sphere_error PRIVATE terrell_physics)
 terrell_warnings(terrell_sphere_error)
 
+# The llvmpipe race's reproducer (not a test; see tests/tools/llvmpipe_race.cpp).
+add_executable(terrell_llvmpipe_race tools/llvmpipe_race.cpp)
+target_link_libraries(terrell_llvmpipe_race PRIVATE terrell_context terrell_gl Threads::Threads)
+terrell_warnings(terrell_llvmpipe_race)
+
 # The benchmark (not a test; see tests/bench/terrell_bench.cpp for the command).
 add_executable(terrell_bench bench/terrell_bench.cpp bench/markdown_report.cpp
   bench/side_by_side.cpp)
