@@ -30,15 +30,15 @@ add() {
 while [ $# -gt 0 ] && [ "$1" != -- ]; do
   [ -e "$1" ] || { echo "runtime-closure: $1 does not exist" >&2; exit 1; }
   add "$1"
-  # "libX.so => /path (0x...)" and the loader's own "/lib64/ld-linux-x86-64.so.2 (0x...)".
-  for lib in $(ldd "$1" | awk '$2 == "=>" && $3 ~ /^\// {print $3} $1 ~ /^\// {print $1}'); do
-    add "$lib"
-  done
-  if ldd "$1" | grep -q 'not found'; then
-    echo "runtime-closure: $1 needs a library that is not installed:" >&2
-    ldd "$1" | grep 'not found' >&2
+  libs=$(ldd "$1")
+  if printf '%s\n' "$libs" | grep 'not found' >&2; then
+    echo "runtime-closure: $1 needs the libraries above, which are not installed" >&2
     exit 1
   fi
+  # "libX.so => /path (0x...)" and the loader's own "/lib64/ld-linux-x86-64.so.2 (0x...)".
+  for lib in $(printf '%s\n' "$libs" | awk '$2 == "=>" && $3 ~ /^\// {print $3} $1 ~ /^\// {print $1}'); do
+    add "$lib"
+  done
   shift
 done
 [ "${1:-}" = -- ] && shift

@@ -31,9 +31,11 @@ if [ "$(id -u)" -ne 0 ]; then
 fi
 export DEBIAN_FRONTEND=noninteractive
 mesa="${TERRELL_MESA:-backports}"
+updated=""
 if [ "$($sudo env TERRELL_MESA="$mesa" ./mesa-apt.sh)" = changed ]; then
   echo "setup: apt now takes Mesa from $mesa (scripts/mesa-apt.sh); updating the package lists"
   $sudo apt-get update -qq
+  updated=1
 fi
 
 installed_version() { dpkg-query -W -f='${Version}' "$1" 2>/dev/null || true; }
@@ -51,7 +53,7 @@ if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#packages[@]} packages present"
 else
   echo "setup: installing ${missing[*]}"
-  $sudo apt-get update -qq
+  [ -n "$updated" ] || $sudo apt-get update -qq
   # --allow-downgrades: going back to bookworm's Mesa (TERRELL_MESA=bookworm) is a downgrade.
   $sudo apt-get install -y -qq --no-install-recommends --allow-downgrades "${missing[@]}"
 fi
