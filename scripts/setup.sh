@@ -53,9 +53,28 @@ if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#packages[@]} packages present"
 else
   echo "setup: installing ${missing[*]}"
+  echo "setup: (on a fresh machine apt fetches and installs about 300 packages: a few minutes)"
   [ -n "$updated" ] || $sudo apt-get update -qq
   # --allow-downgrades: going back to bookworm's Mesa (TERRELL_MESA=bookworm) is a downgrade.
-  $sudo apt-get install -y -qq --no-install-recommends --allow-downgrades "${missing[@]}"
+  install=(apt-get install -y -q --no-install-recommends --allow-downgrades "${missing[@]}")
+  if [ -z "$sudo" ]; then
+    # apt's machine-readable status (APT::Status-Fd, fd 3) as a line per 10 %; its usual output
+    # goes to a log, shown if the install fails.
+    log=$(mktemp)
+    if ! "${install[@]}" -o APT::Status-Fd=3 3>&1 >"$log" 2>&1 | awk -F: '
+        /^(dlstatus|pmstatus):/ {
+          step = ($1 == "dlstatus") ? "downloading" : "installing"
+          p = int($3 / 10) * 10
+          if (!((step, p) in seen)) { seen[step, p] = 1; printf "setup: %s %d %%\n", step, p; fflush() }
+        }'; then
+      cat "$log" >&2
+      rm -f "$log"
+      exit 1
+    fi
+    rm -f "$log"
+  else
+    $sudo "${install[@]}"  # sudo closes fd 3: apt's own output is the progress
+  fi
 fi
 echo "setup: Mesa $(installed_version libgl1-mesa-dri) installed (TERRELL_MESA=$mesa;" \
   "the other choice: TERRELL_MESA=$([ "$mesa" = bookworm ] && echo backports || echo bookworm))"

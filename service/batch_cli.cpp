@@ -1,6 +1,7 @@
 // Terrell service: `terrell batch`, a batch rendered locally in shards (see batch_cli.h).
 #include "service/batch_cli.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -22,8 +23,10 @@
 #include "renderer/pipeline/uploaded_scene.h"
 #include "renderer/scene/box_room.h"
 #include "renderer/scene/loader.h"
+#include "service/exit_codes.h"
 #include "service/file_io.h"
 #include "service/options.h"
+#include "service/progress.h"
 #include "service/render_job.h"
 #include "service/scene_files.h"
 
@@ -39,24 +42,15 @@ const char* const kBatchNotes =
 (default --shard 0/1: all), in order, to DIR/frame_000000.png (or .exr); frames already in DIR
 are skipped, so a restarted job resumes. --scene renders the frames in a .gltf/.glb from disk
 instead of the file's scene. Per-frame timings: DIR/timings_shard_<i>_of_<n>.json.
-Exit codes: 2 bad argument, 3 bad input (FILE, scene, DIR), 4 GL.
+Progress goes to stderr: a bar on a terminal, else a line every 5 s.
 )";
 
-constexpr int kExitArgs = 2;
-constexpr int kExitInput = 3;
-constexpr int kExitGl = 4;
+// The largest batch FILE read: a scene inlined as base64 may be 256 MiB decoded.
+constexpr std::uint64_t kMaxBatchFileBytes = 512u << 20;
 
 int fail(int code, const std::string& message) {
   std::cerr << "terrell batch: error: " << message << "\n";
   return code;
-}
-
-int exit_code_for(const Error& e) {
-  switch (e.code) {
-    case ErrorCode::gl:
-    case ErrorCode::unavailable: return kExitGl;
-    default: return kExitInput;
-  }
 }
 
 std::string describe(const Error& e) {
@@ -77,7 +71,7 @@ struct Options {
 void declare_options(CLI::App& app, Options& o) {
   app.name("terrell batch");
   app.description("A batch rendered locally in shards, without the HTTP service.");
-  app.footer(kBatchNotes);
+  app.footer(std::string(kBatchNotes) + exit_codes_help() + "\n");
   options::argument(app, "FILE", o.file, "the batch (JSON, a POST /v1/batches body)");
   options::value(app, "out", "DIR", "folder of the frames (required)",
                  [&o](const std::string& v) -> Status {
@@ -119,18 +113,11 @@ Result<Options> parse_args(int argc, char** argv, int first) {
   return o;
 }
 
-// The whole file, or nullopt when it cannot be read.
-std::optional<std::string> read_text(const fs::path& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) return std::nullopt;
-  std::string out;
-  char buf[1 << 16];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
-  const bool ok = std::ferror(f) == 0;
-  std::fclose(f);
-  if (!ok) return std::nullopt;
-  return out;
+// A whole file the user named (read_regular_file: never blocks, bounded).
+Result<std::string> read_text(const fs::path& path) {
+  auto bytes = read_regular_file(path, kMaxBatchFileBytes);
+  if (!bytes) return bytes.error();
+  return std::string(bytes->begin(), bytes->end());
 }
 
 std::string frame_file(std::size_t n, api::ImageFormat format) {
@@ -171,7 +158,7 @@ Status write_timings(const fs::path& path, const Shard& shard, std::size_t frame
 std::map<std::size_t, FrameTimings> read_timings(const fs::path& path) {
   std::map<std::size_t, FrameTimings> out;
   const auto text = read_text(path);
-  if (!text) return out;
+  if (!text) return out;  // none yet, or unreadable: start the timings afresh
   try {
     const auto j = nlohmann::json::parse(*text);
     for (const auto& f : j.at("frames")) {
@@ -184,6 +171,86 @@ std::map<std::size_t, FrameTimings> read_timings(const fs::path& path) {
     out.clear();  // unreadable: start the timings afresh (the frames stay)
   }
   return out;
+}
+
+// The scene of the batch: --scene's file, the FILE's own, or the box room. On failure, the
+// exit code (the error is printed).
+std::optional<int> load_batch_scene(const Options& o, const api::BatchBody& body,
+                                    scene::Scene& scene) {
+  if (o.scene) {
+    auto files = read_scene_files(*o.scene);
+    if (!files) return fail(exit_code_for(files.error()), "--scene: " + describe(files.error()));
+    scene::LoadOptions lo;
+    lo.main_file = files->main_file;
+    auto loaded = scene::load_gltf(files->files, lo);
+    if (!loaded) return fail(kExitInput, "--scene " + *o.scene + ": " + describe(loaded.error()));
+    scene = std::move(*loaded);
+  } else if (body.scene.kind == api::SceneSpec::Kind::files) {
+    scene::LoadOptions lo;
+    lo.main_file = body.scene.main_file;
+    auto loaded = scene::load_gltf(body.scene.files, lo);
+    if (!loaded) return fail(kExitInput, o.file + ": scene: " + describe(loaded.error()));
+    scene = std::move(*loaded);
+  } else {
+    scene = scene::make_box_room();
+  }
+  for (const auto& w : scene.warnings) std::cerr << "terrell batch: warning: " << w << "\n";
+  return std::nullopt;
+}
+
+// Renders the frames `todo` of the shard into --out, with progress on stderr; the exit code.
+int render_shard(const Options& o, const api::BatchBody& body, const scene::Scene& scene,
+                 const std::vector<std::size_t>& todo, const fs::path& timings_path,
+                 std::map<std::size_t, FrameTimings>& timings) {
+  // GL: one context, one upload, one renderer for the whole shard.
+  auto ctx = context::create_context(o.context);
+  if (!ctx) return fail(kExitGl, "cannot create a GL context: " + describe(ctx.error()));
+  auto gpu = pipeline::UploadedScene::upload(**ctx, scene);
+  if (!gpu) return fail(exit_code_for(gpu.error()), "scene upload: " + describe(gpu.error()));
+  auto renderer = pipeline::Renderer::create(**ctx);
+  if (!renderer) return fail(kExitGl, describe(renderer.error()));
+
+  const fs::path out_dir(o.out);
+  const auto start = std::chrono::steady_clock::now();
+  Progress progress(std::cerr, stderr_is_terminal(), "terrell batch", todo.size(), start);
+  auto last_write = start;
+  for (std::size_t i = 0; i < todo.size(); ++i) {
+    const std::size_t n = todo[i];
+    const auto& request = body.frames[n];
+    const auto t0 = std::chrono::steady_clock::now();
+    auto image = render_to_image(*renderer, *gpu, request);
+    if (!image) {
+      progress.finish();
+      return fail(exit_code_for(image.error()),
+                  "frame " + std::to_string(n) + ": " + describe(image.error()));
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    const fs::path path = out_dir / frame_file(n, request.image.format);
+    if (auto st = write_file_atomic(path, image->bytes.data(), image->bytes.size(), true); !st) {
+      progress.finish();
+      return fail(kExitIo, "--out: " + path.string() + ": " + st.error().message);
+    }
+    timings[n] =
+        FrameTimings{image->timings, std::chrono::duration<double, std::milli>(t1 - t0).count()};
+    // The timings file is rewritten at most once a second (and at the end): cheap on long runs.
+    const bool last = i + 1 == todo.size();
+    if (last || std::chrono::steady_clock::now() - last_write > std::chrono::seconds(1)) {
+      if (auto st = write_timings(timings_path, o.shard, body.frames.size(), timings); !st) {
+        progress.finish();
+        return fail(kExitIo, "--out: " + st.error().message);
+      }
+      last_write = std::chrono::steady_clock::now();
+    }
+    progress.update(i + 1);
+  }
+  progress.finish();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  char rate[64];
+  std::snprintf(rate, sizeof rate, " in %.1f s (%.2f frames/s)", seconds,
+                static_cast<double>(todo.size()) / std::max(seconds, 1e-9));
+  std::cerr << "terrell batch: wrote " << todo.size() << " frames to " << o.out << rate << "\n";
+  return 0;
 }
 
 }  // namespace
@@ -206,7 +273,10 @@ int run_batch_cli(int argc, char** argv, int first_arg) {
 
   // The batch.
   const auto text = read_text(o.file);
-  if (!text) return fail(kExitInput, "cannot read the batch FILE '" + o.file + "'");
+  if (!text) {
+    return fail(exit_code_for(text.error()),
+                "the batch FILE '" + o.file + "' " + text.error().message);
+  }
   bool malformed = false;
   auto body = api::parse_batch_json(*text, api::JsonLimits{}, &malformed);
   if (!body) return fail(kExitInput, o.file + ": " + describe(body.error()));
@@ -228,8 +298,8 @@ int run_batch_cli(int argc, char** argv, int first_arg) {
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec || !fs::is_directory(out_dir, ec)) {
-    return fail(kExitInput, "--out: cannot create the folder '" + o.out + "'" +
-                                (ec ? ": " + ec.message() : std::string()));
+    return fail(kExitIo, "--out: cannot create the folder '" + o.out + "'" +
+                             (ec ? ": " + ec.message() : std::string()));
   }
   std::vector<std::size_t> todo;
   std::size_t shard_frames = 0;
@@ -252,68 +322,14 @@ int run_batch_cli(int argc, char** argv, int first_arg) {
             << shard_frames - todo.size() << " already in " << o.out << "\n";
   if (todo.empty()) {
     if (auto st = write_timings(timings_path, o.shard, body->frames.size(), timings); !st) {
-      return fail(kExitInput, "--out: " + st.error().message);
+      return fail(kExitIo, "--out: " + st.error().message);
     }
     return 0;
   }
 
-  // The scene.
   scene::Scene scene;
-  if (o.scene) {
-    auto files = read_scene_files(*o.scene);
-    if (!files) return fail(kExitInput, "--scene: " + describe(files.error()));
-    scene::LoadOptions lo;
-    lo.main_file = files->main_file;
-    auto loaded = scene::load_gltf(files->files, lo);
-    if (!loaded) return fail(kExitInput, "--scene " + *o.scene + ": " + describe(loaded.error()));
-    scene = std::move(*loaded);
-  } else if (body->scene.kind == api::SceneSpec::Kind::files) {
-    scene::LoadOptions lo;
-    lo.main_file = body->scene.main_file;
-    auto loaded = scene::load_gltf(body->scene.files, lo);
-    if (!loaded) return fail(kExitInput, o.file + ": scene: " + describe(loaded.error()));
-    scene = std::move(*loaded);
-  } else {
-    scene = scene::make_box_room();
-  }
-  for (const auto& w : scene.warnings) std::cerr << "terrell batch: warning: " << w << "\n";
-
-  // GL: one context, one upload, one renderer for the whole shard.
-  auto ctx = context::create_context(o.context);
-  if (!ctx) return fail(kExitGl, "cannot create a GL context: " + describe(ctx.error()));
-  auto gpu = pipeline::UploadedScene::upload(**ctx, scene);
-  if (!gpu) return fail(exit_code_for(gpu.error()), "scene upload: " + describe(gpu.error()));
-  auto renderer = pipeline::Renderer::create(**ctx);
-  if (!renderer) return fail(kExitGl, describe(renderer.error()));
-
-  auto last_write = std::chrono::steady_clock::now();
-  for (std::size_t i = 0; i < todo.size(); ++i) {
-    const std::size_t n = todo[i];
-    const auto& request = body->frames[n];
-    const auto t0 = std::chrono::steady_clock::now();
-    auto image = render_to_image(*renderer, *gpu, request);
-    if (!image) {
-      return fail(exit_code_for(image.error()),
-                  "frame " + std::to_string(n) + ": " + describe(image.error()));
-    }
-    const auto t1 = std::chrono::steady_clock::now();
-    const fs::path path = out_dir / frame_file(n, request.image.format);
-    if (auto st = write_file_atomic(path, image->bytes.data(), image->bytes.size(), true); !st) {
-      return fail(kExitInput, "--out: " + path.string() + ": " + st.error().message);
-    }
-    timings[n] =
-        FrameTimings{image->timings, std::chrono::duration<double, std::milli>(t1 - t0).count()};
-    // The timings file is rewritten at most once a second (and at the end): cheap on long runs.
-    const bool last = i + 1 == todo.size();
-    if (last || std::chrono::steady_clock::now() - last_write > std::chrono::seconds(1)) {
-      if (auto st = write_timings(timings_path, o.shard, body->frames.size(), timings); !st) {
-        return fail(kExitInput, "--out: " + st.error().message);
-      }
-      last_write = std::chrono::steady_clock::now();
-    }
-  }
-  std::cerr << "terrell batch: wrote " << todo.size() << " frames to " << o.out << "\n";
-  return 0;
+  if (auto code = load_batch_scene(o, *body, scene)) return *code;
+  return render_shard(o, *body, scene, todo, timings_path, timings);
 }
 
 }  // namespace terrell::service

@@ -33,7 +33,10 @@
 #include "renderer/scene/loader.h"
 #include "service/batch_cli.h"
 #include "service/config.h"
+#include "service/exit_codes.h"
+#include "service/file_io.h"
 #include "service/options.h"
+#include "service/output_file.h"
 #include "service/render_job.h"
 #include "service/scene_files.h"
 #include "service/serve.h"
@@ -53,11 +56,13 @@ Commands: render, info, serve, batch, compare, healthcheck; terrell COMMAND --he
 const char* const kRenderNotes =
     R"(With no --scene, the built-in box room is rendered; with no --velocity too, it is seen at
 beta = 0.9 toward its far wall (velocity 0,0,-0.9). Output defaults to frame.png / frame.exr.
+The format follows --out's extension (.png or .exr, as oiiotool and ImageMagick do); --format
+that disagrees with it is refused, and --format alone picks it for other names.
+A --scene's files are exactly those its URIs name, beside it (nothing else there is read).
 --timings prints the per-stage times (ms) as one JSON object on stdout; with --repeat N the
 frame is rendered N times and the times are the medians over frames 2..N (the first frame
 compiles shaders). --doppler-channel adds the Doppler factor D as a fifth EXR channel.
 An equirect image without --height is 2:1 (--width 1024 by default).
-Exit codes: 2 bad argument, 3 bad scene or file, 4 GL.
 )";
 
 pipeline::StageTimings median_timings(std::vector<pipeline::StageTimings> runs) {
@@ -107,11 +112,7 @@ int fail(const Error& e) {
   if (!e.field.empty() && e.message.find(e.field) == std::string::npos)
     std::cerr << " (" << e.field << ")";
   std::cerr << "\n";
-  switch (e.code) {
-    case ErrorCode::invalid_argument: return 2;
-    case ErrorCode::gl: return 4;
-    default: return 3;
-  }
+  return exit_code_for(e);
 }
 
 // Parses a command's options into what `declare` bound them to: nullopt to go on, else the
@@ -250,16 +251,6 @@ int cmd_serve(int argc, char** argv) {
   return run_serve(argc, argv, 2);
 }
 
-// A whole local file (the CLI's user names it; the service never reads paths from requests).
-Result<std::vector<std::uint8_t>> read_file_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(ErrorCode::io, std::strerror(errno));
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                  std::istreambuf_iterator<char>());
-  if (in.bad()) return make_error(ErrorCode::io, "read error");
-  return bytes;
-}
-
 // --background color:r,g,b | stars[:count[:seed[:brightness]]] | env:FILE
 Result<api::BackgroundRequest> parse_background(const std::string& text) {
   api::BackgroundRequest bg;
@@ -279,8 +270,12 @@ Result<api::BackgroundRequest> parse_background(const std::string& text) {
   }
   if (text.rfind("env:", 0) == 0) {
     const std::string path = text.substr(4);
-    auto bytes = read_file_bytes(path);
-    if (!bytes) return bad("cannot read '" + path + "': " + bytes.error().message);
+    // The CLI's user names the file; the service never reads paths from requests.
+    auto bytes = read_regular_file(path, scene::LoadLimits{}.max_total_bytes);
+    if (!bytes) {
+      return make_error(bytes.error().code,
+                        "--background env:" + path + ": " + bytes.error().message, "background");
+    }
     bg.kind = Kind::environment;
     bg.environment_file = path;
     bg.environment = std::make_shared<const std::vector<std::uint8_t>>(std::move(*bytes));
@@ -337,7 +332,8 @@ void declare_render_request(CLI::App& app, RenderArgs& a) {
   integer(app, "height", image.height, -kAnyInt, kAnyInt, "image height (pixels)");
   number(app, "fov-y", image.fov_y, "DEG",
          "vertical field of view (default: scene camera's, or 90)");
-  options::choice(app, "format", image.format, api::parse_format, "png|exr", "output format");
+  options::choice(app, "format", image.format, api::parse_format, "png|exr",
+                  "output format (default: --out's extension, else png)");
   options::choice(app, "method", render.method, pipeline::parse_method,
                   "sphere|cubemap|exact|polygon|plain", "how the relativistic view is made");
   integer(app, "face-size", render.face_size, -kAnyInt, kAnyInt, "cube face size (0: automatic)");
@@ -383,7 +379,7 @@ void declare_render_request(CLI::App& app, RenderArgs& a) {
 void declare_render(CLI::App& app, RenderArgs& a) {
   app.name("terrell render");
   app.description("Renders one frame to a file (the default command).");
-  app.footer(kRenderNotes);
+  app.footer(std::string(kRenderNotes) + exit_codes_help() + "\n");
   options::text(app, "scene", a.scene, "FILE", ".gltf (data: URIs or files beside it) or .glb");
   options::integer(app, "gltf-scene", a.gltf_scene, -kAnyInt, kAnyInt,
                    "which glTF scene (default: the file's)")
@@ -401,6 +397,13 @@ Status complete_request(const CLI::App& app, RenderArgs& a) {
   if (req.image.projection == physics::Projection::equirect && app.count("--height") == 0) {
     if (app.count("--width") == 0) req.image.width = 1024;
     req.image.height = std::max(1, req.image.width / 2);
+  }
+  if (a.out) {
+    const std::optional<api::ImageFormat> given =
+        app.count("--format") ? std::optional(req.image.format) : std::nullopt;
+    auto format = output_format(*a.out, given);
+    if (!format) return format.error();
+    req.image.format = *format;
   }
   // The demo default: the box room at beta = 0.9 toward its far wall.
   req.observer.velocity =
@@ -458,6 +461,9 @@ Result<scene::Scene> load_scene(const RenderArgs& a) {
 
 // Renders the frame --repeat times and writes it (and the timings) out.
 int render_and_write(const RenderArgs& a, const scene::Scene& scene) {
+  const std::string path =
+      a.out.value_or(std::string("frame.") + api::to_string(a.req.image.format));
+  if (auto st = check_output_path(path); !st) return fail(st.error());
   auto ctx = context::create_context(a.context);
   if (!ctx) return fail(ctx.error());
   auto gpu = pipeline::UploadedScene::upload(**ctx, scene);
@@ -473,9 +479,9 @@ int render_and_write(const RenderArgs& a, const scene::Scene& scene) {
     runs.push_back(again->timings);
   }
   if (!runs.empty()) out->timings = median_timings(runs);
-  const std::string path =
-      a.out.value_or(std::string("frame.") + api::to_string(a.req.image.format));
-  if (auto st = image::write_file(path, out->bytes); !st) return fail(st.error());
+  if (auto st = write_file(path, out->bytes.data(), out->bytes.size(), false); !st) {
+    return fail(make_error(st.error().code, "--out " + path + ": " + st.error().message, "out"));
+  }
   if (a.timings) {
     std::cout << api::timings_to_json(out->timings).dump() << std::endl;
   } else {

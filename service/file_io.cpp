@@ -2,7 +2,9 @@
 #include "service/file_io.h"
 
 #include <fcntl.h>
+#include <linux/magic.h>
 #include <sys/stat.h>
+#include <sys/vfs.h>
 #include <unistd.h>
 
 #include <array>
@@ -11,6 +13,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -22,6 +25,60 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string errno_text(int e) { return std::error_code(e, std::generic_category()).message(); }
+
+// What a file that is not a regular one is, for the error.
+const char* kind_of(mode_t mode) {
+  if (S_ISDIR(mode)) return "a folder";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISCHR(mode) || S_ISBLK(mode)) return "a device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a regular file";
+}
+
+// The kernel's pseudo file systems: their files are made up on read, report size 0, and some
+// block (/proc/kmsg) or have effects when read.
+const char* pseudo_file_system(const struct statfs& fs) {
+  struct Pseudo {
+    unsigned long magic;
+    const char* name;
+  };
+  static constexpr Pseudo kPseudo[] = {
+      {PROC_SUPER_MAGIC, "procfs"},       {SYSFS_MAGIC, "sysfs"},
+      {DEBUGFS_MAGIC, "debugfs"},         {TRACEFS_MAGIC, "tracefs"},
+      {SECURITYFS_MAGIC, "securityfs"},   {CGROUP_SUPER_MAGIC, "cgroupfs"},
+      {CGROUP2_SUPER_MAGIC, "cgroup2fs"}, {BPF_FS_MAGIC, "bpffs"},
+      {PSTOREFS_MAGIC, "pstorefs"},       {EFIVARFS_MAGIC, "efivarfs"},
+      {DEVPTS_SUPER_MAGIC, "devpts"},
+  };
+  for (const Pseudo& p : kPseudo) {
+    if (static_cast<unsigned long>(fs.f_type) == p.magic) return p.name;
+  }
+  return nullptr;
+}
+
+// Reads exactly `size` bytes (fewer if the file shrank), then makes sure nothing follows.
+Result<std::vector<std::uint8_t>> read_known_size(int fd, std::uint64_t size) {
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(size));
+  std::size_t got = 0;
+  while (got < out.size()) {
+    const ssize_t n = ::read(fd, out.data() + got, out.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return make_error(ErrorCode::io, "cannot read: " + errno_text(errno));
+    if (n == 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  out.resize(got);
+  char probe = 0;
+  ssize_t n = 0;
+  do {
+    n = ::read(fd, &probe, 1);
+  } while (n < 0 && errno == EINTR);
+  if (n != 0) {
+    return make_error(ErrorCode::io, "holds more than its size of " + std::to_string(size) +
+                                         " bytes said (a pseudo file, or a file being written)");
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -102,6 +159,49 @@ Result<std::vector<std::uint8_t>> read_file(const fs::path& path) {
   }
   ::close(fd);
   return out;
+}
+
+Result<std::vector<std::uint8_t>> read_regular_file(const fs::path& path, std::uint64_t max_bytes) {
+  // What the file is, checked on the path before it is opened (opening some pseudo files has
+  // effects: /proc/kmsg), then again on the open descriptor (the path may have been swapped).
+  struct stat st {};
+  struct statfs sfs {};
+  const auto refusal = [&]() -> std::optional<Error> {
+    if (!S_ISREG(st.st_mode)) {
+      return make_error(ErrorCode::io, std::string("is ") + kind_of(st.st_mode) +
+                                           ", not a regular file: not read");
+    }
+    if (const char* pseudo = pseudo_file_system(sfs)) {
+      return make_error(ErrorCode::io, std::string("is on the kernel's ") + pseudo +
+                                           ", not a file of data: not read");
+    }
+    return std::nullopt;
+  };
+  if (::stat(path.c_str(), &st) != 0) {
+    const int e = errno;
+    if (e == ENOENT) return make_error(ErrorCode::not_found, "does not exist");
+    return make_error(ErrorCode::io, "cannot read: " + errno_text(e));
+  }
+  if (!S_ISREG(st.st_mode) || ::statfs(path.c_str(), &sfs) == 0) {
+    if (auto no = refusal()) return *no;
+  }
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
+  if (fd < 0) return make_error(ErrorCode::io, "cannot open: " + errno_text(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  if (::fstat(fd, &st) != 0 || ::fstatfs(fd, &sfs) != 0) {
+    return make_error(ErrorCode::io, "cannot read: " + errno_text(errno));
+  }
+  if (auto no = refusal()) return *no;
+  const auto size = static_cast<std::uint64_t>(st.st_size);
+  if (size > max_bytes) {
+    return make_error(
+        ErrorCode::limit_exceeded,
+        "is " + std::to_string(size) + " bytes, over the limit of " + std::to_string(max_bytes));
+  }
+  return read_known_size(fd, size);
 }
 
 Result<std::string> read_file_text(const fs::path& path) {

@@ -31,6 +31,16 @@ Status write_file_atomic(const std::filesystem::path& path, const std::string& t
 Result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path);
 Result<std::string> read_file_text(const std::filesystem::path& path);
 
+// The whole of a file a user named (a scene, a batch, an image), read so that it can neither
+// block nor read without bound: refused before it is opened when it is not a regular file (a
+// FIFO, a device, a socket, a folder), refused before it is read when it lives on a kernel
+// pseudo file system (procfs, sysfs, debugfs, ...: their "regular" files report size 0 and some
+// block) or is larger than max_bytes, and refused when it holds more than its size said. It is
+// opened non-blocking, so a file swapped for a FIFO after the check does not block either.
+// Errors say what, not the path (the caller names it): not_found, io, limit_exceeded.
+Result<std::vector<std::uint8_t>> read_regular_file(const std::filesystem::path& path,
+                                                    std::uint64_t max_bytes);
+
 // The sizes of the regular files under `dir` (what the quota counts: file sizes, not blocks;
 // links are not followed). Walks the folder: used for a folder being removed or an unfinished
 // batch, not for every finished batch at start (their markers carry the count).

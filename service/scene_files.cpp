@@ -1,56 +1,81 @@
 // Terrell service: scene files from disk for the CLI (see scene_files.h).
 #include "service/scene_files.h"
 
-#include <filesystem>
-#include <fstream>
-#include <iterator>
+#include <set>
+#include <system_error>
+
+#include "renderer/scene/file_names.h"
+#include "service/file_io.h"
 
 namespace terrell::service {
 
 namespace fs = std::filesystem;
 
-Result<SceneFiles> read_scene_files(const std::string& path, std::size_t max_bytes) {
+namespace {
+
+// Whether `p` (after symbolic links) lies inside the folder `dir` (canonical).
+bool inside(const fs::path& dir, const fs::path& p) {
   std::error_code ec;
+  const fs::path real = fs::weakly_canonical(p, ec);
+  if (ec) return false;
+  const fs::path rel = real.lexically_relative(dir);
+  return !rel.empty() && *rel.begin() != "..";
+}
+
+}  // namespace
+
+Result<SceneFiles> read_scene_files(const std::string& path, std::uint64_t max_bytes,
+                                    const FileReader& reader) {
+  const FileReader read = reader ? reader : FileReader(read_regular_file);
   const fs::path main(path);
-  if (!fs::is_regular_file(main, ec)) {
-    return make_error(ErrorCode::not_found, "scene file '" + path + "' does not exist", "scene");
-  }
-  const std::string ext = main.extension().string();
-  if (ext != ".gltf" && ext != ".glb") {
+  if (!scene::is_gltf_name(main.filename().string())) {
     return make_error(ErrorCode::invalid_argument,
                       "scene must be a .gltf or .glb file (got '" + path + "')", "scene");
   }
   SceneFiles out;
   out.main_file = main.filename().string();
-  const fs::path dir = main.has_parent_path() ? main.parent_path() : fs::path(".");
-  std::size_t total = 0, count = 0;
-  auto read_one = [&](const fs::path& p, const std::string& key) -> Status {
-    const auto size = fs::file_size(p, ec);
-    if (ec) return {};
-    if (total + size > max_bytes || ++count > 10000) {
-      return make_error(
-          ErrorCode::limit_exceeded,
-          "the scene's folder holds more than " + std::to_string(max_bytes) + " bytes", "scene");
+  auto bytes = read(main, max_bytes);
+  if (!bytes) {
+    return make_error(bytes.error().code, "'" + path + "' " + bytes.error().message, "scene");
+  }
+  std::uint64_t total = bytes->size();
+  auto refs = scene::referenced_files(out.main_file, *bytes);
+  out.files[out.main_file] = std::move(*bytes);
+  if (!refs) return refs.error();
+
+  std::error_code ec;
+  const fs::path dir = fs::canonical(main.has_parent_path() ? main.parent_path() : ".", ec);
+  if (ec) {
+    return make_error(ErrorCode::io, "cannot resolve the folder of '" + path + "': " + ec.message(),
+                      "scene");
+  }
+  std::set<std::string> done = {out.main_file};
+  for (const scene::FileReference& ref : *refs) {
+    if (!done.insert(ref.key).second) continue;
+    const std::string where = ref.field + " '" + ref.uri + "'";
+    const fs::path file = dir / fs::path(ref.key);
+    if (!inside(dir, file)) {
+      return make_error(ErrorCode::invalid_scene,
+                        where + " leads out of the scene's folder (a symbolic link)", ref.field);
     }
-    std::ifstream in(p, std::ios::binary);
-    if (!in) return {};
-    out.files[key] = std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
-    total += size;
-    return {};
-  };
-  if (auto st = read_one(main, out.main_file); !st) return st.error();
-  fs::recursive_directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec), end;
-  for (; !ec && it != end; it.increment(ec)) {
-    if (it.depth() > 3) {
-      it.disable_recursion_pending();
-      continue;
+    auto data = read(file, max_bytes - total);
+    if (!data) {
+      Error e = data.error();
+      e.field = ref.field;
+      if (e.code == ErrorCode::not_found) {
+        e.message = where + " names a file that is not beside the scene (" + file.string() +
+                    " does not exist)";
+      } else {
+        e.message = where + " (" + file.string() + ") " + e.message;
+        if (e.code == ErrorCode::limit_exceeded) {
+          e.message +=
+              "; the scene's files may hold " + std::to_string(max_bytes) + " bytes in all";
+        }
+      }
+      return e;
     }
-    if (!it->is_regular_file(ec)) continue;
-    const std::string key = fs::relative(it->path(), dir, ec).generic_string();
-    if (ec || key == out.main_file) continue;
-    const std::string e = it->path().extension().string();
-    if (e == ".gltf" || e == ".glb") continue;  // other scenes in the same folder are not ours
-    if (auto st = read_one(it->path(), key); !st) return st.error();
+    total += data->size();
+    out.files[ref.key] = std::move(*data);
   }
   return out;
 }

@@ -1,9 +1,15 @@
-// Terrell service: reading a scene named on the command line into a FileSet. The folder of
-// the .gltf/.glb (and its sub-folders, bounded in depth, count and bytes) is read up front; the
-// loader then resolves URIs only inside that set.
+// Terrell service: reading a scene named on the command line into a FileSet. Only what the glTF
+// itself names is read: the main file, then exactly the buffers and images its URIs name
+// (scene::referenced_files), each resolved by the service's URI policy inside the main file's
+// folder (a symbolic link that leads out of it is refused) and read by read_regular_file, so a
+// FIFO, a device or a pseudo file cannot block it. Nothing else in the folder is opened.
 #pragma once
 
+#include <cstdint>
+#include <filesystem>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "renderer/core/result.h"
 #include "renderer/scene/loader.h"
@@ -15,6 +21,15 @@ struct SceneFiles {
   std::string main_file;  // key of the .gltf/.glb in `files`
 };
 
-Result<SceneFiles> read_scene_files(const std::string& path, std::size_t max_bytes = 512u << 20);
+// How a file is read: read_regular_file (file_io.h) unless a test counts the calls.
+using FileReader = std::function<Result<std::vector<std::uint8_t>>(const std::filesystem::path&,
+                                                                   std::uint64_t max_bytes)>;
+
+// The scene at `path` (a .gltf or .glb) and the files it names, at most `max_bytes` in all.
+// Errors name the file or the URI (and its glTF field): a referenced file that is missing is
+// not_found, one that cannot be read io, the sum over max_bytes limit_exceeded.
+Result<SceneFiles> read_scene_files(const std::string& path,
+                                    std::uint64_t max_bytes = scene::LoadLimits{}.max_total_bytes,
+                                    const FileReader& read = {});
 
 }  // namespace terrell::service

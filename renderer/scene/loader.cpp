@@ -66,6 +66,7 @@ using detail::json;
 using detail::json_parse_error;
 using detail::load_image;
 using detail::parse_lights;
+using detail::parse_main_file;
 using detail::pick_main_file;
 using detail::validate_accessor;
 using detail::validate_buffer_views;
@@ -80,7 +81,27 @@ void append_lines(const std::string& text, const std::string& prefix,
   }
 }
 
+// The main file's JSON document, parsed: an object, or the error naming why not.
+Result<json> parse_document(const detail::MainFile& main) {
+  json doc = json::parse(main.json_text, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded()) return json_parse_error(main.json_text, main.name);
+  if (!doc.is_object()) {
+    return make_error(ErrorCode::invalid_scene,
+                      main.name + ": not a glTF JSON document (JSON parse error)", main.name);
+  }
+  return doc;
+}
+
 }  // namespace
+
+Result<std::vector<FileReference>> referenced_files(const std::string& main_name,
+                                                    const std::vector<std::uint8_t>& bytes) {
+  auto main = parse_main_file(main_name, bytes);
+  if (!main) return main.error();
+  auto doc = parse_document(*main);
+  if (!doc) return doc.error();
+  return detail::external_references(*doc);
+}
 
 Result<Scene> load_gltf(const FileSet& files, const LoadOptions& options) {
   const LoadLimits& limits = options.limits;
@@ -99,12 +120,9 @@ Result<Scene> load_gltf(const FileSet& files, const LoadOptions& options) {
   }
 
   // 1-2. JSON pre-scan.
-  json doc = json::parse(main->json_text, nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded()) return json_parse_error(main->json_text, main->name);
-  if (!doc.is_object()) {
-    return make_error(ErrorCode::invalid_scene,
-                      main->name + ": not a glTF JSON document (JSON parse error)", main->name);
-  }
+  auto parsed = parse_document(*main);
+  if (!parsed) return parsed.error();
+  const json& doc = *parsed;
   Scene scene;
   TERRELL_TRY(check_extensions(doc, scene.warnings));
   TERRELL_TRY(check_integer_fields(doc));

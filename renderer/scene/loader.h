@@ -50,6 +50,24 @@ Result<Scene> load_gltf(const FileSet& files, const LoadOptions& options = {});
 // Fails on a malformed escape.
 Result<std::string> percent_decode(const std::string& uri);
 
+// The FileSet key a glTF URI names, by the URI policy alone: rejects absolute paths, "..", any
+// scheme other than data: (file:, http:, https:, ...), backslashes, NUL and control characters;
+// drops "." segments. data: URIs are not file names and are refused here.
+Result<std::string> uri_to_key(const std::string& uri);
+
+// One external file a glTF names: its FileSet key, the URI as written and where ("images[2].uri").
+struct FileReference {
+  std::string key;
+  std::string uri;
+  std::string field;
+};
+
+// The external files the main file's buffers and images name, in document order (a key named
+// twice is listed twice), each through uri_to_key; data: URIs are checked, not listed. Reads
+// nothing but `bytes` (a .gltf's JSON or a .glb), so a caller can fetch exactly these files.
+Result<std::vector<FileReference>> referenced_files(const std::string& main_name,
+                                                    const std::vector<std::uint8_t>& bytes);
+
 // Resolves a glTF URI against the FileSet: rejects absolute paths, "..", any scheme other than
 // data: (file:, http:, https:, ...), backslashes, NUL and control characters; returns the
 // FileSet key. data: URIs are not handled here.

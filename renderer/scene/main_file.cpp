@@ -47,8 +47,13 @@ Result<MainFile> pick_main_file(const FileSet& files, const LoadOptions& options
     }
     main.name = candidates.front();
   }
-  main.bytes = &files.at(main.name);
-  const std::vector<std::uint8_t>& b = *main.bytes;
+  return parse_main_file(main.name, files.at(main.name));
+}
+
+Result<MainFile> parse_main_file(const std::string& name, const std::vector<std::uint8_t>& b) {
+  MainFile main;
+  main.name = name;
+  main.bytes = &b;
   main.binary = b.size() >= 4 && std::memcmp(b.data(), "glTF", 4) == 0;
   if (!main.binary) {
     main.json_text.assign(b.begin(), b.end());

@@ -19,6 +19,10 @@ struct MainFile {
   std::string json_text;
 };
 
+// The main file `name` with `bytes` (which must outlive the result): its GLB container checked,
+// its JSON text.
+Result<MainFile> parse_main_file(const std::string& name, const std::vector<std::uint8_t>& bytes);
+
 Result<MainFile> pick_main_file(const FileSet& files, const LoadOptions& options);
 
 }  // namespace terrell::scene::detail

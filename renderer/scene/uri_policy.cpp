@@ -161,7 +161,7 @@ Result<std::string> percent_decode(const std::string& uri) {
   return out;
 }
 
-Result<std::string> resolve_uri(const FileSet& files, const std::string& uri) {
+Result<std::string> uri_to_key(const std::string& uri) {
   if (uri.empty()) return make_error(ErrorCode::invalid_scene, "URI is empty");
   if (is_data_uri(uri)) {
     return make_error(ErrorCode::invalid_scene, "data: URIs are not file names");
@@ -180,7 +180,14 @@ Result<std::string> resolve_uri(const FileSet& files, const std::string& uri) {
     if (!key.empty()) key += '/';
     key += segment;
   }
-  if (files.find(key) == files.end()) {
+  if (key.empty()) return make_error(ErrorCode::invalid_scene, "'" + uri + "' names no file");
+  return key;
+}
+
+Result<std::string> resolve_uri(const FileSet& files, const std::string& uri) {
+  auto key = uri_to_key(uri);
+  if (!key) return key.error();
+  if (files.find(*key) == files.end()) {
     return make_error(ErrorCode::not_found, "'" + uri + "' is not among the uploaded files");
   }
   return key;
@@ -188,8 +195,8 @@ Result<std::string> resolve_uri(const FileSet& files, const std::string& uri) {
 
 namespace detail {
 
-Result<std::map<std::string, std::string>> check_uris(const json& doc, const FileSet& files) {
-  std::map<std::string, std::string> aliases;
+Result<std::vector<FileReference>> external_references(const json& doc) {
+  std::vector<FileReference> refs;
   for (const char* array : {"buffers", "images"}) {
     const json* arr = member(doc, array);
     if (arr == nullptr) continue;
@@ -208,16 +215,30 @@ Result<std::map<std::string, std::string>> check_uris(const json& doc, const Fil
         }
         continue;
       }
-      auto key = resolve_uri(files, uri);
+      auto key = uri_to_key(uri);
       if (!key) {
         const Error& e = key.error();
         return make_error(e.code, field + " " + e.message, field);
       }
-      const std::string tiny_name = tinygltf_decode(uri);
-      const auto [it, inserted] = aliases.emplace(tiny_name, *key);
-      if (!inserted && it->second != *key) {
-        return scene_error(field, "URI '" + uri + "' is ambiguous with another URI in the file");
-      }
+      refs.push_back({*key, uri, field});
+    }
+  }
+  return refs;
+}
+
+Result<std::map<std::string, std::string>> check_uris(const json& doc, const FileSet& files) {
+  auto refs = external_references(doc);
+  if (!refs) return refs.error();
+  std::map<std::string, std::string> aliases;
+  for (const FileReference& r : *refs) {
+    if (files.find(r.key) == files.end()) {
+      return make_error(ErrorCode::not_found,
+                        r.field + " '" + r.uri + "' is not among the uploaded files", r.field);
+    }
+    const std::string tiny_name = tinygltf_decode(r.uri);
+    const auto [it, inserted] = aliases.emplace(tiny_name, r.key);
+    if (!inserted && it->second != r.key) {
+      return scene_error(r.field, "URI '" + r.uri + "' is ambiguous with another URI in the file");
     }
   }
   return aliases;

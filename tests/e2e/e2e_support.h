@@ -14,6 +14,7 @@
 
 #include "api/base64.h"
 #include "tests/support/test_support.h"
+#include "tests/support/triangle_scene.h"
 #include "tests/support/zero_png.h"
 
 namespace terrell::testing {
@@ -40,33 +41,6 @@ inline std::vector<std::string> server_args(const std::string& data_dir,
                                 "--workers", "2",         "--data-dir", data_dir};
   a.insert(a.end(), extra.begin(), extra.end());
   return a;
-}
-
-// A one-triangle glTF (one POSITION accessor: 3 float VEC3, 36 bytes) whose buffer is
-// `buffer_uri`; lo and hi are the accessor's bounds.
-inline nlohmann::json triangle_gltf(const std::string& buffer_uri,
-                                    const glm::vec3& lo = glm::vec3(-1, -1, -3),
-                                    const glm::vec3& hi = glm::vec3(1, 1, -3)) {
-  return {{"asset", {{"version", "2.0"}}},
-          {"buffers", {{{"byteLength", 36}, {"uri", buffer_uri}}}},
-          {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
-          {"accessors",
-           {{{"bufferView", 0},
-             {"componentType", 5126},
-             {"count", 3},
-             {"type", "VEC3"},
-             {"min", {lo.x, lo.y, lo.z}},
-             {"max", {hi.x, hi.y, hi.z}}}}},
-          {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
-          {"nodes", {{{"mesh", 0}}}},
-          {"scenes", {{{"nodes", {0}}}}},
-          {"scene", 0}};
-}
-
-// 36 bytes: the triangle triangle_gltf's accessor describes (three float VEC3 at z = -3).
-inline std::string triangle_bytes() {
-  const float pos[9] = {-1, -1, -3, 1, -1, -3, 0, 1, -3};
-  return std::string(reinterpret_cast<const char*>(pos), sizeof pos);
 }
 
 // triangle_gltf with its buffer inline (a data: URI), so the document is the whole scene.

@@ -1081,13 +1081,10 @@ TEST(SceneLoader, OrthographicCameraNumbersAreChecked) {
     json values;
     const char* field;
   } cases[] = {
-      {{{"xmag", 0}}, "xmag"},
-      {{{"ymag", 0}}, "ymag"},
-      {{{"xmag", 1e40}}, "xmag"},  // beyond float
-      {{{"znear", -1}}, "znear"},
-      {{{"zfar", 0}}, "zfar"},  // equal to znear = 0
-      {{{"zfar", -3}}, "zfar"},
-      {{{"znear", 5}, {"zfar", 5}}, "zfar"},
+      {{{"xmag", 0}}, "xmag"},    {{{"ymag", 0}}, "ymag"},
+      {{{"xmag", 1e40}}, "xmag"},                           // beyond float
+      {{{"znear", -1}}, "znear"}, {{{"zfar", 0}}, "zfar"},  // equal to znear = 0
+      {{{"zfar", -3}}, "zfar"},   {{{"znear", 5}, {"zfar", 5}}, "zfar"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.values.dump());
@@ -1532,6 +1529,40 @@ TEST(SceneStats, BoundsAndStatsOnPlainData) {
   EXPECT_EQ(s.stats.vertices, 5u);
   EXPECT_EQ(s.stats.triangles, 6u);  // 3 per instance
   EXPECT_TRUE(compute_bounds(Scene{}).empty);
+}
+
+TEST(SceneLoader, ReferencedFilesAreWhatTheUrisName) {
+  Gltf g = triangle_gltf();
+  json d = g.doc;
+  d["buffers"] = {{{"byteLength", g.bin.size()}, {"uri", "./geo%20metry.bin"}},
+                  {{"byteLength", 4}, {"uri", data_uri({1, 2, 3, 4})}}};
+  d["images"] = {{{"uri", "textures/wall.png"}}, {{"uri", "geo metry.bin"}}};
+  auto refs = referenced_files("scene.gltf", to_bytes(d.dump()));
+  ASSERT_TRUE(refs.has_value()) << refs.error().message;
+  // Document order, data: URIs left out, "." dropped and %20 decoded, a key named twice twice.
+  ASSERT_EQ(refs->size(), 3u);
+  EXPECT_EQ((*refs)[0].key, "geo metry.bin");
+  EXPECT_EQ((*refs)[0].uri, "./geo%20metry.bin");
+  EXPECT_EQ((*refs)[0].field, "buffers[0].uri");
+  EXPECT_EQ((*refs)[1].key, "textures/wall.png");
+  EXPECT_EQ((*refs)[1].field, "images[0].uri");
+  EXPECT_EQ((*refs)[2].key, "geo metry.bin");
+  // The same list from a GLB's JSON chunk.
+  auto glb = referenced_files("scene.glb", make_glb(d.dump(), {}));
+  ASSERT_TRUE(glb.has_value()) << glb.error().message;
+  EXPECT_EQ(glb->size(), 3u);
+  // The policy refuses escapes before anything could be read, naming the field.
+  for (const char* bad : {"../secret.bin", "/etc/passwd", "file:///etc/passwd", "a%2Fb.bin",
+                          "http://example.com/x.bin", "c:\\x.bin", "."}) {
+    d["images"][1]["uri"] = bad;
+    auto r = referenced_files("scene.gltf", to_bytes(d.dump()));
+    ASSERT_FALSE(r.has_value()) << "accepted: " << bad;
+    EXPECT_EQ(r.error().field, "images[1].uri") << bad;
+  }
+  // A file that is not glTF is refused as such.
+  auto junk = referenced_files("scene.glb", to_bytes("glTF\x02"));
+  EXPECT_FALSE(junk.has_value());
+  EXPECT_FALSE(referenced_files("scene.gltf", to_bytes("[1, 2]")).has_value());
 }
 
 }  // namespace
