@@ -122,8 +122,9 @@ class Reader {
     return std::string("a ") + j.type_name();
   }
 
-  Error too_big(const json& j, const std::string& path) {
-    return wrong(path, "does not fit in a 32-bit integer (got " + j.dump() + ")");
+  // An integer of the right type beyond int's range is a value we cannot honour: 422.
+  static Error too_big(const json& j, const std::string& path) {
+    return invalid(path, "does not fit in a 32-bit integer (got " + j.dump() + ")");
   }
 };
 

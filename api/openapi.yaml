@@ -20,6 +20,14 @@ info:
     (|beta| >= 1, a zero-sized image, an unknown format) are a 422. The problem's `field` names
     the offending member by its JSON path, e.g. `observer.velocity[1]` or
     `frames[3].image.width`.
+
+    HTTP: connections are kept alive (HTTP/1.1, or 1.0 with `Connection: keep-alive`) for a few
+    seconds idle and a capped number of requests (`/v1/info` limits). `Expect: 100-continue` is
+    answered before the body is read. Every GET route also answers HEAD; every route answers
+    OPTIONS with `Allow`; any other method (TRACE and the like included) is a 405 with `Allow`.
+    Every answer carries `X-Request-Id` (the client's own when it sends 1-128 characters of
+    `[A-Za-z0-9._:-]`, else a new one); a problem names it as its `instance`
+    (`urn:terrell:request:<id>`), and the service's access log has it too.
 servers:
   - url: /
 tags:
@@ -186,6 +194,8 @@ paths:
       operationId: getScene
       summary: A stored scene's summary.
       responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '200':
           description: The scene.
           content:
@@ -199,6 +209,8 @@ paths:
       operationId: deleteScene
       summary: Remove a stored scene from the cache.
       responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '204':
           description: Removed.
         '404':
@@ -280,6 +292,8 @@ paths:
       operationId: getBatch
       summary: A batch's progress.
       responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '200':
           description: The batch's state.
           content:
@@ -301,6 +315,8 @@ paths:
         cancelled) batches are also removed on their own `batch_ttl_s` seconds after they
         finished (GET /v1/info limits; 0 keeps them), and then answer 404.
       responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '204':
           description: Deleted (or, for a running batch, cancelled and about to be removed).
         '404':
@@ -323,6 +339,8 @@ paths:
       operationId: getBatchFrame
       summary: One finished frame.
       responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '200':
           description: The frame, in the format its request asked for.
           content:
@@ -351,6 +369,8 @@ paths:
       operationId: getBatchArchive
       summary: Every finished frame and timings.json as a tar archive.
       responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '200':
           description: The archive.
           content:
@@ -375,6 +395,8 @@ paths:
       operationId: healthz
       summary: Liveness; 200 while the process serves requests.
       responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '200':
           description: Alive.
           content:
@@ -391,6 +413,8 @@ paths:
       operationId: readyz
       summary: Readiness; 200 once a GL context renders, 503 otherwise.
       responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '200':
           description: Ready.
           content:
@@ -409,6 +433,8 @@ paths:
       operationId: metrics
       summary: Prometheus metrics (text exposition format 0.0.4).
       responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '200':
           description: The metrics.
           content:
@@ -422,6 +448,8 @@ paths:
       operationId: info
       summary: Version, renderer backend and GL strings, configured limits.
       responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '200':
           description: Information about this instance.
           content:
@@ -435,12 +463,14 @@ paths:
       operationId: openapi
       summary: This document.
       responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '200':
-          description: The OpenAPI 3.1 document.
+          description: The OpenAPI 3.1 document (a YAML mapping).
           content:
             application/yaml:
               schema:
-                type: string
+                type: object
 
 components:
   parameters:
@@ -458,6 +488,7 @@ components:
       description: A batch id as returned by POST /v1/batches.
       schema:
         type: string
+        pattern: '^b-[0-9a-f]{32}$'
 
   headers:
     Location:
@@ -470,6 +501,14 @@ components:
       schema:
         type: integer
         minimum: 1
+    RequestId:
+      description: >-
+        The request's id: the client's X-Request-Id when sane (1-128 characters of
+        [A-Za-z0-9._:-]), else one the service made; also in the access log and as a problem's
+        `instance`.
+      schema:
+        type: string
+        pattern: '^[A-Za-z0-9._:-]{1,128}$'
     ServerTiming:
       description: >-
         Stage timings in milliseconds (faces_render, faces_transfer, sphere, readback, encode,
@@ -481,7 +520,8 @@ components:
     BadRequest:
       description: >-
         Malformed request: not JSON, nested too deep, duplicate keys, a member of the wrong type
-        or an unknown member, malformed multipart framing.
+        or an unknown member, malformed multipart framing, a path with a malformed %-escape or a
+        control character.
       content:
         application/problem+json:
           schema:
@@ -744,6 +784,7 @@ components:
 
     SceneId:
       type: string
+      pattern: '^sha256:[0-9a-f]{64}$'
       description: '"sha256:" followed by 64 hex digits, as returned by POST /v1/scenes.'
       examples:
         - sha256:0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef
@@ -814,6 +855,7 @@ components:
           properties:
             glb_base64:
               type: string
+              minLength: 1
               contentEncoding: base64
               contentMediaType: model/gltf-binary
               description: A .glb in standard base64; '=' padding optional, no whitespace.
@@ -845,6 +887,7 @@ components:
           properties:
             glb_base64:
               type: string
+              minLength: 1
               contentEncoding: base64
               contentMediaType: model/gltf-binary
         - type: object
@@ -886,6 +929,8 @@ components:
       properties:
         request:
           $ref: '#/components/schemas/RenderRequestWithoutScene'
+      propertyNames:
+        pattern: '^[A-Za-z0-9._-]{1,64}$'
       additionalProperties:
         type: string
         contentMediaType: application/octet-stream
@@ -928,6 +973,9 @@ components:
       type: object
       additionalProperties: false
       required: [position]
+      oneOf:
+        - required: [orientation]
+        - required: [look_at]
       properties:
         position:
           $ref: '#/components/schemas/Vec3'
@@ -1065,7 +1113,10 @@ components:
           type: integer
         face_size:
           type: integer
-          description: The largest face size used.
+          description: >-
+            Texels per edge of the largest face rendered. With automatic faces and the face
+            atlas, the atlas's longer edge: its tiles hold only the seen parts of faces at their
+            power-of-two levels, so the atlas itself need not be a power of two.
         tessellation:
           type: integer
           description: The sphere's largest cell count per face edge (0 when no sphere was drawn).
@@ -1206,3 +1257,6 @@ components:
           type: string
           description: >-
             The offending field's JSON path (e.g. observer.velocity[1]); absent when none.
+        instance:
+          type: string
+          description: This occurrence, as urn:terrell:request:<X-Request-Id>.

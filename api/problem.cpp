@@ -120,4 +120,11 @@ std::string to_json(const Problem& problem) {
   return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
+std::string with_instance(const std::string& problem_json, const std::string& instance) {
+  auto j = nlohmann::ordered_json::parse(problem_json, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object()) return problem_json;
+  j["instance"] = instance;
+  return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
+
 }  // namespace terrell::api

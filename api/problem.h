@@ -30,4 +30,8 @@ Problem make_problem(int status, std::string title, std::string detail, std::str
 // {"type", "title", "status", "detail", "field"?} as compact JSON.
 std::string to_json(const Problem& problem);
 
+// A problem's JSON with "instance" set (RFC 9457: which occurrence); unchanged if it is not a
+// JSON object.
+std::string with_instance(const std::string& problem_json, const std::string& instance);
+
 }  // namespace terrell::api

@@ -314,6 +314,7 @@ Status read_scene(Reader& rd, const json& j, const std::string& path, const Json
         !st) {
       return st;
     }
+    if (bytes.empty()) return Reader::invalid(member_path(path, "glb_base64"), "is empty: no GLB");
     spec->kind = SceneSpec::Kind::files;
     spec->files.clear();
     spec->files["scene.glb"] = std::move(bytes);

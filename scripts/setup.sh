@@ -16,8 +16,9 @@ packages=(
   # libraries
   libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libopenimageio-dev
   libcivetweb-dev prometheus-cpp-dev libssl-dev libcli11-dev
-  # the README's curl example; tests (python3: the layering check, scripts/check_layers.py)
-  curl python3
+  # the README's curl example; tests (python3: the layering check, scripts/check_layers.py;
+  # python3-venv: schemathesis in a virtual environment, scripts/schemathesis.sh)
+  curl python3 python3-venv
   libgtest-dev libgmock-dev zlib1g-dev
 )
 

@@ -94,13 +94,21 @@ std::vector<std::string> segments(const std::string& path) {
   return out;
 }
 
-HttpResponse method_not_allowed(const std::string& allow) {
+// The answer to a method the resource does not take: OPTIONS gets 204 with what it allows
+// (GET implies HEAD; OPTIONS itself is always allowed), anything else 405 with Allow.
+HttpResponse refuse_method(const std::string& method, std::string allow) {
+  if (allow.rfind("GET", 0) == 0) allow.insert(3, ", HEAD");
+  allow += ", OPTIONS";
   HttpResponse r;
+  r.set("Allow", allow);
+  if (method == "OPTIONS") {
+    r.status = 204;
+    return r;
+  }
   r.status = 405;
   r.set("Content-Type", "application/problem+json");
-  r.set("Allow", allow);
-  r.body =
-      api::to_json(api::make_problem(405, "Method Not Allowed", "this resource allows " + allow));
+  r.body = api::to_json(
+      api::make_problem(405, "Method Not Allowed", "this resource allows " + allow, "method"));
   return r;
 }
 
@@ -155,7 +163,11 @@ HttpResponse App::handle_rejected(const HttpRequest& request, HttpResponse respo
 
 HttpResponse App::route(const HttpRequest& req, std::string* name) {
   const auto seg = segments(req.path);
-  const std::string& m = req.method;
+  // HEAD is GET without the body (the server leaves it out); every resource answers OPTIONS.
+  const std::string m = req.method == "HEAD" ? std::string("GET") : req.method;
+  const auto method_not_allowed = [&](const char* allow) {
+    return refuse_method(req.method, allow);
+  };
   auto only = [&](const char* method, const char* route_name) {
     *name = route_name;
     return m == method;
@@ -284,6 +296,8 @@ HttpResponse App::info() {
   l["http_threads"] = config_.http_threads;
   l["header_timeout_ms"] = config_.header_timeout_ms;
   l["max_requests_per_client"] = config_.max_requests_per_client;
+  l["keep_alive_timeout_ms"] = config_.keep_alive_timeout_ms;
+  l["max_requests_per_connection"] = config_.max_requests_per_connection;
   l["drain_timeout_ms"] = config_.drain_timeout_ms;
   const scene::LoadLimits& s = config_.scene_limits;
   l["scene"] = {{"max_total_bytes", s.max_total_bytes},
@@ -330,24 +344,33 @@ Result<Body> parse_body(const HttpRequest& req, const api::JsonLimits& limits, b
 
 HttpResponse App::post_render(const HttpRequest& req) {
   const auto t_start = Clock::now();
+  double scene_load_ms = 0.0;
+  // A refused render says how long it took too (what was spent before the refusal).
+  const auto refused = [&](HttpResponse r) {
+    std::ostringstream t;
+    t.precision(3);
+    t << std::fixed << "total;dur=" << ms_since(t_start) << ", scene_load;dur=" << scene_load_ms;
+    r.set("Server-Timing", t.str());
+    return r;
+  };
   bool malformed = false;
   auto body = parse_body<api::RenderBody>(req, config_.json, &malformed, api::parse_render_json,
                                           api::render_body_from_parts);
-  if (!body) return problem_response(body.error(), malformed);
+  if (!body) return refused(problem_response(body.error(), malformed));
   if (auto st = api::validate(body->request, config_.limits); !st)
-    return problem_response(st.error());
+    return refused(problem_response(st.error()));
   // One deadline for the whole request: loading the scene counts against it too.
   const auto deadline = t_start + std::chrono::milliseconds(config_.request_timeout_ms);
   const auto t_scene = Clock::now();
   RenderTask task;
   auto s = scenes_.load(body->scene, &task.scene_key, StopToken{deadline, nullptr});
-  if (!s) return problem_response(s.error());
-  const double scene_load_ms = ms_since(t_scene);
+  scene_load_ms = ms_since(t_scene);
+  if (!s) return refused(problem_response(s.error()));
   task.scene = *s;
   task.request = body->request;
   task.deadline = deadline;
   auto result = renderer_.render(task);
-  if (!result) return problem_response(result.error());
+  if (!result) return refused(problem_response(result.error()));
   const RenderOutput& out = result->output;
   metrics_.observe_render(out.timings, result->queue_ms, scene_load_ms);
 
@@ -436,12 +459,19 @@ HttpResponse App::post_batch(const HttpRequest& req) {
       return problem_response(e);
     }
   }
-  // The scene must load before the batch is accepted: errors belong to this request.
-  if (body->scene.kind != api::SceneSpec::Kind::builtin) {
-    std::string key;
-    const auto deadline = Clock::now() + std::chrono::milliseconds(config_.request_timeout_ms);
-    auto s = scenes_.load(body->scene, &key, StopToken{deadline, nullptr});
-    if (!s) return problem_response(s.error());
+  // The scene must load before the batch is accepted, and every frame's view must resolve in
+  // it (a look_at on the position, an up along the view): errors belong to this request.
+  std::string key;
+  const auto deadline = Clock::now() + std::chrono::milliseconds(config_.request_timeout_ms);
+  auto scene = scenes_.load(body->scene, &key, StopToken{deadline, nullptr});
+  if (!scene) return problem_response(scene.error());
+  for (std::size_t i = 0; i < body->frames.size(); ++i) {
+    if (auto view = api::resolve_view(body->frames[i], **scene); !view) {
+      Error e = view.error();
+      e.field = "frames[" + std::to_string(i) + "]." + e.field;
+      e.message = "frames[" + std::to_string(i) + "]: " + e.message;
+      return problem_response(e);
+    }
   }
   auto id = batches_->create(*body);
   if (!id) return problem_response(id.error());

@@ -3,6 +3,7 @@
 // Server-Timing header, metrics. Never throws: every failure becomes a response.
 #pragma once
 
+#include <chrono>
 #include <map>
 #include <string>
 #include <vector>
@@ -23,6 +24,11 @@ struct HttpRequest {
   std::string query;                           // raw query string
   std::map<std::string, std::string> headers;  // names lower-case
   std::string body;
+  // What the server knows of the request besides its message.
+  std::string id;      // X-Request-Id: the client's, when sane, else made up
+  std::string client;  // the client's address
+  bool http10 = false;
+  std::chrono::steady_clock::time_point started{};  // the head was read
   std::string header(const std::string& lower_name) const {
     auto it = headers.find(lower_name);
     return it == headers.end() ? std::string() : it->second;

@@ -50,6 +50,12 @@ void declare_serve_options(CLI::App& app, ServiceConfig& c) {
           "time for a whole request head, then the connection closes");
   integer(app, "max-requests-per-client", c.max_requests_per_client, 0, 100000,
           "requests in progress per client (0: no cap, behind a proxy)");
+  integer(app, "keep-alive-timeout-ms", c.keep_alive_timeout_ms, 0, 600000,
+          "an idle kept-alive connection's wait for its next request head (0: no keep-alive)");
+  integer(app, "max-requests-per-connection", c.max_requests_per_connection, 1, 1000000,
+          "requests on one connection, then it closes");
+  options::choice(app, "log-format", c.log_format, parse_log_format, "text|json|off",
+                  "one access-log line per request on stderr");
   integer(app, "drain-timeout-ms", c.drain_timeout_ms, 0, 3600000,
           "SIGTERM: time for requests in flight before renders stop");
   integer(app, "max-image-pixels", c.limits.max_image_pixels, 1, 1LL << 28,

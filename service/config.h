@@ -10,6 +10,7 @@
 #include "api/request_bodies.h"
 #include "renderer/context/context.h"
 #include "renderer/scene/loader.h"
+#include "service/access_log.h"
 #include "service/batch_manager.h"
 
 namespace terrell::service {
@@ -25,6 +26,9 @@ struct ServiceConfig {
   int http_threads = 256;
   int header_timeout_ms = 5000;            // the whole request head, then the connection closes
   int max_requests_per_client = 64;        // per client address; 0 = no cap (behind a proxy)
+  int keep_alive_timeout_ms = 5000;        // an idle kept-alive connection, then it closes
+  int max_requests_per_connection = 100;   // then the answer says Connection: close
+  LogFormat log_format = LogFormat::text;  // the access log on stderr
   int drain_timeout_ms = 20000;            // SIGTERM: then renders still running are abandoned
   std::size_t memory_budget_bytes = 0;     // 0 = default_memory_budget() (memory_budget.h)
   std::size_t gpu_cache_bytes = 1u << 30;  // uploaded scenes kept per render worker

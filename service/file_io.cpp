@@ -145,7 +145,7 @@ Result<std::vector<std::uint8_t>> read_file(const fs::path& path) {
     return io_error("cannot read", path, e);
   }
   std::vector<std::uint8_t> out;
-  std::array<char, 1 << 16> buf;
+  std::vector<char> buf(1 << 16);  // on the heap: civetweb's threads have small stacks
   for (;;) {
     const ssize_t n = ::read(fd, buf.data(), buf.size());
     if (n < 0) {

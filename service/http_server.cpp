@@ -19,7 +19,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -28,6 +30,7 @@
 
 #include "api/problem.h"
 #include "renderer/scene/loader.h"
+#include "service/access_log.h"
 
 namespace terrell::service {
 
@@ -37,6 +40,7 @@ const char* reason(int status) {
   switch (status) {
     case 200: return "OK";
     case 201: return "Created";
+    case 100: return "Continue";
     case 202: return "Accepted";
     case 204: return "No Content";
     case 400: return "Bad Request";
@@ -46,9 +50,12 @@ const char* reason(int status) {
     case 411: return "Length Required";
     case 413: return "Content Too Large";
     case 415: return "Unsupported Media Type";
+    case 417: return "Expectation Failed";
+    case 431: return "Request Header Fields Too Large";
     case 422: return "Unprocessable Content";
     case 429: return "Too Many Requests";
     case 500: return "Internal Server Error";
+    case 501: return "Not Implemented";
     case 503: return "Service Unavailable";
     case 507: return "Insufficient Storage";
     default: return "Status";
@@ -75,7 +82,9 @@ bool write_all(mg_connection* conn, const char* data, std::size_t size) {
   return true;
 }
 
-void send(mg_connection* conn, const HttpResponse& r, bool head) {
+// Writes the answer: its headers, Content-Length, whether the connection stays open (`keep`;
+// "Connection: keep-alive" only where HTTP/1.0 needs it said), then the body unless `head`.
+void send(mg_connection* conn, const HttpResponse& r, bool head, bool keep, bool http10) {
   std::string out = "HTTP/1.1 " + std::to_string(r.status) + " " + reason(r.status) + "\r\n";
   std::size_t length = r.body.size();
   std::ifstream file;
@@ -85,7 +94,13 @@ void send(mg_connection* conn, const HttpResponse& r, bool head) {
     file.seekg(0);
   }
   for (const auto& [k, v] : r.headers) out += k + ": " + v + "\r\n";
-  out += "Content-Length: " + std::to_string(length) + "\r\nConnection: close\r\n\r\n";
+  out += "Content-Length: " + std::to_string(length) + "\r\n";
+  if (!keep) {
+    out += "Connection: close\r\n";
+  } else if (http10) {
+    out += "Connection: keep-alive\r\n";
+  }
+  out += "\r\n";
   if (!write_all(conn, out.data(), out.size()) || head) return;
   if (r.body_file.empty()) {
     write_all(conn, r.body.data(), r.body.size());
@@ -346,6 +361,54 @@ Status check_framing(const mg_request_info& info) {
   return {};
 }
 
+// Whether the comma-separated header value lists `token` (case-insensitive).
+bool has_token(const std::string& value, const char* token) {
+  std::size_t i = 0;
+  while (i < value.size()) {
+    std::size_t j = value.find(',', i);
+    if (j == std::string::npos) j = value.size();
+    std::string item = value.substr(i, j - i);
+    const auto b = item.find_first_not_of(" \t");
+    const auto e = item.find_last_not_of(" \t");
+    item = b == std::string::npos ? std::string() : item.substr(b, e - b + 1);
+    if (::strcasecmp(item.c_str(), token) == 0) return true;
+    i = j + 1;
+  }
+  return false;
+}
+
+// The header value of `name` in `r`, or empty.
+std::string header_of(const HttpResponse& r, const char* name) {
+  for (const auto& [k, v] : r.headers) {
+    if (::strcasecmp(k.c_str(), name) == 0) return v;
+  }
+  return {};
+}
+
+// The request id on the answer (X-Request-Id) and, for a problem, as its `instance`.
+void stamp(HttpResponse& r, const std::string& id) {
+  r.set("X-Request-Id", id);
+  if (header_of(r, "Content-Type") == "application/problem+json") {
+    r.body = api::with_instance(r.body, "urn:terrell:request:" + id);
+  }
+}
+
+// The batch a request is about: the id in its path, or the one its answer created.
+std::string batch_of(const HttpRequest& req, const HttpResponse& r) {
+  static const std::string kPrefix = "/v1/batches/";
+  std::string where = req.path.rfind(kPrefix, 0) == 0 ? req.path : header_of(r, "Location");
+  if (where.rfind(kPrefix, 0) != 0) return {};
+  where = where.substr(kPrefix.size());
+  return where.substr(0, where.find('/'));
+}
+
+// The size of the file a response streams (0 when it is gone).
+std::size_t file_size_of(const std::string& path) {
+  std::error_code ec;
+  const auto n = std::filesystem::file_size(path, ec);
+  return ec ? 0 : static_cast<std::size_t>(n);
+}
+
 std::once_flag g_init;
 
 }  // namespace
@@ -364,6 +427,8 @@ Status HttpServer::start() {
   // byte) and each later wait for a body byte or for the client to take our answer; the body
   // as a whole has our own deadline (request_timeout_ms, BodyWatchdog).
   const std::string timeout = std::to_string(options_.header_timeout_ms);
+  const std::string keep_alive = options_.keep_alive_timeout_ms > 0 ? "yes" : "no";
+  const std::string keep_alive_ms = std::to_string(std::max(options_.keep_alive_timeout_ms, 1));
   // No document_root: civetweb never serves files. decode_url off: the path is decoded here.
   const char* opts[] = {"listening_ports",
                         ports.c_str(),
@@ -372,7 +437,9 @@ Status HttpServer::start() {
                         "request_timeout_ms",
                         timeout.c_str(),
                         "enable_keep_alive",
-                        "no",
+                        keep_alive.c_str(),
+                        "keep_alive_timeout_ms",
+                        keep_alive_ms.c_str(),
                         "decode_url",
                         "no",
                         "max_request_size",
@@ -380,6 +447,8 @@ Status HttpServer::start() {
                         nullptr};
   mg_callbacks callbacks;
   std::memset(&callbacks, 0, sizeof callbacks);
+  callbacks.http_error = &HttpServer::on_http_error;
+  callbacks.connection_close = &HttpServer::on_connection_close;
   if (!watchdog_) watchdog_ = std::make_unique<BodyWatchdog>();
   ctx_ = mg_start(&callbacks, this, opts);
   if (ctx_ == nullptr) {
@@ -430,11 +499,72 @@ void HttpServer::stop() {
   watchdog_.reset();  // after mg_stop: no handler is left to watch
 }
 
+// Writes the answer (with the request's id) and its access-log line.
+void HttpServer::answer(mg_connection* conn, const HttpRequest& req, HttpResponse& r, bool keep) {
+  stamp(r, req.id);
+  const bool head = req.method == "HEAD";
+  send(conn, r, head, keep, req.http10);
+  AccessRecord a;
+  a.time = log_time_now();
+  a.request_id = req.id;
+  a.client = req.client;
+  a.method = req.method;
+  a.path = req.path;
+  a.status = r.status;
+  a.bytes = head ? 0 : (r.body_file.empty() ? r.body.size() : file_size_of(r.body_file));
+  a.duration_ms = std::chrono::duration<double, std::milli>(Clock::now() - req.started).count();
+  a.server_timing = header_of(r, "Server-Timing");
+  a.batch = batch_of(req, r);
+  write_access(std::cerr, a, options_.log_format);
+}
+
+// Kept-alive connections waiting for their next request may hold at most half the connection
+// threads (the rest serve new connections): past that, answers close their connections. A
+// connection counts as waiting from its kept answer to its next request head or its close: the
+// kIdle bit of civetweb's per-connection user data, whose other bits count its requests (a new
+// connection starts at zero).
+namespace {
+constexpr std::uintptr_t kIdle = std::uintptr_t{1} << 31;
+}
+
+void HttpServer::claim_connection(mg_connection* conn) {
+  const auto v = reinterpret_cast<std::uintptr_t>(mg_get_user_connection_data(conn));
+  if ((v & kIdle) == 0) return;
+  --idle_kept_;
+  mg_set_user_connection_data(conn, reinterpret_cast<void*>(v & ~kIdle));
+}
+
+void HttpServer::on_connection_close(const mg_connection* conn) {
+  const auto v = reinterpret_cast<std::uintptr_t>(mg_get_user_connection_data(conn));
+  auto* server = static_cast<HttpServer*>(mg_get_user_data(mg_get_context(conn)));
+  if ((v & kIdle) != 0 && server != nullptr) --server->idle_kept_;
+}
+
+// Whether the connection stays open after this request: the client asks for it (HTTP/1.1 by
+// default, 1.0 with Connection: keep-alive, as civetweb decides), keep-alive is on, the
+// service is not draining, the connection is under its request cap and a waiting place is free.
+bool HttpServer::keep_connection(mg_connection* conn, const HttpRequest& req) {
+  const auto n = (reinterpret_cast<std::uintptr_t>(mg_get_user_connection_data(conn)) & ~kIdle) + 1;
+  const std::string connection = req.header("connection");
+  bool keep = options_.keep_alive_timeout_ms > 0 && !draining_ &&
+              n < static_cast<std::uintptr_t>(options_.max_requests_per_connection);
+  if (!connection.empty() && !has_token(connection, "keep-alive")) keep = false;
+  if (connection.empty() && req.http10) keep = false;
+  if (keep && ++idle_kept_ > std::max(1, options_.threads / 2)) {
+    --idle_kept_;
+    keep = false;
+  }
+  mg_set_user_connection_data(conn, reinterpret_cast<void*>(keep ? (n | kIdle) : n));
+  if (!keep) mg_disable_connection_keep_alive(conn);
+  return keep;
+}
+
 // Answers a request whose body is not read (refused before it, or cut at its deadline), and
 // ends the connection without waiting for that body.
 int HttpServer::refuse(mg_connection* conn, const HttpRequest& req, HttpResponse r) {
   r = app_.handle_rejected(req, std::move(r));
-  send(conn, r, false);
+  mg_disable_connection_keep_alive(conn);
+  answer(conn, req, r, false);
   // A body within the limit (refused for memory, say, or malformed) may take the request's
   // time to arrive; one over it, or of no declared size, gets only linger_ms.
   const mg_request_info& info = *mg_get_request_info(conn);
@@ -444,16 +574,62 @@ int HttpServer::refuse(mg_connection* conn, const HttpRequest& req, HttpResponse
   return r.status;
 }
 
+// civetweb's own refusals (a request head it cannot parse, a method it does not know, a head
+// over max_request_size) as problem+json. A method civetweb does not know (TRACE, QUERY, ...)
+// is answered as the resource answers any method it does not take: 405 with Allow (404 for no
+// resource). civetweb closes the connection afterwards.
+int HttpServer::on_http_error(mg_connection* conn, int status, const char* message) {
+  try {
+    auto* server = static_cast<HttpServer*>(mg_get_user_data(mg_get_context(conn)));
+    if (server == nullptr) return 1;
+    const mg_request_info* info = mg_get_request_info(conn);
+    HttpRequest req;
+    req.started = Clock::now();
+    req.id = request_id("");
+    req.client = info != nullptr ? info->remote_addr : "";
+    // The head parsed up to its version, so the method is what civetweb refused.
+    const bool unknown_method = status == 400 && info != nullptr &&
+                                info->request_method != nullptr && info->request_uri != nullptr &&
+                                info->http_version != nullptr &&
+                                (std::strcmp(info->http_version, "1.1") == 0 ||
+                                 std::strcmp(info->http_version, "1.0") == 0);
+    HttpResponse r;
+    if (unknown_method) {
+      req.method = std::string(info->request_method).substr(0, 32);
+      auto path = decode_path(info->request_uri);
+      req.path = path ? path->substr(0, path->find('?')) : std::string("/");
+      r = server->app_.handle(req);
+    } else {
+      r.status = status;
+      r.set("Content-Type", "application/problem+json");
+      r.body = api::to_json(
+          api::make_problem(status, reason(status), message != nullptr ? message : "", "request"));
+      r = server->app_.handle_rejected(req, std::move(r));
+    }
+    server->answer(conn, req, r, false);
+    return 0;
+  } catch (...) {
+    return 1;  // civetweb's own plain answer
+  }
+}
+
 int HttpServer::serve(mg_connection* conn) {
+  claim_connection(conn);
   const mg_request_info* info = mg_get_request_info(conn);
   HttpRequest req;
+  req.started = Clock::now();
   req.method = info->request_method != nullptr ? info->request_method : "";
   req.query = info->query_string != nullptr ? info->query_string : "";
+  req.client = info->remote_addr;
+  req.http10 = info->http_version != nullptr && std::strcmp(info->http_version, "1.0") == 0;
   for (int i = 0; i < info->num_headers; ++i) {
     std::string name = info->http_headers[i].name != nullptr ? info->http_headers[i].name : "";
     for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     req.headers[name] = info->http_headers[i].value != nullptr ? info->http_headers[i].value : "";
   }
+  req.id = request_id(req.header("x-request-id"));
+  auto path = decode_path(info->local_uri);
+  req.path = path ? *path : std::string("/");
   if (draining_) {  // answered at once, so not counted as in flight
     HttpResponse r =
         problem_response(make_error(ErrorCode::unavailable, "the service is shutting down"));
@@ -465,7 +641,7 @@ int HttpServer::serve(mg_connection* conn) {
     std::atomic<long>& n;
     ~Guard() { --n; }
   } guard{in_flight_};
-  const std::string client = info->remote_addr;
+  const std::string& client = req.client;
   if (!admit(client)) {
     HttpResponse r = problem_response(
         make_error(ErrorCode::overloaded, "this client already has " +
@@ -479,8 +655,6 @@ int HttpServer::serve(mg_connection* conn) {
     const std::string& client;
     ~Admitted() { server.release(client); }
   } admitted{*this, client};
-  auto path = decode_path(info->local_uri);
-  req.path = path ? *path : std::string("/");
   if (!path) return refuse(conn, req, malformed(path.error().message, "path"));
   if (auto st = check_framing(*info); !st) {
     return refuse(conn, req, malformed(st.error().message, st.error().field));
@@ -506,10 +680,33 @@ int HttpServer::serve(mg_connection* conn) {
       return refuse(conn, req, problem_response(st.error()));
     }
   }
+  if (auto r = expect_continue(conn, req, declared)) return refuse(conn, req, std::move(*r));
   if (auto r = read_body(conn, *info, memory, req)) return refuse(conn, req, std::move(*r));
-  const HttpResponse r = app_.handle(req);
-  send(conn, r, req.method == "HEAD");
+  const bool keep = keep_connection(conn, req);
+  HttpResponse r = app_.handle(req);
+  answer(conn, req, r, keep);
   return r.status;
+}
+
+// Expect: 100-continue (HTTP/1.1, a body to come) is answered "100 Continue" once the request
+// has passed every check that needs no body, so that the client sends it only when it will be
+// read; any other expectation is 417. HTTP/1.0 requests' Expect is ignored (RFC 9110).
+std::optional<HttpResponse> HttpServer::expect_continue(mg_connection* conn, const HttpRequest& req,
+                                                        long long declared) {
+  const std::string expect = req.header("expect");
+  if (expect.empty() || req.http10) return std::nullopt;
+  if (::strcasecmp(expect.c_str(), "100-continue") != 0) {
+    HttpResponse r;
+    r.status = 417;
+    r.set("Content-Type", "application/problem+json");
+    r.body = api::to_json(api::make_problem(417, "Expectation Failed",
+                                            "only Expect: 100-continue is understood", "Expect"));
+    return r;
+  }
+  if (declared == 0) return std::nullopt;
+  static const char kContinue[] = "HTTP/1.1 100 Continue\r\n\r\n";
+  write_all(conn, kContinue, sizeof kContinue - 1);
+  return std::nullopt;
 }
 
 // Reads the whole body into req.body, or returns the answer that refuses it. All of it must

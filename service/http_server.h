@@ -13,6 +13,7 @@
 #include <string>
 
 #include "renderer/core/result.h"
+#include "service/access_log.h"
 #include "service/app.h"
 #include "service/memory_budget.h"
 
@@ -45,6 +46,13 @@ struct HttpOptions {
   // aborted. A body within the limit gets up to request_timeout_ms; either way the reading
   // stops once the client is quiet for half a second.
   int linger_ms = 1000;
+  // HTTP/1.1 keep-alive (and 1.0 with Connection: keep-alive): how long a connection waits for
+  // its next request head (0: every answer closes), and how many requests it may carry. A
+  // kept-alive connection holds one of `threads` while it waits, as a slow head does.
+  int keep_alive_timeout_ms = 5000;
+  int max_requests_per_connection = 100;
+  // One access-log line per request on stderr (access_log.h).
+  LogFormat log_format = LogFormat::text;
   // When set, request bodies (kBodyMemoryFactor times their size) are reserved against it
   // before they are read.
   MemoryBudget* memory = nullptr;
@@ -77,6 +85,10 @@ class HttpServer {
 
   // civetweb's request callback (public for the C trampoline).
   int serve(mg_connection* conn);
+  // civetweb's error callback: its own refusals as problem+json.
+  static int on_http_error(mg_connection* conn, int status, const char* message);
+  // civetweb's close callback: a kept-alive connection stops counting as waiting.
+  static void on_connection_close(const mg_connection* conn);
 
  private:
   App& app_;
@@ -94,6 +106,12 @@ class HttpServer {
   void release(const std::string& client);
 
   int refuse(mg_connection* conn, const HttpRequest& req, HttpResponse response);
+  void answer(mg_connection* conn, const HttpRequest& req, HttpResponse& r, bool keep);
+  bool keep_connection(mg_connection* conn, const HttpRequest& req);
+  void claim_connection(mg_connection* conn);  // a waiting connection's next request arrived
+  std::atomic<int> idle_kept_{0};              // kept-alive connections waiting
+  std::optional<HttpResponse> expect_continue(mg_connection* conn, const HttpRequest& req,
+                                              long long declared);
   std::optional<HttpResponse> read_body(mg_connection* conn, const mg_request_info& info,
                                         MemoryBudget::Reservation& memory, HttpRequest& req);
 };

@@ -143,6 +143,9 @@ int run_serve(int argc, char** argv, int first) {
   ho.request_timeout_ms = config->request_timeout_ms;
   ho.max_body_bytes = config->max_body_bytes;
   ho.max_requests_per_client = config->max_requests_per_client;
+  ho.keep_alive_timeout_ms = config->keep_alive_timeout_ms;
+  ho.max_requests_per_connection = config->max_requests_per_connection;
+  ho.log_format = config->log_format;
   ho.memory = &memory;
   HttpServer server(app, ho);
   if (auto st = server.start(); !st) {

@@ -372,7 +372,7 @@ TEST_F(ServerTest, EveryErrorIsProblemJson) {
   expect_problem(http_request(port(), "GET", "/v1/nothing-here"), 404);
   expect_problem(http_request(port(), "GET", "/v1/batches/b-0123456789abcdef"), 404);
   expect_problem(http_request(port(), "GET", "/v1/render"), 405);
-  EXPECT_EQ(http_request(port(), "GET", "/v1/render").header("allow"), "POST");
+  EXPECT_EQ(http_request(port(), "GET", "/v1/render").header("allow"), "POST, OPTIONS");
   expect_problem(http_request(port(), "POST", "/v1/render", "x", {{"Content-Type", "text/plain"}}),
                  415);
   expect_problem(http_request(port(), "POST", "/v1/render",

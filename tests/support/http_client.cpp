@@ -129,20 +129,21 @@ ServerProcess::ServerProcess(const std::string& binary, const std::vector<std::s
   ::close(out[1]);
   out_fd_ = out[0];
   ::fcntl(out_fd_, F_SETFL, O_NONBLOCK);
+  reader_ = std::thread([this] { read_output(); });
   const auto deadline = Clock::now() + std::chrono::milliseconds(ready_timeout_ms);
   int port = 0;
   while (Clock::now() < deadline && port == 0) {
-    pollfd p{out_fd_, POLLIN, 0};
-    if (::poll(&p, 1, 100) > 0) {
-      char buf[4096];
-      const ssize_t n = ::read(out_fd_, buf, sizeof buf);
-      if (n == 0) break;  // exited
-      if (n > 0) log_.append(buf, static_cast<std::size_t>(n));
-    }
-    const auto at = log_.find("listening on ");
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const std::string text = log();
+    const auto at = text.find("listening on ");
     if (at != std::string::npos) {
-      const auto colon = log_.find(':', at + 13);
-      if (colon != std::string::npos) port = std::atoi(log_.c_str() + colon + 1);
+      const auto colon = text.find(':', at + 13);
+      if (colon != std::string::npos) port = std::atoi(text.c_str() + colon + 1);
+    }
+    int status = 0;
+    if (port == 0 && ::waitpid(pid_, &status, WNOHANG) == pid_) {  // it exited
+      pid_ = -1;
+      break;
     }
   }
   if (port == 0) return;
@@ -161,14 +162,39 @@ ServerProcess::ServerProcess(const std::string& binary, const std::vector<std::s
 
 ServerProcess::~ServerProcess() {
   if (pid_ > 0) terminate();
+  stop_reading();
   if (out_fd_ >= 0) ::close(out_fd_);
 }
 
-void ServerProcess::drain_output() {
+std::string ServerProcess::log() const {
+  std::lock_guard<std::mutex> lock(log_mutex_);
+  return log_;
+}
+
+void ServerProcess::read_output() {
+  char buf[4096];
+  while (!stop_.load()) {
+    pollfd p{out_fd_, POLLIN, 0};
+    if (::poll(&p, 1, 50) <= 0) continue;
+    const ssize_t n = ::read(out_fd_, buf, sizeof buf);
+    if (n == 0) return;  // every writer closed it: the server (and its children) ended
+    if (n > 0) {
+      std::lock_guard<std::mutex> lock(log_mutex_);
+      log_.append(buf, static_cast<std::size_t>(n));
+    }
+  }
+}
+
+void ServerProcess::stop_reading() {
+  stop_ = true;
+  if (reader_.joinable()) reader_.join();
+  // What is still in the pipe (the last lines before an exit).
   char buf[4096];
   ssize_t n = 0;
-  while (out_fd_ >= 0 && (n = ::read(out_fd_, buf, sizeof buf)) > 0)
+  while (out_fd_ >= 0 && (n = ::read(out_fd_, buf, sizeof buf)) > 0) {
+    std::lock_guard<std::mutex> lock(log_mutex_);
     log_.append(buf, static_cast<std::size_t>(n));
+  }
 }
 
 int ServerProcess::terminate(int timeout_ms) {
@@ -181,14 +207,14 @@ int ServerProcess::terminate(int timeout_ms) {
     if (r == pid_) {
       pid_ = -1;
       // What it wrote last (an abort's message, say) and how it ended, for the failure's log.
-      drain_output();
+      stop_reading();
       if (WIFSIGNALED(status)) {
+        std::lock_guard<std::mutex> lock(log_mutex_);
         log_ += "[test] the server was ended by signal " + std::to_string(WTERMSIG(status)) + " (" +
                 ::strsignal(WTERMSIG(status)) + ")\n";
       }
       return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     }
-    drain_output();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   kill_now();

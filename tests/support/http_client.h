@@ -2,9 +2,12 @@
 // and a fixture helper that runs the real `terrell serve` as a child process.
 #pragma once
 
+#include <atomic>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace terrell::testing {
@@ -34,7 +37,9 @@ struct FormPart {
 };
 std::string multipart_body(const std::vector<FormPart>& parts, std::string* content_type);
 
-// A running `terrell serve` on 127.0.0.1 with a free port.
+// A running `terrell serve` on 127.0.0.1 with a free port. Its stdout and stderr (the access
+// log among them) are read all the time by a thread of its own, so the server never blocks on a
+// full pipe however many requests a test makes.
 class ServerProcess {
  public:
   // Starts the binary with the args (after "serve"), waits for its "listening on" line and
@@ -46,18 +51,22 @@ class ServerProcess {
   bool ok() const { return port_ > 0; }
   int port() const { return port_; }
   int pid() const { return pid_; }
-  const std::string& log() const { return log_; }
+  std::string log() const;  // what the server has written so far
   // SIGTERM, wait; returns the exit status (or -1).
   int terminate(int timeout_ms = 60000);
   // SIGKILL, wait.
   void kill_now();
 
  private:
-  void drain_output();  // what the server has written so far (non-blocking) into log_
+  void read_output();  // the reader thread: the pipe into log_, until the server closes it
+  void stop_reading();
   int pid_ = -1;
   int port_ = 0;
   int out_fd_ = -1;
+  mutable std::mutex log_mutex_;
   std::string log_;
+  std::atomic<bool> stop_{false};
+  std::thread reader_;
 };
 
 }  // namespace terrell::testing

@@ -319,11 +319,12 @@ TEST(RenderJson, WrongTypesAreMalformed) {
                      "scene.glb_base64", true);
 }
 
-TEST(RenderJson, IntegersThatDoNotFitAreMalformed) {
+TEST(RenderJson, IntegersThatDoNotFitAreValuesThatCannotBeHonoured) {
+  // The right JSON type (a number with an integer value) out of int's range: 422, not 400.
   for (const char* v : {"99999999999999999999999", "2147483648", "-2147483649", "1e10",
-                        "18446744073709551615", "-9223372036854775808"}) {
+                        "18446744073709551615", "-9223372036854775808", "4294967296"}) {
     const Outcome o = render(std::string(R"({"image": {"width": )") + v + "}}");
-    EXPECT_PARSE_ERROR(o, ErrorCode::invalid_argument, "image.width", true);
+    EXPECT_PARSE_ERROR(o, ErrorCode::invalid_argument, "image.width", false);
     EXPECT_NE(o.error.message.find("32-bit integer"), std::string::npos)
         << v << ": " << o.error.message;
   }
@@ -643,7 +644,7 @@ TEST(BatchJson, Errors) {
   EXPECT_PARSE_ERROR(batch(R"({"path": {"keyframes": [)" + key + R"(], "frames": 0}})"),
                      ErrorCode::invalid_argument, "path.frames", false);
   EXPECT_PARSE_ERROR(batch(R"({"path": {"keyframes": [)" + key + R"(], "frames": 1e12}})"),
-                     ErrorCode::invalid_argument, "path.frames", true);
+                     ErrorCode::invalid_argument, "path.frames", false);
   EXPECT_PARSE_ERROR(batch(R"({"path": {"keyframes": [], "frames": 2}})"),
                      ErrorCode::invalid_argument, "path.keyframes", false);
   EXPECT_PARSE_ERROR(batch(R"({"path": {"frames": 2}})"), ErrorCode::invalid_argument,

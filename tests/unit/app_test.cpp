@@ -114,7 +114,7 @@ TEST_F(AppTest, StatusCodes) {
             422);
   EXPECT_EQ(call("POST", "/v1/render", "{}", "text/plain").status, 415);
   EXPECT_EQ(call("GET", "/v1/render").status, 405);
-  EXPECT_EQ(header(call("GET", "/v1/render"), "Allow"), "POST");
+  EXPECT_EQ(header(call("GET", "/v1/render"), "Allow"), "POST, OPTIONS");
   EXPECT_EQ(call("PUT", "/v1/scenes/x").status, 405);
   EXPECT_EQ(call("GET", "/v2/render").status, 404);
   EXPECT_EQ(call("GET", "/v1/scenes/sha256:00").status, 404);
