@@ -10,7 +10,7 @@ target_sources(terrell_service PRIVATE app.cpp config.cpp http_server.cpp metric
                                        memory_budget.cpp scene_store.cpp serve.cpp)
 target_sources(terrell_service PRIVATE batch_manager.cpp batch_cli.cpp batch_folder.cpp
                                        batch_runner.cpp batch_spec.cpp batch_store.cpp file_io.cpp
-                                       tar_writer.cpp render_job.cpp)
+                                       tar_stream.cpp render_job.cpp)
 # Public: what the service's headers name (the tests include them); the rest private.
 target_link_libraries(terrell_service PUBLIC terrell_api terrell_pipeline terrell_context
                       terrell_scene terrell_image CLI11::CLI11 Threads::Threads

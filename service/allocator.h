@@ -11,6 +11,11 @@ namespace terrell::service {
 // instead of faulted in anew each frame (page faults are dear on these VMs; docs/design/memory.md).
 void tune_allocator();
 
+// Gives the heaps' free pages back to the system (glibc malloc_trim: every arena, also free
+// pages inside them), so that what one large frame needed does not stay in the RSS once the
+// service is idle. A render worker calls it when it falls idle after work.
+void return_free_memory();
+
 inline constexpr long kMmapThresholdBytes = 32L << 20;
 inline constexpr long kTrimThresholdBytes = 16L << 20;
 

@@ -297,6 +297,7 @@ HttpResponse App::info() {
   l["header_timeout_ms"] = config_.header_timeout_ms;
   l["max_requests_per_client"] = config_.max_requests_per_client;
   l["keep_alive_timeout_ms"] = config_.keep_alive_timeout_ms;
+  l["keep_idle_memory"] = config_.keep_idle_memory;
   l["max_requests_per_connection"] = config_.max_requests_per_connection;
   l["drain_timeout_ms"] = config_.drain_timeout_ms;
   const scene::LoadLimits& s = config_.scene_limits;
@@ -534,12 +535,12 @@ HttpResponse App::get_batch_archive(const std::string& id) {
   if (batches_ == nullptr)
     return problem_response(
         make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
-  auto path = batches_->archive(id);
-  if (!path) return problem_response(path.error());
+  auto parts = batches_->archive(id);
+  if (!parts) return problem_response(parts.error());
   HttpResponse r;
   r.set("Content-Type", "application/x-tar");
   r.set("Content-Disposition", "attachment; filename=\"" + id + ".tar\"");
-  r.body_file = *path;
+  r.parts = std::move(*parts);
   return r;
 }
 

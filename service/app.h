@@ -4,12 +4,15 @@
 #pragma once
 
 #include <chrono>
+#include <cstdint>
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "renderer/context/context.h"
 #include "service/batch_manager.h"
+#include "service/body_part.h"
 #include "service/config.h"
 #include "service/frame_renderer.h"
 #include "service/memory_budget.h"
@@ -39,8 +42,14 @@ struct HttpResponse {
   int status = 200;
   std::vector<std::pair<std::string, std::string>> headers;
   std::string body;
-  std::string body_file;  // when set, the body is this file's contents (streamed)
+  std::vector<BodyPart> parts;  // when not empty, the body is these parts (streamed), not `body`
   void set(const std::string& name, const std::string& value) { headers.emplace_back(name, value); }
+  std::uint64_t body_bytes() const {
+    if (parts.empty()) return body.size();
+    std::uint64_t n = 0;
+    for (const BodyPart& p : parts) n += p.size();
+    return n;
+  }
 };
 
 // The status of the pool, as the app sees it (tests fake it).

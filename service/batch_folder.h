@@ -16,7 +16,8 @@
 //                            the batch finished (the TTL counts from it). start() reads only
 //                            this marker (and stats archive.tar) for a finished batch, so a
 //                            restart with thousands of them stays fast.
-//   archive.tar              written on demand
+//   archive.tar              only in folders of earlier versions, which wrote the archive
+//                            here (it is streamed now); counted while it is there
 // A batch folder is written as "<id>.tmp" and renamed, so it is complete or absent. A removed
 // batch's folder is first renamed to "<id>.del" (gone from the id's name at once, under the
 // manager's lock), then deleted; start() finishes any removal a crash interrupted.

@@ -1,7 +1,7 @@
 // Terrell service: batches of frames on disk and their runner (see batch_manager.h). The
 // pieces: batch_folder.h (a batch folder's layout), batch_spec.h (its spec.json),
 // batch_store.h (the batches in memory and on disk), batch_runner.h (the thread that renders)
-// and tar_writer.h (the archive).
+// and tar_stream.h (the archive).
 #include "service/batch_manager.h"
 
 #include <unistd.h>
@@ -24,7 +24,7 @@
 #include "service/batch_spec.h"
 #include "service/batch_store.h"
 #include "service/file_io.h"
-#include "service/tar_writer.h"
+#include "service/tar_stream.h"
 
 namespace terrell::service {
 
@@ -255,11 +255,10 @@ Result<std::vector<std::uint8_t>> BatchManager::frame(const std::string& id, std
   return bytes;
 }
 
-Result<std::string> BatchManager::archive(const std::string& id) {
+Result<std::vector<BodyPart>> BatchManager::archive(const std::string& id) {
   auto found = impl_->store.find(id);
   if (!found) return found.error();
   Batch& b = **found;
-  std::lock_guard archive_lock(b.archive_mu);
   std::vector<std::pair<std::size_t, FrameRecord>> done;
   pipeline::StageTimings totals;
   std::size_t frames_done = 0;
@@ -271,19 +270,20 @@ Result<std::string> BatchManager::archive(const std::string& id) {
     totals = b.totals;
     frames_done = b.frames_done;
   }
-  const fs::path path = b.dir / "archive.tar";
-  std::error_code ec;
-  if (b.archive_frames == frames_done && fs::is_regular_file(path, ec)) return path.string();
-
-  // The archive's size is known before it is written (frames are immutable once there): the
-  // quota is checked first, and the bytes are reserved while it is written.
-  BatchStore& m = impl_->store;
+  // Finished frames are immutable, so their sizes now are their sizes when sent.
   const std::int64_t mtime = static_cast<std::int64_t>(std::time(nullptr));
-  std::uint64_t need = TarWriter::kEndBytes;
+  TarStream tar;
   ojson list = ojson::array();
   for (const auto& [n, record] : done) {
     const std::string name = frame_name(n, b.formats[n]);
-    need += TarWriter::member_bytes(file_bytes(b.dir / "frames" / name));
+    const fs::path file = b.dir / "frames" / name;
+    std::error_code ec;
+    const auto size = fs::file_size(file, ec);
+    if (ec) {
+      return make_error(ErrorCode::not_found,
+                        "frame " + std::to_string(n) + " of batch '" + id + "' is gone");
+    }
+    if (auto st = tar.add_file(name, file, size, mtime); !st) return st.error();
     ojson entry;
     entry["frame"] = n;
     entry["file"] = name;
@@ -297,54 +297,10 @@ Result<std::string> BatchManager::archive(const std::string& id) {
   summary["frames_total"] = b.frames.size();
   summary["frames"] = std::move(list);
   summary["totals"] = api::timings_to_json(totals);
-  const std::string text = summary.dump(2) + "\n";
-  need += TarWriter::member_bytes(text.size());
-  const std::uint64_t old = file_bytes(path);
-  {
-    std::lock_guard lk(m.mu);
-    if (m.over_quota_locked(need - std::min(need, old))) {
-      return make_error(ErrorCode::insufficient_storage,
-                        "cannot write the archive of batch '" + id +
-                            "': the batch folders are over their quota (" + m.quota_text_locked() +
-                            ", the archive needs " + std::to_string(need) + ")");
-    }
-    m.reserved_bytes += need;
+  if (auto st = tar.add_bytes("timings.json", summary.dump(2) + "\n", mtime); !st) {
+    return st.error();
   }
-  fs::path tmp = path;
-  tmp += ".tmp";
-  TarWriter tar(tmp);
-  // Releases the reservation; a written archive replaces the old one in the count, unless the
-  // batch was removed meanwhile (its folder's bytes were given back then).
-  auto settle = [&](bool written) {
-    std::lock_guard lk(m.mu);
-    m.reserved_bytes -= need;
-    const auto it = m.batches.find(id);
-    if (written && it != m.batches.end() && it->second.get() == &b && !b.removed) {
-      m.used_bytes = m.used_bytes - std::min(m.used_bytes, old) + tar.written();
-    }
-  };
-  auto fail = [&](const Error& e) -> Error {
-    ::unlink(tmp.c_str());
-    settle(false);
-    return make_error(e.code, "cannot write the archive of batch '" + id + "': " + e.message);
-  };
-  if (auto st = tar.open(); !st) return fail(st.error());
-  for (const auto& entry : done) {
-    const std::string name = frame_name(entry.first, b.formats[entry.first]);
-    auto bytes = read_file(b.dir / "frames" / name);
-    if (!bytes) return fail(bytes.error());
-    if (auto st = tar.add(name, bytes->data(), bytes->size(), mtime); !st) return fail(st.error());
-  }
-  if (auto st = tar.add("timings.json", reinterpret_cast<const std::uint8_t*>(text.data()),
-                        text.size(), mtime);
-      !st) {
-    return fail(st.error());
-  }
-  if (auto st = tar.finish(); !st) return fail(st.error());
-  if (::rename(tmp.c_str(), path.c_str()) != 0) return fail(io_error("cannot rename", path, errno));
-  settle(true);
-  b.archive_frames = frames_done;
-  return path.string();
+  return std::move(tar).finish();
 }
 
 Status BatchManager::cancel(const std::string& id) {

@@ -25,6 +25,7 @@
 #include "api/request_bodies.h"
 #include "renderer/core/result.h"
 #include "renderer/pipeline/renderer.h"
+#include "service/body_part.h"
 #include "service/frame_renderer.h"
 
 namespace terrell::service {
@@ -85,9 +86,10 @@ class BatchManager {
   // A finished frame's bytes; not_found when the batch or frame does not exist or is not done.
   Result<std::vector<std::uint8_t>> frame(const std::string& id, std::size_t n,
                                           std::string* content_type) const;
-  // A tar of every finished frame plus timings.json, written into the batch folder; returns
-  // its path. Fails with not_found for an unknown id.
-  Result<std::string> archive(const std::string& id);
+  // A tar of every finished frame plus timings.json, as body parts streamed from the frames on
+  // disk (nothing is written: a full disk cannot stop it). Fails with not_found for an unknown
+  // id.
+  Result<std::vector<BodyPart>> archive(const std::string& id);
   // Stops a queued or running batch; it stays on disk (cancelled) until it expires.
   Status cancel(const std::string& id);
   // DELETE: removes the batch and its files. A finished or queued batch's folder is removed

@@ -33,7 +33,7 @@ struct FrameRecord {
   double queue_ms = 0.0;
 };
 
-// One batch in memory. Everything but archive_mu and the immutable fields (id, dir,
+// One batch in memory. Everything but state_mu and the immutable fields (id, dir,
 // created_at_ns, formats, requests, scene_*) is guarded by BatchStore::mu.
 struct Batch {
   std::string id;
@@ -55,9 +55,7 @@ struct Batch {
   std::uint64_t bytes = 0;  // what its marker counts (see content_bytes); kept while unfinished
   std::string error;
 
-  std::mutex archive_mu;  // one archive build at a time
-  std::mutex state_mu;    // one state marker write at a time (they share "state.tmp")
-  std::size_t archive_frames = static_cast<std::size_t>(-1);  // frames_done at the last build
+  std::mutex state_mu;  // one state marker write at a time (they share "state.tmp")
 
   bool finished() const { return cancelled || failed || frames_done == frames.size(); }
 };

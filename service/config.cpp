@@ -56,6 +56,8 @@ void declare_serve_options(CLI::App& app, ServiceConfig& c) {
           "requests on one connection, then it closes");
   options::choice(app, "log-format", c.log_format, parse_log_format, "text|json|off",
                   "one access-log line per request on stderr");
+  options::flag(app, "keep-idle-memory", c.keep_idle_memory,
+                "idle workers keep the heaps' free pages (no malloc_trim)");
   integer(app, "drain-timeout-ms", c.drain_timeout_ms, 0, 3600000,
           "SIGTERM: time for requests in flight before renders stop");
   integer(app, "max-image-pixels", c.limits.max_image_pixels, 1, 1LL << 28,

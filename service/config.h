@@ -29,6 +29,7 @@ struct ServiceConfig {
   int keep_alive_timeout_ms = 5000;        // an idle kept-alive connection, then it closes
   int max_requests_per_connection = 100;   // then the answer says Connection: close
   LogFormat log_format = LogFormat::text;  // the access log on stderr
+  bool keep_idle_memory = false;           // true: workers do not trim the heaps when idle
   int drain_timeout_ms = 20000;            // SIGTERM: then renders still running are abandoned
   std::size_t memory_budget_bytes = 0;     // 0 = default_memory_budget() (memory_budget.h)
   std::size_t gpu_cache_bytes = 1u << 30;  // uploaded scenes kept per render worker

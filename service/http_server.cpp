@@ -86,15 +86,8 @@ bool write_all(mg_connection* conn, const char* data, std::size_t size) {
 // "Connection: keep-alive" only where HTTP/1.0 needs it said), then the body unless `head`.
 void send(mg_connection* conn, const HttpResponse& r, bool head, bool keep, bool http10) {
   std::string out = "HTTP/1.1 " + std::to_string(r.status) + " " + reason(r.status) + "\r\n";
-  std::size_t length = r.body.size();
-  std::ifstream file;
-  if (!r.body_file.empty()) {
-    file.open(r.body_file, std::ios::binary | std::ios::ate);
-    length = file ? static_cast<std::size_t>(file.tellg()) : 0;
-    file.seekg(0);
-  }
   for (const auto& [k, v] : r.headers) out += k + ": " + v + "\r\n";
-  out += "Content-Length: " + std::to_string(length) + "\r\n";
+  out += "Content-Length: " + std::to_string(r.body_bytes()) + "\r\n";
   if (!keep) {
     out += "Connection: close\r\n";
   } else if (http10) {
@@ -102,16 +95,31 @@ void send(mg_connection* conn, const HttpResponse& r, bool head, bool keep, bool
   }
   out += "\r\n";
   if (!write_all(conn, out.data(), out.size()) || head) return;
-  if (r.body_file.empty()) {
+  if (r.parts.empty()) {
     write_all(conn, r.body.data(), r.body.size());
     return;
   }
-  std::vector<char> buf(1u << 20);
-  while (file && length > 0) {
-    file.read(buf.data(), static_cast<std::streamsize>(std::min(buf.size(), length)));
-    const auto got = static_cast<std::size_t>(file.gcount());
-    if (got == 0 || !write_all(conn, buf.data(), got)) return;
-    length -= got;
+  std::vector<char> buf(1u << 20);  // on the heap: civetweb's threads have small stacks
+  for (const BodyPart& part : r.parts) {
+    if (part.file.empty()) {
+      if (!write_all(conn, part.bytes.data(), part.bytes.size())) return;
+      continue;
+    }
+    std::ifstream file(part.file, std::ios::binary);
+    std::uint64_t left = part.file_bytes;
+    while (file && left > 0) {
+      file.read(buf.data(),
+                static_cast<std::streamsize>(std::min<std::uint64_t>(buf.size(), left)));
+      const auto got = static_cast<std::size_t>(file.gcount());
+      if (got == 0 || !write_all(conn, buf.data(), got)) return;
+      left -= got;
+    }
+    if (left > 0) {
+      // The file is shorter than announced (removed meanwhile): end the connection, so the
+      // client sees a body cut short rather than the next part where this one's bytes belong.
+      mg_disable_connection_keep_alive(conn);
+      return;
+    }
   }
 }
 
@@ -402,13 +410,6 @@ std::string batch_of(const HttpRequest& req, const HttpResponse& r) {
   return where.substr(0, where.find('/'));
 }
 
-// The size of the file a response streams (0 when it is gone).
-std::size_t file_size_of(const std::string& path) {
-  std::error_code ec;
-  const auto n = std::filesystem::file_size(path, ec);
-  return ec ? 0 : static_cast<std::size_t>(n);
-}
-
 std::once_flag g_init;
 
 }  // namespace
@@ -511,7 +512,7 @@ void HttpServer::answer(mg_connection* conn, const HttpRequest& req, HttpRespons
   a.method = req.method;
   a.path = req.path;
   a.status = r.status;
-  a.bytes = head ? 0 : (r.body_file.empty() ? r.body.size() : file_size_of(r.body_file));
+  a.bytes = head ? 0 : static_cast<std::size_t>(r.body_bytes());
   a.duration_ms = std::chrono::duration<double, std::milli>(Clock::now() - req.started).count();
   a.server_timing = header_of(r, "Server-Timing");
   a.batch = batch_of(req, r);

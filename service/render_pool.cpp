@@ -8,6 +8,7 @@
 
 #include "renderer/pipeline/renderer.h"
 #include "renderer/pipeline/uploaded_scene.h"
+#include "service/allocator.h"
 #include "service/scene_store.h"
 
 namespace terrell::service {
@@ -281,14 +282,17 @@ void RenderPool::worker_main(int index) {
   }
   const auto w = static_cast<std::size_t>(index);
   auto cache = std::make_unique<GpuCache>(options_);
+  bool worked = false;  // since the worker last gave free memory back
   for (;;) {
     std::shared_ptr<Job> job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      // Idle, the worker looks at the memory budget twice a second (yield_to_pressure).
+      // Idle, the worker looks at the memory budget twice a second (yield_to_pressure), and
+      // once after work gives the heaps' free pages back (return_free_memory).
       while (!cv_.wait_for(lock, std::chrono::milliseconds(500),
                            [this] { return stopping_ || !queue_.empty(); })) {
         lock.unlock();
+        if (std::exchange(worked, false) && options_.release_idle_memory) return_free_memory();
         cache->yield_to_pressure();
         lock.lock();
         gpu_scenes_[w] = cache->count();
@@ -311,6 +315,7 @@ void RenderPool::worker_main(int index) {
       result = make_error(ErrorCode::internal, "render worker: unknown exception");
     }
     job->promise.set_value(std::move(result));
+    worked = true;
     std::lock_guard<std::mutex> lock(mutex_);
     running_.erase(std::remove(running_.begin(), running_.end(), job), running_.end());
     --busy_;

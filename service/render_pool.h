@@ -30,6 +30,8 @@ struct PoolOptions {
   MemoryBudget* memory = nullptr;
   context::ContextOptions context;
   api::Limits limits;
+  // A worker that falls idle after work gives the heaps' free pages back (allocator.h).
+  bool release_idle_memory = true;
 };
 
 struct PoolStats {

@@ -118,6 +118,7 @@ int run_serve(int argc, char** argv, int first) {
   po.context = config->context;
   po.limits = config->limits;
   po.gpu_cache_bytes = config->gpu_cache_bytes;
+  po.release_idle_memory = !config->keep_idle_memory;
   po.memory = &memory;
   RenderPool pool(po);
   pool.start();

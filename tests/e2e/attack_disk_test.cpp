@@ -2,6 +2,7 @@
 // start-up time with many batches on disk (loopback only, bounded in count and time).
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <thread>
 
@@ -156,10 +158,19 @@ TEST(AttackDisk, StartUpWithAThousandFinishedBatchesIsFast) {
   }
   ASSERT_EQ(disk_use(data).batches, static_cast<std::size_t>(kBatches + 1));
 
-  const auto t0 = Clock::now();
-  ServerProcess second(TERRELL_BINARY, server_args(data, {"--workers", "1"}), 30000);
-  const double start_s = seconds_since(t0);
-  ASSERT_TRUE(second.ok()) << second.log();
+  // The best of up to three starts: a start-up that read every batch would be slow each time,
+  // while one slowed by a neighbour on this shared machine (ctest runs two tests at once) is not.
+  double start_s = 1e9;
+  std::unique_ptr<ServerProcess> server;
+  for (int attempt = 0; attempt < 3 && !(start_s < empty_start_s + 3.0); ++attempt) {
+    server.reset();
+    const auto t0 = Clock::now();
+    server = std::make_unique<ServerProcess>(TERRELL_BINARY, server_args(data, {"--workers", "1"}),
+                                             30000);
+    start_s = std::min(start_s, seconds_since(t0));
+    ASSERT_TRUE(server->ok()) << server->log();
+  }
+  ServerProcess& second = *server;
   std::printf(
       "[ disk ] start-up with %d batches: %.2f s (empty data folder: %.2f s), RSS %ld KiB\n",
       kBatches + 1, start_s, empty_start_s, rss_kib(second.pid()));

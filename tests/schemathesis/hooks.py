@@ -2,31 +2,37 @@
 
 Generated renders and batches stay inside the documented ranges, but a 4096 x 4096 frame or a
 10,000-frame batch costs minutes on a CPU renderer; these hooks cap the sizes so that the
-run's time goes into many cases, not a few expensive ones. Only sizes are changed, never the
-shape of a request, so every check still sees what the schema allows.
+run's time goes into many cases, not a few expensive ones. Only values inside the schema's
+range are lowered (a value past the schema's maximum is a negative case, left as it is), and
+never the shape of a request, so every check still sees what the schema allows and forbids.
 """
 import schemathesis
 
-MAX_EDGE = 64        # image width and height
-MAX_FRAMES = 3       # listed frames or a path's frame count
-MAX_FACE = 64        # render.face_size
-MAX_TESSELLATION = 8
+MAX_EDGE = 64        # image width and height (the schema allows up to 8192)
+MAX_FRAMES = 3       # listed frames or a path's frame count (up to 10000)
+MAX_FACE = 64        # render.face_size (up to 4096)
+MAX_TESSELLATION = 8  # render.tessellation (up to 512)
+SCHEMA_MAX = {"width": 8192, "height": 8192, "face_size": 4096, "tessellation": 512,
+              "frames": 10000}
+
+
+def _lower(obj, key, cap):
+    """obj[key] = cap when it is an integer in (cap, the schema's maximum]."""
+    value = obj.get(key)
+    if isinstance(value, int) and not isinstance(value, bool) and cap < value <= SCHEMA_MAX[key]:
+        obj[key] = cap
 
 
 def _cap_image(image):
     if isinstance(image, dict):
-        for key in ("width", "height"):
-            value = image.get(key)
-            if isinstance(value, int) and not isinstance(value, bool) and value > MAX_EDGE:
-                image[key] = MAX_EDGE
+        _lower(image, "width", MAX_EDGE)
+        _lower(image, "height", MAX_EDGE)
 
 
 def _cap_render(render):
     if isinstance(render, dict):
-        for key, cap in (("face_size", MAX_FACE), ("tessellation", MAX_TESSELLATION)):
-            value = render.get(key)
-            if isinstance(value, int) and not isinstance(value, bool) and value > cap:
-                render[key] = cap
+        _lower(render, "face_size", MAX_FACE)
+        _lower(render, "tessellation", MAX_TESSELLATION)
 
 
 def _cap_request(request):
@@ -36,14 +42,13 @@ def _cap_request(request):
     _cap_render(request.get("render"))
     frames = request.get("frames")
     if isinstance(frames, list):
-        del frames[MAX_FRAMES:]
+        if len(frames) <= SCHEMA_MAX["frames"]:
+            del frames[MAX_FRAMES:]
         for frame in frames:
             _cap_request(frame)
     path = request.get("path")
     if isinstance(path, dict):
-        count = path.get("frames")
-        if isinstance(count, int) and not isinstance(count, bool) and count > MAX_FRAMES:
-            path["frames"] = MAX_FRAMES
+        _lower(path, "frames", MAX_FRAMES)
 
 
 @schemathesis.hook

@@ -203,12 +203,29 @@ std::uint64_t octal_field(const char* p, std::size_t n) {
 }
 
 // Walks the headers; fails the test on a bad magic, checksum or truncated file.
-std::vector<TarMember> read_tar(const std::string& path) {
-  auto bytes = terrell::testing::read_file(path);
-  EXPECT_TRUE(bytes.has_value()) << path;
+fs::path batch_dir(const std::string& dir, const std::string& id) {
+  return fs::path(dir) / "batches" / id;
+}
+
+// The archive's bytes as the server sends them: its parts, files read.
+std::string archive_bytes(const std::vector<BodyPart>& parts) {
+  std::string out;
+  for (const BodyPart& p : parts) {
+    if (p.file.empty()) {
+      out += p.bytes;
+      continue;
+    }
+    auto bytes = terrell::testing::read_file(p.file.string());
+    EXPECT_TRUE(bytes.has_value()) << p.file;
+    EXPECT_EQ(bytes ? bytes->size() : 0u, p.file_bytes) << p.file;
+    if (bytes) out.append(bytes->begin(), bytes->end());
+  }
+  return out;
+}
+
+std::vector<TarMember> read_tar(const std::vector<BodyPart>& parts) {
   std::vector<TarMember> out;
-  if (!bytes) return out;
-  const std::string tar(bytes->begin(), bytes->end());
+  const std::string tar = archive_bytes(parts);
   EXPECT_EQ(tar.size() % 512, 0u);
   std::size_t at = 0;
   while (at + 512 <= tar.size()) {
@@ -338,11 +355,11 @@ TEST(BatchManager, ArchiveHoldsEveryFinishedFrameOnce) {
 
   renderer.release();
   ASSERT_TRUE(wait_until([&] { return finished(m, *id); }));
-  auto path = m.archive(*id);
-  ASSERT_TRUE(path) << path.error().message;
-  EXPECT_EQ(fs::path(*path).filename(), "archive.tar");
-  EXPECT_FALSE(fs::exists(*path + ".tmp"));
-  const auto members = read_tar(*path);
+  auto parts = m.archive(*id);
+  ASSERT_TRUE(parts) << parts.error().message;
+  // Streamed from the frames: nothing is written into the batch's folder.
+  EXPECT_FALSE(fs::exists(batch_dir(dir, *id) / "archive.tar"));
+  const auto members = read_tar(*parts);
   ASSERT_EQ(members.size(), 7u);
   for (int n = 0; n < 6; ++n) {
     char name[32];
@@ -361,10 +378,15 @@ TEST(BatchManager, ArchiveHoldsEveryFinishedFrameOnce) {
     total += timings_for(static_cast<int>(n)).total;
   }
   EXPECT_DOUBLE_EQ(j["totals"]["total"].get<double>(), total);
-  // Asked again with nothing new, the same file comes back.
+  // Asked again with nothing new, the same members come back.
   auto again = m.archive(*id);
   ASSERT_TRUE(again);
-  EXPECT_EQ(*again, *path);
+  const auto members_again = read_tar(*again);
+  ASSERT_EQ(members_again.size(), members.size());
+  for (std::size_t i = 0; i < members.size(); ++i) {
+    EXPECT_EQ(members_again[i].name, members[i].name);
+    EXPECT_EQ(members_again[i].data, members[i].data);
+  }
 }
 
 TEST(BatchManager, RestartFinishesWithoutRenderingAnyFrameTwice) {
@@ -891,10 +913,6 @@ std::uint64_t bytes_under(const fs::path& dir) {
   return total;
 }
 
-fs::path batch_dir(const std::string& dir, const std::string& id) {
-  return fs::path(dir) / "batches" / id;
-}
-
 bool is_not_found(const BatchManager& m, const std::string& id) {
   auto s = m.status(id);
   return !s && s.error().code == ErrorCode::not_found;
@@ -1173,10 +1191,15 @@ TEST(BatchDisk, AFrameThatWouldPassTheQuotaFailsTheBatchAndKeepsFinishedFrames) 
   EXPECT_FALSE(fs::exists(batch_dir(dir, id) / "frames" / "frame_000002.json"));
   EXPECT_LE(m.disk_bytes(), limits.max_disk_bytes);
   EXPECT_EQ(m.disk_bytes(), bytes_under(fs::path(dir) / "batches"));
-  // The archive would pass the quota too.
+  // The archive needs no disk: the finished frames can be fetched as one file at the quota.
   auto tar = m.archive(id);
-  ASSERT_FALSE(tar);
-  EXPECT_EQ(tar.error().code, ErrorCode::insufficient_storage);
+  ASSERT_TRUE(tar) << tar.error().message;
+  const auto members = read_tar(*tar);
+  ASSERT_EQ(members.size(), 3u);
+  EXPECT_EQ(members[0].name, "frame_000000.png");
+  EXPECT_EQ(members[1].name, "frame_000001.png");
+  EXPECT_EQ(members[2].name, "timings.json");
+  EXPECT_EQ(m.disk_bytes(), bytes_under(fs::path(dir) / "batches"));
 }
 
 TEST(BatchDisk, ByteCountsInTheMarkersMatchTheDiskAfterARestart) {
