@@ -162,6 +162,23 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SceneSummary'
+          links:
+            GetScene:
+              operationId: getScene
+              parameters:
+                id: '$response.body#/id'
+            RenderScene:
+              operationId: render
+              requestBody:
+                scene:
+                  id: '$response.body#/id'
+                image:
+                  width: 32
+                  height: 32
+            DeleteScene:
+              operationId: deleteScene
+              parameters:
+                id: '$response.body#/id'
         '200':
           description: The same scene was already stored.
           headers:
@@ -171,6 +188,23 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SceneSummary'
+          links:
+            GetScene:
+              operationId: getScene
+              parameters:
+                id: '$response.body#/id'
+            RenderScene:
+              operationId: render
+              requestBody:
+                scene:
+                  id: '$response.body#/id'
+                image:
+                  width: 32
+                  height: 32
+            DeleteScene:
+              operationId: deleteScene
+              parameters:
+                id: '$response.body#/id'
         '400':
           $ref: '#/components/responses/BadRequest'
         '408':
@@ -257,6 +291,19 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/BatchCreated'
+          links:
+            GetBatch:
+              operationId: getBatch
+              parameters:
+                id: '$response.body#/id'
+            GetArchive:
+              operationId: getBatchArchive
+              parameters:
+                id: '$response.body#/id'
+            DeleteBatch:
+              operationId: deleteBatch
+              parameters:
+                id: '$response.body#/id'
         '400':
           $ref: '#/components/responses/BadRequest'
         '404':
