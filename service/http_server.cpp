@@ -94,6 +94,12 @@ void send(mg_connection* conn, const HttpResponse& r, bool head, bool keep, bool
     out += "Connection: keep-alive\r\n";
   }
   out += "\r\n";
+  // A small body goes out with the head, in one write.
+  if (!head && r.parts.empty() && r.body.size() <= (64u << 10)) {
+    out += r.body;
+    write_all(conn, out.data(), out.size());
+    return;
+  }
   if (!write_all(conn, out.data(), out.size()) || head) return;
   if (r.parts.empty()) {
     write_all(conn, r.body.data(), r.body.size());
@@ -431,21 +437,13 @@ Status HttpServer::start() {
   const std::string keep_alive = options_.keep_alive_timeout_ms > 0 ? "yes" : "no";
   const std::string keep_alive_ms = std::to_string(std::max(options_.keep_alive_timeout_ms, 1));
   // No document_root: civetweb never serves files. decode_url off: the path is decoded here.
-  const char* opts[] = {"listening_ports",
-                        ports.c_str(),
-                        "num_threads",
-                        threads.c_str(),
-                        "request_timeout_ms",
-                        timeout.c_str(),
-                        "enable_keep_alive",
-                        keep_alive.c_str(),
-                        "keep_alive_timeout_ms",
-                        keep_alive_ms.c_str(),
-                        "decode_url",
-                        "no",
-                        "max_request_size",
-                        "65536",
-                        nullptr};
+  const char* opts[] = {"listening_ports", ports.c_str(), "num_threads", threads.c_str(),
+                        "request_timeout_ms", timeout.c_str(), "enable_keep_alive",
+                        keep_alive.c_str(), "keep_alive_timeout_ms", keep_alive_ms.c_str(),
+                        "decode_url", "no",
+                        // Answers go out as written: with Nagle's algorithm a kept-alive
+                        // connection's next answer waited for the client's delayed ACK (40 ms).
+                        "tcp_nodelay", "1", "max_request_size", "65536", nullptr};
   mg_callbacks callbacks;
   std::memset(&callbacks, 0, sizeof callbacks);
   callbacks.http_error = &HttpServer::on_http_error;

@@ -301,5 +301,22 @@ TEST(HttpKeepAliveAttack, IdleConnectionsHoldAtMostHalfTheThreads) {
   EXPECT_EQ(again.next().header("connection"), "");
 }
 
+// A kept-alive connection answers at once: with Nagle's algorithm on the server's socket each
+// answer after the first waited for the client's delayed ACK (about 40 ms), 23 answers a second.
+TEST(HttpKeepAlive, AnswersOnAKeptConnectionAreNotDelayed) {
+  const std::string data = fresh_dir("http", "nodelay");
+  ServerProcess server(TERRELL_BINARY, server_args(data));
+  TERRELL_NEED_SERVER(server);
+  Conn c(server.port());
+  constexpr int kRequests = 90;  // under the default cap of 100 a connection
+  const auto t0 = Clock::now();
+  for (int i = 0; i < kRequests; ++i) {
+    ASSERT_TRUE(c.send(get("/healthz")));
+    ASSERT_EQ(c.next().status, 200) << "request " << i;
+  }
+  // 40 ms each would be 3.6 s; undelayed they take a few milliseconds in all.
+  EXPECT_LT(seconds_since(t0), 2.0) << kRequests << " answers on one connection";
+}
+
 }  // namespace
 }  // namespace terrell::testing
