@@ -68,7 +68,7 @@ std::string format_access(const AccessRecord& r, LogFormat format) {
     j["path"] = r.path;
     j["status"] = r.status;
     j["bytes"] = r.bytes;
-    j["duration_ms"] = std::stod(ms);
+    j["duration_ms"] = std::stod(ms);  // the text line's rounding, so both say the same
     if (!r.server_timing.empty()) j["server_timing"] = r.server_timing;
     if (!r.batch.empty()) j["batch"] = r.batch;
     return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);

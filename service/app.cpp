@@ -148,9 +148,8 @@ HttpResponse App::handle(const HttpRequest& request) {
     r = problem_response(make_error(ErrorCode::internal, "internal error"));
   }
   if (r.status == 503 || r.status == 429) {
-    bool has = false;
-    for (const auto& h : r.headers) has = has || lower(h.first) == "retry-after";
-    if (!has) r.set("Retry-After", std::to_string(config_.retry_after_s));
+    if (r.header("Retry-After").empty())
+      r.set("Retry-After", std::to_string(config_.retry_after_s));
   }
   metrics_.count_request(request.method, route_name, r.status);
   return r;

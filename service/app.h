@@ -3,6 +3,8 @@
 // Server-Timing header, metrics. Never throws: every failure becomes a response.
 #pragma once
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -44,6 +46,19 @@ struct HttpResponse {
   std::string body;
   std::vector<BodyPart> parts;  // when not empty, the body is these parts (streamed), not `body`
   void set(const std::string& name, const std::string& value) { headers.emplace_back(name, value); }
+  // The value of the header `name` (any case), or empty.
+  std::string header(const std::string& name) const {
+    for (const auto& [k, v] : headers) {
+      if (k.size() == name.size() &&
+          std::equal(k.begin(), k.end(), name.begin(), [](char a, char b) {
+            return std::tolower(static_cast<unsigned char>(a)) ==
+                   std::tolower(static_cast<unsigned char>(b));
+          })) {
+        return v;
+      }
+    }
+    return {};
+  }
   std::uint64_t body_bytes() const {
     if (parts.empty()) return body.size();
     std::uint64_t n = 0;

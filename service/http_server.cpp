@@ -391,18 +391,10 @@ bool has_token(const std::string& value, const char* token) {
   return false;
 }
 
-// The header value of `name` in `r`, or empty.
-std::string header_of(const HttpResponse& r, const char* name) {
-  for (const auto& [k, v] : r.headers) {
-    if (::strcasecmp(k.c_str(), name) == 0) return v;
-  }
-  return {};
-}
-
 // The request id on the answer (X-Request-Id) and, for a problem, as its `instance`.
 void stamp(HttpResponse& r, const std::string& id) {
   r.set("X-Request-Id", id);
-  if (header_of(r, "Content-Type") == "application/problem+json") {
+  if (r.header("Content-Type") == "application/problem+json") {
     r.body = api::with_instance(r.body, "urn:terrell:request:" + id);
   }
 }
@@ -410,7 +402,7 @@ void stamp(HttpResponse& r, const std::string& id) {
 // The batch a request is about: the id in its path, or the one its answer created.
 std::string batch_of(const HttpRequest& req, const HttpResponse& r) {
   static const std::string kPrefix = "/v1/batches/";
-  std::string where = req.path.rfind(kPrefix, 0) == 0 ? req.path : header_of(r, "Location");
+  std::string where = req.path.rfind(kPrefix, 0) == 0 ? req.path : r.header("Location");
   if (where.rfind(kPrefix, 0) != 0) return {};
   where = where.substr(kPrefix.size());
   return where.substr(0, where.find('/'));
@@ -512,7 +504,7 @@ void HttpServer::answer(mg_connection* conn, const HttpRequest& req, HttpRespons
   a.status = r.status;
   a.bytes = head ? 0 : static_cast<std::size_t>(r.body_bytes());
   a.duration_ms = std::chrono::duration<double, std::milli>(Clock::now() - req.started).count();
-  a.server_timing = header_of(r, "Server-Timing");
+  a.server_timing = r.header("Server-Timing");
   a.batch = batch_of(req, r);
   write_access(std::cerr, a, options_.log_format);
 }
@@ -595,8 +587,9 @@ int HttpServer::on_http_error(mg_connection* conn, int status, const char* messa
     HttpResponse r;
     if (unknown_method) {
       req.method = std::string(info->request_method).substr(0, 32);
-      auto path = decode_path(info->request_uri);
-      req.path = path ? path->substr(0, path->find('?')) : std::string("/");
+      const std::string raw(info->request_uri);
+      auto path = decode_path(raw.substr(0, raw.find('?')).c_str());
+      req.path = path ? *path : std::string("/");
       r = server->app_.handle(req);
     } else {
       r.status = status;
