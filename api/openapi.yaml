@@ -28,8 +28,17 @@ info:
     Every answer carries `X-Request-Id` (the client's own when it sends 1-128 characters of
     `[A-Za-z0-9._:-]`, else a new one); a problem names it as its `instance`
     (`urn:terrell:request:<id>`), and the service's access log has it too.
+
+    Access: a service started with `--auth-tokens-file` needs `Authorization: Bearer <token>` on
+    every route but `/healthz` and `/readyz` (401 with `WWW-Authenticate: Bearer` otherwise);
+    `/metrics` needs a token of `--metrics-tokens-file` when that is set, and is open otherwise.
+    Scenes and batches belong to the token that made them: another token gets 404, as for an id
+    that does not exist. Without a tokens file every route is open (`/v1/info` says which:
+    `auth`). TLS is the proxy's (the compose nginx, a Kubernetes ingress).
 servers:
   - url: /
+security:
+  - bearerAuth: []
 tags:
   - name: render
     description: Single frames.
@@ -110,6 +119,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/RenderResult'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '404':
@@ -205,6 +216,8 @@ paths:
               operationId: deleteScene
               parameters:
                 id: '$response.body#/id'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '408':
@@ -228,6 +241,8 @@ paths:
       operationId: getScene
       summary: A stored scene's summary.
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '200':
@@ -243,6 +258,8 @@ paths:
       operationId: deleteScene
       summary: Remove a stored scene from the cache.
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '204':
@@ -304,6 +321,8 @@ paths:
               operationId: deleteBatch
               parameters:
                 id: '$response.body#/id'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '404':
@@ -339,6 +358,8 @@ paths:
       operationId: getBatch
       summary: A batch's progress.
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '200':
@@ -362,6 +383,8 @@ paths:
         cancelled) batches are also removed on their own `batch_ttl_s` seconds after they
         finished (GET /v1/info limits; 0 keeps them), and then answer 404.
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '204':
@@ -386,6 +409,8 @@ paths:
       operationId: getBatchFrame
       summary: One finished frame.
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '200':
@@ -416,6 +441,8 @@ paths:
       operationId: getBatchArchive
       summary: Every finished frame and timings.json as a tar archive.
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '200':
@@ -441,6 +468,7 @@ paths:
       tags: [service]
       operationId: healthz
       summary: Liveness; 200 while the process serves requests.
+      security: []
       responses:
         '400':
           $ref: '#/components/responses/BadRequest'
@@ -459,6 +487,7 @@ paths:
       tags: [service]
       operationId: readyz
       summary: Readiness; 200 once a GL context renders, 503 otherwise.
+      security: []
       responses:
         '400':
           $ref: '#/components/responses/BadRequest'
@@ -479,7 +508,12 @@ paths:
       tags: [service]
       operationId: metrics
       summary: Prometheus metrics (text exposition format 0.0.4).
+      security:
+        - metricsBearer: []
+        - {}
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '200':
@@ -495,6 +529,8 @@ paths:
       operationId: info
       summary: Version, renderer backend and GL strings, configured limits.
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '200':
@@ -510,6 +546,8 @@ paths:
       operationId: openapi
       summary: This document.
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '400':
           $ref: '#/components/responses/BadRequest'
         '200':
@@ -537,7 +575,22 @@ components:
         type: string
         pattern: '^b-[0-9a-f]{32}$'
 
+  securitySchemes:
+    bearerAuth:
+      type: http
+      scheme: bearer
+      description: >-
+        A token of the service's --auth-tokens-file (enforced only when the service has one).
+    metricsBearer:
+      type: http
+      scheme: bearer
+      description: A token of --metrics-tokens-file, for /metrics (open when none is set).
   headers:
+    WWWAuthenticate:
+      description: >-
+        `Bearer realm="terrell"`, with `error="invalid_token"` when a token came and is not known.
+      schema:
+        type: string
     Location:
       description: The created resource.
       schema:
@@ -564,6 +617,22 @@ components:
         type: string
 
   responses:
+    Unauthorized:
+      description: >-
+        The service needs a bearer token and the request had none, or one it does not know.
+      headers:
+        WWW-Authenticate:
+          $ref: '#/components/headers/WWWAuthenticate'
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          example:
+            type: /problems/unauthorized
+            title: Unauthorized
+            status: 401
+            detail: 'this service needs a bearer token: send Authorization: Bearer <token>'
+            field: Authorization
     BadRequest:
       description: >-
         Malformed request: not JSON, nested too deep, duplicate keys, a member of the wrong type
@@ -1277,6 +1346,14 @@ components:
           type: object
         batches:
           type: string
+        auth:
+          type: object
+          description: Whether the API and /metrics need a bearer token.
+          properties:
+            api:
+              enum: [bearer, open]
+            metrics:
+              enum: [bearer, open]
 
     Problem:
       description: RFC 9457 problem details.

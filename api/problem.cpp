@@ -26,6 +26,7 @@ const char* title_for(ErrorCode code, bool malformed) {
     case ErrorCode::unsupported: return "Unsupported";
     case ErrorCode::limit_exceeded: return "Limit exceeded";
     case ErrorCode::not_found: return "Not found";
+    case ErrorCode::unauthorized: return "Unauthorized";
     case ErrorCode::overloaded: return "Overloaded";
     case ErrorCode::deadline_exceeded: return "Deadline exceeded";
     case ErrorCode::unavailable: return "Service unavailable";
@@ -52,6 +53,7 @@ int status_for(const Error& error, bool malformed) {
     case ErrorCode::unsupported: return 422;
     case ErrorCode::limit_exceeded: return about_bytes(error) ? 413 : 422;
     case ErrorCode::not_found: return 404;
+    case ErrorCode::unauthorized: return 401;
     case ErrorCode::too_large: return 413;
     case ErrorCode::unsupported_media: return 415;
     case ErrorCode::overloaded: return 503;

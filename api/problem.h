@@ -19,7 +19,7 @@ struct Problem {
 
 // invalid_argument 400 (but 422 for well-typed values we cannot honour; see below),
 // invalid_scene / unsupported / limit_exceeded 422 (limit_exceeded on bytes: 413),
-// not_found 404, too_large 413, unsupported_media 415, overloaded 503 (+ Retry-After),
+// not_found 404, unauthorized 401, too_large 413, unsupported_media 415, overloaded 503 (+ Retry-After),
 // deadline_exceeded 503, unavailable 503, io / gl / internal 500.
 // `malformed` marks a 400 (unparseable body, wrong JSON type); otherwise invalid_argument is
 // a value we cannot honour (|beta| >= 1, zero image) and maps to 422.

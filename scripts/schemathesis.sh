@@ -3,7 +3,9 @@
 # virtual environment under build/) against a live `terrell serve` on 127.0.0.1, every check,
 # the examples, coverage, fuzzing and stateful phases, bounded in time (TERRELL_SCHEMATHESIS_S,
 # default 180 s) and in request cost (tests/schemathesis/hooks.py caps image sizes and frame
-# counts inside the documented ranges). Prints the server's RSS before and after. Reports:
+# counts inside the documented ranges). The server has API tokens (--auth-tokens-file), so the
+# documented security is what it enforces: schemathesis sends the token, and its ignored_auth
+# check tries every operation without it. Prints the server's RSS before and after. Reports:
 # build/test-output/schemathesis/. Exits non-zero on any failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,8 +20,10 @@ if [ "$("$venv/bin/schemathesis" --version 2>/dev/null)" != "schemathesis, versi
   "$venv/bin/pip" install -q "schemathesis==$version"
 fi
 data=$(mktemp -d)
-./build/service/terrell serve --host 127.0.0.1 --port 0 --workers 2 --data-dir "$data" \
-  --log-format off > "$out/serve.log" 2>&1 &
+token="schemathesis-$(od -An -N16 -tx1 /dev/urandom | tr -d ' \n')"
+echo "$token" > "$data/tokens"
+./build/service/terrell serve --host 127.0.0.1 --port 0 --workers 2 --data-dir "$data/batches" \
+  --auth-tokens-file "$data/tokens" --log-format off > "$out/serve.log" 2>&1 &
 pid=$!
 cleanup() { kill "$pid" 2>/dev/null || true; wait "$pid" 2>/dev/null || true; rm -rf "$data"; }
 trap cleanup EXIT
@@ -40,7 +44,7 @@ echo "schemathesis: terrell serve on port $port, RSS $(rss) before"
 excluded=positive_data_acceptance
 status=0
 PYTHONPATH=tests/schemathesis SCHEMATHESIS_HOOKS=hooks "$venv/bin/schemathesis" run api/openapi.yaml \
-  --url "http://127.0.0.1:$port" --checks all --exclude-checks "$excluded" \
+  --url "http://127.0.0.1:$port" --header "Authorization: Bearer $token" --checks all --exclude-checks "$excluded" \
   --phases examples,coverage,fuzzing,stateful --max-time "$seconds" --request-timeout 60 \
   --seed 1 --no-color --report junit --report-dir "$out" || status=$?
 echo "schemathesis: RSS $(rss) after; what the service holds (/metrics):"

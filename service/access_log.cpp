@@ -71,12 +71,14 @@ std::string format_access(const AccessRecord& r, LogFormat format) {
     j["duration_ms"] = std::stod(ms);  // the text line's rounding, so both say the same
     if (!r.server_timing.empty()) j["server_timing"] = r.server_timing;
     if (!r.batch.empty()) j["batch"] = r.batch;
+    if (!r.principal.empty()) j["principal"] = r.principal;
     return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   }
   std::string line = r.time + " " + field(r.request_id) + " " + field(r.client) + " " +
                      field(r.method) + " " + field(r.path) + " " + std::to_string(r.status) + " " +
                      std::to_string(r.bytes) + " " + ms + "ms";
   if (!r.batch.empty()) line += " batch=" + field(r.batch);
+  if (!r.principal.empty()) line += " principal=" + field(r.principal);
   if (!r.server_timing.empty()) line += " timing=" + field(r.server_timing);
   return line;
 }

@@ -1,6 +1,7 @@
 // Terrell service: one access-log line per HTTP request, to stderr, as text for people or as
 // JSON lines for log collectors (--log-format). A line says when, which request (its id, also
-// sent back as X-Request-Id and as the problem's `instance`), who, what, the answer, how long
+// sent back as X-Request-Id and as the problem's `instance`), who (address, token's
+// principal), what, the answer, how long
 // it took and, for renders, the stage timings of its Server-Timing header.
 #pragma once
 
@@ -37,6 +38,7 @@ struct AccessRecord {
   double duration_ms = 0.0;   // from the request head to the last byte written
   std::string server_timing;  // the answer's Server-Timing, when it has one
   std::string batch;          // the batch the request concerned, when one
+  std::string principal;      // the token it came with (access_policy.h), when one
 };
 
 // The request id to use: the client's X-Request-Id when it is 1 to 128 characters of

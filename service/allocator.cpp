@@ -1,7 +1,10 @@
 // Terrell service: the allocator policy (see allocator.h).
 #include "service/allocator.h"
 
+#include <unistd.h>
+
 #include <cstdlib>
+#include <fstream>
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -16,6 +19,13 @@ void tune_allocator() {
   if (std::getenv("MALLOC_TRIM_THRESHOLD_") == nullptr)
     mallopt(M_TRIM_THRESHOLD, static_cast<int>(kTrimThresholdBytes));
 #endif
+}
+
+std::size_t process_rss_bytes() {
+  std::ifstream f("/proc/self/statm");
+  std::size_t pages_total = 0, pages_resident = 0;
+  if (!(f >> pages_total >> pages_resident)) return 0;
+  return pages_resident * static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
 }
 
 void return_free_memory() {

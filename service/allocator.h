@@ -2,6 +2,8 @@
 // any thread runs.
 #pragma once
 
+#include <cstddef>
+
 namespace terrell::service {
 
 // glibc only, and only for what the environment does not set (MALLOC_MMAP_THRESHOLD_,
@@ -15,6 +17,9 @@ void tune_allocator();
 // pages inside them), so that what one large frame needed does not stay in the RSS once the
 // service is idle. A render worker calls it when it falls idle after work.
 void return_free_memory();
+
+// The process's resident set now (/proc/self/statm), bytes; 0 when it cannot be read.
+std::size_t process_rss_bytes();
 
 inline constexpr long kMmapThresholdBytes = 32L << 20;
 inline constexpr long kTrimThresholdBytes = 16L << 20;

@@ -19,6 +19,7 @@
 #include "api/timings_json.h"
 #include "renderer/core/clock.h"
 #include "renderer/pipeline/renderer.h"
+#include "service/allocator.h"
 
 namespace terrell::service {
 
@@ -126,7 +127,7 @@ HttpResponse problem_response(const Error& error, bool malformed) {
 
 App::App(const ServiceConfig& config, FrameRenderer& renderer, Readiness& readiness,
          SceneStore& scenes, BatchManager* batches, Metrics& metrics, std::string batches_error,
-         const MemoryBudget* memory)
+         const MemoryBudget* memory, AccessPolicy access)
     : config_(config),
       renderer_(renderer),
       readiness_(readiness),
@@ -134,13 +135,32 @@ App::App(const ServiceConfig& config, FrameRenderer& renderer, Readiness& readin
       batches_(batches),
       metrics_(metrics),
       batches_error_(std::move(batches_error)),
-      memory_(memory) {}
+      memory_(memory),
+      access_(access) {}
+
+std::optional<HttpResponse> App::refuse_unauthorized(const HttpRequest& request,
+                                                     std::string* principal) const {
+  const std::string authorization = request.header("authorization");
+  auto who = authenticate(access_, request.path, authorization);
+  if (who) {
+    *principal = who->principal;
+    return std::nullopt;
+  }
+  HttpResponse r = problem_response(who.error());
+  r.set("WWW-Authenticate", www_authenticate(!authorization.empty()));
+  return r;
+}
 
 HttpResponse App::handle(const HttpRequest& request) {
   std::string route_name = "unmatched";
   HttpResponse r;
   try {
-    r = route(request, &route_name);
+    std::string who;
+    if (auto refused = refuse_unauthorized(request, &who)) {
+      metrics_.count_request(request.method, "unauthorized", refused->status);
+      return *refused;
+    }
+    r = route(request, who, &route_name);
   } catch (const std::exception& e) {
     r = problem_response(
         make_error(ErrorCode::internal, std::string("internal error: ") + e.what()));
@@ -160,7 +180,7 @@ HttpResponse App::handle_rejected(const HttpRequest& request, HttpResponse respo
   return response;
 }
 
-HttpResponse App::route(const HttpRequest& req, std::string* name) {
+HttpResponse App::route(const HttpRequest& req, const std::string& who, std::string* name) {
   const auto seg = segments(req.path);
   // HEAD is GET without the body (the server leaves it out); every resource answers OPTIONS.
   const std::string m = req.method == "HEAD" ? std::string("GET") : req.method;
@@ -190,6 +210,8 @@ HttpResponse App::route(const HttpRequest& req, std::string* name) {
     }
     metrics_.set_gl_objects(static_cast<double>(pipeline::live_gl_objects()));
     metrics_.set_gpu_scene_cache_bytes(readiness_.gpu_scene_bytes());
+    metrics_.set_memory_held(static_cast<double>(process_rss_bytes()),
+                             readiness_.contexts_recycled());
     const context::ContextInfo gl = readiness_.context_info();
     metrics_.set_build_info({{"version", TERRELL_VERSION},
                              {"mesa", gl.mesa},
@@ -208,7 +230,7 @@ HttpResponse App::route(const HttpRequest& req, std::string* name) {
   if (seg.size() >= 2 && seg[0] == "v1") {
     if (seg.size() == 2 && seg[1] == "render") {
       if (!only("POST", "/v1/render")) return method_not_allowed("POST");
-      return post_render(req);
+      return post_render(req, who);
     }
     if (seg.size() == 2 && seg[1] == "info") {
       if (!only("GET", "/v1/info")) return method_not_allowed("GET");
@@ -224,33 +246,33 @@ HttpResponse App::route(const HttpRequest& req, std::string* name) {
     if (seg[1] == "scenes") {
       if (seg.size() == 2) {
         if (!only("POST", "/v1/scenes")) return method_not_allowed("POST");
-        return post_scene(req);
+        return post_scene(req, who);
       }
       if (seg.size() == 3) {
         *name = "/v1/scenes/{id}";
-        if (m == "GET") return get_scene(seg[2]);
-        if (m == "DELETE") return delete_scene(seg[2]);
+        if (m == "GET") return get_scene(seg[2], who);
+        if (m == "DELETE") return delete_scene(seg[2], who);
         return method_not_allowed("GET, DELETE");
       }
     }
     if (seg[1] == "batches") {
       if (seg.size() == 2) {
         if (!only("POST", "/v1/batches")) return method_not_allowed("POST");
-        return post_batch(req);
+        return post_batch(req, who);
       }
       if (seg.size() == 3) {
         *name = "/v1/batches/{id}";
-        if (m == "GET") return get_batch(seg[2]);
-        if (m == "DELETE") return delete_batch(seg[2]);
+        if (m == "GET") return get_batch(seg[2], who);
+        if (m == "DELETE") return delete_batch(seg[2], who);
         return method_not_allowed("GET, DELETE");
       }
       if (seg.size() == 4 && seg[3] == "archive") {
         if (!only("GET", "/v1/batches/{id}/archive")) return method_not_allowed("GET");
-        return get_batch_archive(seg[2]);
+        return get_batch_archive(seg[2], who);
       }
       if (seg.size() == 5 && seg[3] == "frames") {
         if (!only("GET", "/v1/batches/{id}/frames/{n}")) return method_not_allowed("GET");
-        return get_batch_frame(seg[2], seg[4]);
+        return get_batch_frame(seg[2], seg[4], who);
       }
     }
   }
@@ -297,6 +319,7 @@ HttpResponse App::info() {
   l["max_requests_per_client"] = config_.max_requests_per_client;
   l["keep_alive_timeout_ms"] = config_.keep_alive_timeout_ms;
   l["keep_idle_memory"] = config_.keep_idle_memory;
+  l["recycle_rss_bytes"] = config_.recycle_rss_bytes;
   l["max_requests_per_connection"] = config_.max_requests_per_connection;
   l["drain_timeout_ms"] = config_.drain_timeout_ms;
   const scene::LoadLimits& s = config_.scene_limits;
@@ -310,6 +333,8 @@ HttpResponse App::info() {
                 {"max_decoded_texture_bytes", s.max_decoded_texture_bytes}};
   j["limits"] = l;
   j["batches"] = batches_ != nullptr ? json("enabled") : json("disabled: " + batches_error_);
+  j["auth"] = {{"api", access_.api != nullptr ? "bearer" : "open"},
+               {"metrics", access_.metrics != nullptr ? "bearer" : "open"}};
   return json_response(200, j);
 }
 
@@ -342,7 +367,7 @@ Result<Body> parse_body(const HttpRequest& req, const api::JsonLimits& limits, b
 
 }  // namespace
 
-HttpResponse App::post_render(const HttpRequest& req) {
+HttpResponse App::post_render(const HttpRequest& req, const std::string& who) {
   const auto t_start = Clock::now();
   double scene_load_ms = 0.0;
   // A refused render says how long it took too (what was spent before the refusal).
@@ -363,7 +388,7 @@ HttpResponse App::post_render(const HttpRequest& req) {
   const auto deadline = t_start + std::chrono::milliseconds(config_.request_timeout_ms);
   const auto t_scene = Clock::now();
   RenderTask task;
-  auto s = scenes_.load(body->scene, &task.scene_key, StopToken{deadline, nullptr});
+  auto s = scenes_.load(body->scene, &task.scene_key, StopToken{deadline, nullptr}, who);
   scene_load_ms = ms_since(t_scene);
   if (!s) return refused(problem_response(s.error()));
   task.scene = *s;
@@ -402,7 +427,7 @@ HttpResponse App::post_render(const HttpRequest& req) {
   return r;
 }
 
-HttpResponse App::post_scene(const HttpRequest& req) {
+HttpResponse App::post_scene(const HttpRequest& req, const std::string& who) {
   bool malformed = false;
   const std::string type = media_type(req.header("content-type"));
   Result<api::SceneSpec> spec = make_error(ErrorCode::internal, "unparsed");
@@ -421,28 +446,28 @@ HttpResponse App::post_scene(const HttpRequest& req) {
   }
   if (!spec) return problem_response(spec.error(), malformed);
   const auto deadline = Clock::now() + std::chrono::milliseconds(config_.request_timeout_ms);
-  auto stored = scenes_.put(*spec, StopToken{deadline, nullptr});
+  auto stored = scenes_.put(*spec, StopToken{deadline, nullptr}, who);
   if (!stored) return problem_response(stored.error());
   HttpResponse r = json_response(stored->created ? 201 : 200, scene_summary(*stored));
   r.set("Location", "/v1/scenes/" + stored->id);
   return r;
 }
 
-HttpResponse App::get_scene(const std::string& id) {
-  auto s = scenes_.get(id);
+HttpResponse App::get_scene(const std::string& id, const std::string& who) {
+  auto s = scenes_.get(id, who);
   if (!s) return problem_response(s.error());
   return json_response(200, scene_summary(*s));
 }
 
-HttpResponse App::delete_scene(const std::string& id) {
-  if (!scenes_.erase(id))
+HttpResponse App::delete_scene(const std::string& id, const std::string& who) {
+  if (!scenes_.erase(id, who))
     return problem_response(make_error(ErrorCode::not_found, "no scene with id '" + id + "'"));
   HttpResponse r;
   r.status = 204;
   return r;
 }
 
-HttpResponse App::post_batch(const HttpRequest& req) {
+HttpResponse App::post_batch(const HttpRequest& req, const std::string& who) {
   if (batches_ == nullptr) {
     return problem_response(
         make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
@@ -463,7 +488,7 @@ HttpResponse App::post_batch(const HttpRequest& req) {
   // it (a look_at on the position, an up along the view): errors belong to this request.
   std::string key;
   const auto deadline = Clock::now() + std::chrono::milliseconds(config_.request_timeout_ms);
-  auto scene = scenes_.load(body->scene, &key, StopToken{deadline, nullptr});
+  auto scene = scenes_.load(body->scene, &key, StopToken{deadline, nullptr}, who);
   if (!scene) return problem_response(scene.error());
   for (std::size_t i = 0; i < body->frames.size(); ++i) {
     if (auto view = api::resolve_view(body->frames[i], **scene); !view) {
@@ -473,7 +498,7 @@ HttpResponse App::post_batch(const HttpRequest& req) {
       return problem_response(e);
     }
   }
-  auto id = batches_->create(*body);
+  auto id = batches_->create(*body, who);
   if (!id) return problem_response(id.error());
   json j;
   j["id"] = *id;
@@ -484,11 +509,11 @@ HttpResponse App::post_batch(const HttpRequest& req) {
   return r;
 }
 
-HttpResponse App::get_batch(const std::string& id) {
+HttpResponse App::get_batch(const std::string& id, const std::string& who) {
   if (batches_ == nullptr)
     return problem_response(
         make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
-  auto st = batches_->status(id);
+  auto st = own_batch(id, who);
   if (!st) return problem_response(st.error());
   json j;
   j["id"] = st->id;
@@ -502,17 +527,19 @@ HttpResponse App::get_batch(const std::string& id) {
   return json_response(200, j);
 }
 
-HttpResponse App::delete_batch(const std::string& id) {
+HttpResponse App::delete_batch(const std::string& id, const std::string& who) {
   if (batches_ == nullptr)
     return problem_response(
         make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
+  if (auto own = own_batch(id, who); !own) return problem_response(own.error());
   if (auto st = batches_->remove(id); !st) return problem_response(st.error());
   HttpResponse r;
   r.status = 204;
   return r;
 }
 
-HttpResponse App::get_batch_frame(const std::string& id, const std::string& n) {
+HttpResponse App::get_batch_frame(const std::string& id, const std::string& n,
+                                  const std::string& who) {
   if (batches_ == nullptr)
     return problem_response(
         make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
@@ -521,6 +548,7 @@ HttpResponse App::get_batch_frame(const std::string& id, const std::string& n) {
     return problem_response(
         make_error(ErrorCode::not_found, "frame '" + n + "' is not a frame number"));
   }
+  if (auto own = own_batch(id, who); !own) return problem_response(own.error());
   std::string type;
   auto bytes = batches_->frame(id, static_cast<std::size_t>(std::stoul(n)), &type);
   if (!bytes) return problem_response(bytes.error());
@@ -530,10 +558,11 @@ HttpResponse App::get_batch_frame(const std::string& id, const std::string& n) {
   return r;
 }
 
-HttpResponse App::get_batch_archive(const std::string& id) {
+HttpResponse App::get_batch_archive(const std::string& id, const std::string& who) {
   if (batches_ == nullptr)
     return problem_response(
         make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
+  if (auto own = own_batch(id, who); !own) return problem_response(own.error());
   auto parts = batches_->archive(id);
   if (!parts) return problem_response(parts.error());
   HttpResponse r;
@@ -541,6 +570,14 @@ HttpResponse App::get_batch_archive(const std::string& id) {
   r.set("Content-Disposition", "attachment; filename=\"" + id + ".tar\"");
   r.parts = std::move(*parts);
   return r;
+}
+
+Result<BatchStatus> App::own_batch(const std::string& id, const std::string& who) const {
+  auto st = batches_->status(id);
+  if (st && st->owner != who) {
+    return make_error(ErrorCode::not_found, "no batch '" + id + "'", "id");
+  }
+  return st;
 }
 
 }  // namespace terrell::service

@@ -9,10 +9,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "renderer/context/context.h"
+#include "service/access_policy.h"
 #include "service/batch_manager.h"
 #include "service/body_part.h"
 #include "service/config.h"
@@ -30,8 +32,9 @@ struct HttpRequest {
   std::map<std::string, std::string> headers;  // names lower-case
   std::string body;
   // What the server knows of the request besides its message.
-  std::string id;      // X-Request-Id: the client's, when sane, else made up
-  std::string client;  // the client's address
+  std::string id;         // X-Request-Id: the client's, when sane, else made up
+  std::string client;     // the client's address
+  std::string principal;  // who it acts as, once authenticated (access_policy.h): for the log
   bool http10 = false;
   std::chrono::steady_clock::time_point started{};  // the head was read
   std::string header(const std::string& lower_name) const {
@@ -76,7 +79,8 @@ class Readiness {
   virtual std::string info_json() const = 0;  // backend, GL strings, workers
   virtual double queue_depth() const = 0;
   virtual double busy_workers() const = 0;
-  virtual double gpu_scene_bytes() const { return 0.0; }  // uploaded scenes, all workers
+  virtual double gpu_scene_bytes() const { return 0.0; }    // uploaded scenes, all workers
+  virtual double contexts_recycled() const { return 0.0; }  // PoolOptions::recycle_rss_bytes
   // The first render worker's context (empty until one is up): the build-info metric's labels.
   virtual context::ContextInfo context_info() const { return {}; }
 };
@@ -84,27 +88,36 @@ class Readiness {
 class App {
  public:
   // batches may be null when the data folder cannot be used (batch routes then answer 503).
-  // memory may be null (no service-wide budget: tests).
+  // memory may be null (no service-wide budget: tests). `access` says which routes need a
+  // bearer token; a request sees only the scenes and batches of its own principal.
   App(const ServiceConfig& config, FrameRenderer& renderer, Readiness& readiness,
       SceneStore& scenes, BatchManager* batches, Metrics& metrics, std::string batches_error = {},
-      const MemoryBudget* memory = nullptr);
+      const MemoryBudget* memory = nullptr, AccessPolicy access = {});
 
+  // Authenticates (a 401 unless the route is open or the token is known), then routes.
   HttpResponse handle(const HttpRequest& request);
+  // The 401 a request's head earns (the server asks before it reads a body), else nullopt and
+  // *principal set.
+  std::optional<HttpResponse> refuse_unauthorized(const HttpRequest& request,
+                                                  std::string* principal) const;
   // Counts a response the HTTP layer made itself (body over its limit, truncated) and returns it.
   HttpResponse handle_rejected(const HttpRequest& request, HttpResponse response);
   Metrics& metrics() { return metrics_; }
 
  private:
-  HttpResponse route(const HttpRequest& request, std::string* route_name);
-  HttpResponse post_render(const HttpRequest& request);
-  HttpResponse post_scene(const HttpRequest& request);
-  HttpResponse get_scene(const std::string& id);
-  HttpResponse delete_scene(const std::string& id);
-  HttpResponse post_batch(const HttpRequest& request);
-  HttpResponse get_batch(const std::string& id);
-  HttpResponse delete_batch(const std::string& id);
-  HttpResponse get_batch_frame(const std::string& id, const std::string& n);
-  HttpResponse get_batch_archive(const std::string& id);
+  // `who` is the request's principal: what it makes is its own, and it sees nothing else.
+  HttpResponse route(const HttpRequest& request, const std::string& who, std::string* route_name);
+  HttpResponse post_render(const HttpRequest& request, const std::string& who);
+  HttpResponse post_scene(const HttpRequest& request, const std::string& who);
+  HttpResponse get_scene(const std::string& id, const std::string& who);
+  HttpResponse delete_scene(const std::string& id, const std::string& who);
+  HttpResponse post_batch(const HttpRequest& request, const std::string& who);
+  HttpResponse get_batch(const std::string& id, const std::string& who);
+  HttpResponse delete_batch(const std::string& id, const std::string& who);
+  HttpResponse get_batch_frame(const std::string& id, const std::string& n, const std::string& who);
+  HttpResponse get_batch_archive(const std::string& id, const std::string& who);
+  // The batch's status when `who` made it; not_found (as for an unknown id) otherwise.
+  Result<BatchStatus> own_batch(const std::string& id, const std::string& who) const;
   HttpResponse info();
   HttpResponse ready();
 
@@ -116,6 +129,7 @@ class App {
   Metrics& metrics_;
   std::string batches_error_;
   const MemoryBudget* memory_;
+  AccessPolicy access_;
 };
 
 // A problem+json response.

@@ -116,7 +116,7 @@ void BatchManager::stop() {
   impl_->thread.join();
 }
 
-Result<std::string> BatchManager::create(const api::BatchBody& body) {
+Result<std::string> BatchManager::create(const api::BatchBody& body, const std::string& owner) {
   BatchStore& m = impl_->store;
   if (body.frames.empty()) {
     return make_error(ErrorCode::invalid_argument, "a batch needs at least one frame", "frames");
@@ -156,7 +156,7 @@ Result<std::string> BatchManager::create(const api::BatchBody& body) {
   }
 
   const std::string id = new_id();
-  const std::string spec_text = make_spec(id, body, scene);
+  const std::string spec_text = make_spec(id, body, scene, owner);
   // Checked before anything is written: a refused batch leaves nothing behind.
   const std::uint64_t need = BatchStore::bytes_to_store(body, scene, spec_text);
   if (auto st = m.check_free_space(need); !st) return st.error();
@@ -208,6 +208,7 @@ Result<BatchStatus> BatchManager::status(const std::string& id) const {
   const Batch& batch = **b;
   BatchStatus s;
   s.id = batch.id;
+  s.owner = batch.owner;
   s.frames_done = batch.frames_done;
   s.frames_total = batch.frames.size();
   s.totals = batch.totals;

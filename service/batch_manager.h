@@ -35,6 +35,7 @@ const char* to_string(BatchState state);
 
 struct BatchStatus {
   std::string id;
+  std::string owner;  // the principal that made it ("" without tokens)
   BatchState state = BatchState::queued;
   std::size_t frames_done = 0;
   std::size_t frames_total = 0;
@@ -80,8 +81,9 @@ class BatchManager {
   void stop();
 
   // Persists the batch and queues it; returns its id. A scene given by id is copied into the
-  // batch (its files), so the batch does not depend on the scene cache.
-  Result<std::string> create(const api::BatchBody& body);
+  // batch (its files), so the batch does not depend on the scene cache. `owner` is kept with
+  // it (BatchStatus::owner): the service shows a batch only to the principal that made it.
+  Result<std::string> create(const api::BatchBody& body, const std::string& owner = {});
   Result<BatchStatus> status(const std::string& id) const;
   // A finished frame's bytes; not_found when the batch or frame does not exist or is not done.
   Result<std::vector<std::uint8_t>> frame(const std::string& id, std::size_t n,

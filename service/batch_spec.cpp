@@ -60,7 +60,7 @@ api::RenderRequest frame_from_json(const json& f, std::size_t n) {
 }  // namespace
 
 std::string make_spec(const std::string& id, const api::BatchBody& body,
-                      const api::SceneSpec& scene) {
+                      const api::SceneSpec& scene, const std::string& owner) {
   ojson scene_json = {{"kind", "builtin"}};
   if (scene.kind == api::SceneSpec::Kind::files) {
     ojson files = ojson::array();
@@ -77,9 +77,10 @@ std::string make_spec(const std::string& id, const api::BatchBody& body,
     }
     frames.push_back(api::to_json_value(r));
   }
-  const ojson spec = {{"version", kSpecVersion},   {"id", id},
-                      {"created_at_ns", now_ns()}, {"frames_total", body.frames.size()},
-                      {"scene", scene_json},       {"frames", frames}};
+  ojson spec = {{"version", kSpecVersion},   {"id", id},
+                {"created_at_ns", now_ns()}, {"frames_total", body.frames.size()},
+                {"scene", scene_json},       {"frames", frames}};
+  if (!owner.empty()) spec["owner"] = owner;
   return spec.dump();
 }
 
@@ -92,6 +93,7 @@ BatchSpec read_spec(const std::string& text, const std::string& id) {
   if (spec.at("id").get<std::string>() != id) throw std::runtime_error("spec names another id");
   BatchSpec out;
   out.created_at_ns = spec.at("created_at_ns").get<std::int64_t>();
+  out.owner = spec.value("owner", std::string());
   const json& scene = spec.at("scene");
   const std::string kind = scene.at("kind").get<std::string>();
   if (kind == "files") {

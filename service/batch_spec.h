@@ -20,6 +20,7 @@ inline constexpr const char* kEnvironmentFile = "environment.bin";
 
 struct BatchSpec {
   std::int64_t created_at_ns = 0;
+  std::string owner;  // the principal that made it ("" without tokens)
   bool scene_builtin = true;
   std::string scene_main_file;
   std::vector<std::string> scene_files;  // keys under scene/, checked with safe_key()
@@ -28,9 +29,9 @@ struct BatchSpec {
 };
 
 // The spec.json text of a new batch, created now. `scene` is the batch's own copy of its scene
-// (a stored scene id resolved to its files).
+// (a stored scene id resolved to its files); `owner` the principal that made it.
 std::string make_spec(const std::string& id, const api::BatchBody& body,
-                      const api::SceneSpec& scene);
+                      const api::SceneSpec& scene, const std::string& owner = {});
 
 // Reads spec.json back; throws (std::exception) on a malformed spec or one that names another
 // id. Specs of version 1, which had their own layout of a frame, are read too.

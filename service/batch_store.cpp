@@ -30,6 +30,7 @@ std::shared_ptr<Batch> batch_from_spec(const std::string& id, const fs::path& di
   b->id = id;
   b->dir = dir;
   b->created_at_ns = spec.created_at_ns;
+  b->owner = std::move(spec.owner);
   b->scene_builtin = spec.scene_builtin;
   b->scene_main_file = std::move(spec.scene_main_file);
   b->scene_files = std::move(spec.scene_files);

@@ -34,11 +34,12 @@ struct FrameRecord {
 };
 
 // One batch in memory. Everything but state_mu and the immutable fields (id, dir,
-// created_at_ns, formats, requests, scene_*) is guarded by BatchStore::mu.
+// created_at_ns, owner, formats, requests, scene_*) is guarded by BatchStore::mu.
 struct Batch {
   std::string id;
   std::filesystem::path dir;
   std::int64_t created_at_ns = 0;
+  std::string owner;                         // the principal that made it
   std::vector<api::ImageFormat> formats;     // per frame
   std::vector<api::RenderRequest> requests;  // per frame; empty once the batch is finished
   bool scene_builtin = true;

@@ -17,7 +17,8 @@ constexpr long long kYear = 365LL * 24 * 3600;
 const char* const kServeNotes =
     R"(Each option is also an environment variable: --NAME as TERRELL_NAME (TERRELL_PORT,
 TERRELL_DATA_DIR, ...); flags win. SIGTERM/SIGINT drain (at most --drain-timeout-ms) and exit 0;
-SIGHUP is logged and ignored (nothing to reload). Details: docs/service.md.
+SIGHUP rereads the tokens files (a file that cannot be read or lists no token keeps the tokens in
+use). Details: docs/service.md.
 )";
 
 // The options of `terrell serve`, bound to c's fields, each with its environment variable.
@@ -30,6 +31,12 @@ void declare_serve_options(CLI::App& app, ServiceConfig& c) {
   integer(app, "port", c.port, 0, 65535, "TCP port (0: any free port, printed at start-up)");
   options::text(app, "data-dir", c.data_dir, "DIR", "folder of the batches (kept across restarts)")
       ->default_str(c.data_dir);
+  options::text(app, "auth-tokens-file", c.auth_tokens_file, "FILE",
+                "bearer tokens (or sha256:HEX), one per line: every route but /healthz and "
+                "/readyz then needs one (401), and each token sees only its own scenes and "
+                "batches");
+  options::text(app, "metrics-tokens-file", c.metrics_tokens_file, "FILE",
+                "bearer tokens for /metrics (else /metrics is open)");
   integer(app, "workers", c.workers, 0, 256, "render workers, one GL context each (0: the cores)");
   integer(app, "queue", c.queue_capacity, 0, 100000,
           "renders waiting for a worker (0: 4 x workers)");
@@ -58,6 +65,9 @@ void declare_serve_options(CLI::App& app, ServiceConfig& c) {
                   "one access-log line per request on stderr");
   options::flag(app, "keep-idle-memory", c.keep_idle_memory,
                 "idle workers keep the heaps' free pages (no malloc_trim)");
+  integer(app, "recycle-rss-bytes", c.recycle_rss_bytes, 0, 1LL << 46,
+          "an idle worker remakes its GL context while the RSS has grown since start by more "
+          "than the memory budget's use plus this (0: never)");
   integer(app, "drain-timeout-ms", c.drain_timeout_ms, 0, 3600000,
           "SIGTERM: time for requests in flight before renders stop");
   integer(app, "max-image-pixels", c.limits.max_image_pixels, 1, 1LL << 28,

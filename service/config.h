@@ -30,11 +30,19 @@ struct ServiceConfig {
   int max_requests_per_connection = 100;   // then the answer says Connection: close
   LogFormat log_format = LogFormat::text;  // the access log on stderr
   bool keep_idle_memory = false;           // true: workers do not trim the heaps when idle
+  // An idle worker remakes its GL context while the process's RSS has grown since start by
+  // more than the memory budget accounts for plus this (0: never): the bound on what the
+  // driver keeps (PoolOptions::recycle_rss_bytes). 512 MiB: about twice what a fresh 2-worker
+  // service holds in all.
+  std::size_t recycle_rss_bytes = 512u << 20;
   int drain_timeout_ms = 20000;            // SIGTERM: then renders still running are abandoned
   std::size_t memory_budget_bytes = 0;     // 0 = default_memory_budget() (memory_budget.h)
   std::size_t gpu_cache_bytes = 1u << 30;  // uploaded scenes kept per render worker
   int max_concurrent_loads = 2;            // scene loads (decoding) at once, service-wide
   std::string data_dir = "terrell-data";
+  // Bearer tokens (bearer_tokens.h): empty = the API is open. Reread on SIGHUP.
+  std::string auth_tokens_file;
+  std::string metrics_tokens_file;  // empty = /metrics is open
   context::ContextOptions context;
   std::size_t queue_capacity = 0;  // 0 = 4 x workers
   int request_timeout_ms = 30000;  // deadline of one render request, and socket timeouts

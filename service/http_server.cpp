@@ -44,6 +44,7 @@ const char* reason(int status) {
     case 202: return "Accepted";
     case 204: return "No Content";
     case 400: return "Bad Request";
+    case 401: return "Unauthorized";
     case 404: return "Not Found";
     case 405: return "Method Not Allowed";
     case 408: return "Request Timeout";
@@ -506,6 +507,7 @@ void HttpServer::answer(mg_connection* conn, const HttpRequest& req, HttpRespons
   a.duration_ms = std::chrono::duration<double, std::milli>(Clock::now() - req.started).count();
   a.server_timing = r.header("Server-Timing");
   a.batch = batch_of(req, r);
+  a.principal = req.principal;
   write_access(std::cerr, a, options_.log_format);
 }
 
@@ -650,6 +652,10 @@ int HttpServer::serve(mg_connection* conn) {
   if (!path) return refuse(conn, req, malformed(path.error().message, "path"));
   if (auto st = check_framing(*info); !st) {
     return refuse(conn, req, malformed(st.error().message, st.error().field));
+  }
+  // Before the body: a client without a token sends no more than its head.
+  if (auto r = app_.refuse_unauthorized(req, &req.principal)) {
+    return refuse(conn, req, std::move(*r));
   }
   // The body, with our own bounds: Content-Length over the limit, or more than the memory
   // budget can hold now, is refused before reading; a chunked body is read up to the limit.

@@ -48,6 +48,18 @@ struct Metrics::Impl {
           .Help("Live GL objects (textures, buffers, ...) over every worker")
           .Register(*registry)
           .Add({});
+  prometheus::Gauge& contexts_recycled =
+      prometheus::BuildGauge()
+          .Name("terrell_gl_contexts_recycled")
+          .Help("GL contexts remade by idle workers over --recycle-rss-bytes, since start")
+          .Register(*registry)
+          .Add({});
+  prometheus::Gauge& process_rss =
+      prometheus::BuildGauge()
+          .Name("terrell_process_resident_bytes")
+          .Help("The process's resident set (what --recycle-rss-bytes compares)")
+          .Register(*registry)
+          .Add({});
   prometheus::Gauge& gpu_scene_bytes =
       prometheus::BuildGauge()
           .Name("terrell_gpu_scene_cache_bytes")
@@ -115,6 +127,10 @@ void Metrics::set_busy_workers(double v) { impl_->busy.Set(v); }
 void Metrics::set_scene_cache_bytes(double v) { impl_->scene_bytes.Set(v); }
 void Metrics::set_batches_pending(double v) { impl_->batches.Set(v); }
 void Metrics::set_gl_objects(double v) { impl_->gl_objects.Set(v); }
+void Metrics::set_memory_held(double process_rss, double contexts_recycled) {
+  impl_->process_rss.Set(process_rss);
+  impl_->contexts_recycled.Set(contexts_recycled);
+}
 void Metrics::set_gpu_scene_cache_bytes(double v) { impl_->gpu_scene_bytes.Set(v); }
 void Metrics::set_batch_disk_bytes(double v) { impl_->batch_disk_bytes.Set(v); }
 void Metrics::set_memory_budget(double used, double peak, double limit, double refusals) {

@@ -23,7 +23,9 @@ class Metrics {
   void set_busy_workers(double v);
   void set_scene_cache_bytes(double v);
   void set_batches_pending(double v);
-  void set_gl_objects(double v);             // live GL objects over every worker (leak checks)
+  void set_gl_objects(double v);  // live GL objects over every worker (leak checks)
+  // The process's RSS, and the contexts idle workers remade to bring it down.
+  void set_memory_held(double process_rss, double contexts_recycled);
   void set_gpu_scene_cache_bytes(double v);  // uploaded scenes cached, all workers
   void set_batch_disk_bytes(double v);       // bytes the batch folders hold (the quota's count)
   // The service's memory budget: what is reserved now, the most ever, the limit, refusals.

@@ -36,6 +36,7 @@ void RenderPool::start() {
   started_ = true;
   for (int i = 0; i < options_.workers; ++i) threads_.emplace_back([this, i] { worker_main(i); });
   init_cv_.wait(lock, [this] { return finished_init_ == options_.workers; });
+  rss_at_start_ = process_rss_bytes();
 }
 
 void RenderPool::stop() {
@@ -80,7 +81,7 @@ bool RenderPool::queue_full() const {
 
 PoolStats RenderPool::stats() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  PoolStats st{queue_.size(), busy_, ready_workers_, 0, 0};
+  PoolStats st{queue_.size(), busy_, ready_workers_, 0, 0, contexts_recycled_};
   for (const std::size_t n : gpu_scenes_) st.gpu_scenes += n;
   for (const std::size_t n : gpu_scene_bytes_) st.gpu_scene_bytes += n;
   return st;
@@ -252,46 +253,95 @@ Result<std::pair<RenderedFrame, double>> render_job(const context::Context& cont
 
 }  // namespace
 
-void RenderPool::worker_main(int index) {
-  std::unique_ptr<context::Context> ctx;
-  std::unique_ptr<pipeline::Renderer> renderer;
+RenderPool::WorkerGl RenderPool::make_worker_gl() const {
+  WorkerGl gl;
+  auto c = context::create_context(options_.context);
+  if (!c) {
+    gl.error = c.error().message;
+    return gl;
+  }
+  auto r = pipeline::Renderer::create(**c);
+  if (!r) {
+    gl.error = r.error().message;
+    return gl;
+  }
+  gl.context = std::move(*c);
+  gl.renderer = std::make_unique<pipeline::Renderer>(std::move(*r));
+  return gl;
+}
+
+namespace {
+// How long a worker waits without work before it remakes its context (recycle_rss_bytes).
+constexpr std::chrono::seconds kRecycleIdle{2};
+}  // namespace
+
+bool RenderPool::over_recycle_bound() const {
+  if (options_.recycle_rss_bytes == 0) return false;
+  const std::size_t accounted = options_.memory != nullptr ? options_.memory->used() : 0;
+  std::size_t floor = 0;
   {
-    std::string error;
-    auto c = context::create_context(options_.context);
-    if (c) {
-      auto r = pipeline::Renderer::create(**c);
-      if (r) {
-        ctx = std::move(*c);
-        renderer = std::make_unique<pipeline::Renderer>(std::move(*r));
-      } else {
-        error = r.error().message;
-      }
-    } else {
-      error = c.error().message;
-    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    floor = rss_at_start_;
+  }
+  return process_rss_bytes() > floor + accounted + options_.recycle_rss_bytes;
+}
+
+void RenderPool::worker_main(int index) {
+  WorkerGl gl = make_worker_gl();
+  {
     std::unique_lock<std::mutex> lock(mutex_);
-    if (ctx) {
+    if (gl.context) {
       ++ready_workers_;
-      if (info_.renderer.empty()) info_ = ctx->info();
+      if (info_.renderer.empty()) info_ = gl.context->info();
     } else {
-      why_ = error;
+      why_ = gl.error;
     }
     ++finished_init_;
     init_cv_.notify_all();
-    if (!ctx) return;  // this worker takes no jobs; /readyz reports why
+    if (!gl.context) return;  // this worker takes no jobs; /readyz reports why
   }
   const auto w = static_cast<std::size_t>(index);
   auto cache = std::make_unique<GpuCache>(options_);
+  // Remakes the context (recycle_rss_bytes). The cache's and the renderer's GL objects go
+  // first, while the old context is current. False when no new context could be made.
+  const auto recycle = [&](WorkerGl& g, std::unique_ptr<GpuCache>& c) {
+    c.reset();
+    g = WorkerGl{};
+    g = make_worker_gl();
+    c = std::make_unique<GpuCache>(options_);
+    std::lock_guard<std::mutex> lock(mutex_);
+    gpu_scenes_[w] = 0;
+    gpu_scene_bytes_[w] = 0;
+    if (g.context) {
+      ++contexts_recycled_;
+      return true;
+    }
+    --ready_workers_;
+    why_ = "a render worker could not remake its GL context: " + g.error;
+    return false;
+  };
   bool worked = false;  // since the worker last gave free memory back
+  // The context is looked at once the worker has been idle for kRecycleIdle after work, so
+  // that a worker between the requests of a busy client keeps its compiled shaders.
+  bool unchecked = false;  // work since the worker last looked at recycle_rss_bytes
+  auto last_job = Clock::now();
   for (;;) {
     std::shared_ptr<Job> job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      // Idle, the worker looks at the memory budget twice a second (yield_to_pressure), and
-      // once after work gives the heaps' free pages back (return_free_memory).
+      // Idle, the worker looks at the memory budget twice a second (yield_to_pressure), once
+      // after work gives the heaps' free pages back (return_free_memory), and once idle for
+      // kRecycleIdle after work remakes its context if the process is over recycle_rss_bytes.
       while (!cv_.wait_for(lock, std::chrono::milliseconds(500),
                            [this] { return stopping_ || !queue_.empty(); })) {
         lock.unlock();
+        if (unchecked && Clock::now() - last_job >= kRecycleIdle) {
+          unchecked = false;
+          if (over_recycle_bound()) {
+            if (!recycle(gl, cache)) return;  // no context: this worker takes no more jobs
+            worked = true;                    // what the old context held is free now
+          }
+        }
         if (std::exchange(worked, false) && options_.release_idle_memory) return_free_memory();
         cache->yield_to_pressure();
         lock.lock();
@@ -307,8 +357,8 @@ void RenderPool::worker_main(int index) {
     Result<std::pair<RenderedFrame, double>> result =
         make_error(ErrorCode::internal, "not rendered");
     try {
-      result = render_job(*ctx, *renderer, *cache, job->task, job->enqueued, job->abandoned,
-                          options_.limits);
+      result = render_job(*gl.context, *gl.renderer, *cache, job->task, job->enqueued,
+                          job->abandoned, options_.limits);
     } catch (const std::exception& e) {
       result = make_error(ErrorCode::internal, std::string("render worker: ") + e.what());
     } catch (...) {
@@ -316,6 +366,8 @@ void RenderPool::worker_main(int index) {
     }
     job->promise.set_value(std::move(result));
     worked = true;
+    unchecked = true;
+    last_job = Clock::now();
     std::lock_guard<std::mutex> lock(mutex_);
     running_.erase(std::remove(running_.begin(), running_.end(), job), running_.end());
     --busy_;
@@ -323,7 +375,7 @@ void RenderPool::worker_main(int index) {
     gpu_scene_bytes_[w] = cache->bytes();
   }
   cache.reset();  // GL objects go while the context is current
-  renderer.reset();
+  gl.renderer.reset();
   std::lock_guard<std::mutex> lock(mutex_);
   gpu_scenes_[w] = 0;
   gpu_scene_bytes_[w] = 0;

@@ -32,14 +32,21 @@ struct PoolOptions {
   api::Limits limits;
   // A worker that falls idle after work gives the heaps' free pages back (allocator.h).
   bool release_idle_memory = true;
+  // A worker that falls idle after work while the process's RSS has grown since start by more
+  // than what `memory` accounts for (cached scenes, uploads, bodies) plus this remakes its GL
+  // context: what the driver
+  // keeps for a context (llvmpipe's compiled shader variants, its texture and scene pools)
+  // goes with it, and its uploaded scenes are uploaded again when next asked for. 0: never.
+  std::size_t recycle_rss_bytes = 0;
 };
 
 struct PoolStats {
   std::size_t queued = 0;
   int busy = 0;
   int workers_ready = 0;
-  std::size_t gpu_scenes = 0;       // uploaded scenes cached, all workers
-  std::size_t gpu_scene_bytes = 0;  // their bytes, all workers
+  std::size_t gpu_scenes = 0;           // uploaded scenes cached, all workers
+  std::size_t gpu_scene_bytes = 0;      // their bytes, all workers
+  std::uint64_t contexts_recycled = 0;  // contexts remade for recycle_rss_bytes, all workers
 };
 
 class RenderPool final : public FrameRenderer {
@@ -70,6 +77,16 @@ class RenderPool final : public FrameRenderer {
  private:
   struct Job;
   void worker_main(int index);
+  // The worker's context and renderer, made (or the reason they could not be).
+  struct WorkerGl {
+    std::unique_ptr<context::Context> context;
+    std::unique_ptr<pipeline::Renderer> renderer;
+    std::string error;
+  };
+  WorkerGl make_worker_gl() const;
+  bool over_recycle_bound() const;       // recycle_rss_bytes
+  std::uint64_t contexts_recycled_ = 0;  // under mutex_
+  std::size_t rss_at_start_ = 0;         // under mutex_: the RSS once every worker was up
 
   PoolOptions options_;
   mutable std::mutex mutex_;

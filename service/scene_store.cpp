@@ -93,17 +93,15 @@ void SceneStore::evict_locked() {
   }
 }
 
-Result<StoredScene> SceneStore::put(const api::SceneSpec& spec, const StopToken& stop) {
+Result<StoredScene> SceneStore::put(const api::SceneSpec& spec, const StopToken& stop,
+                                    const std::string& owner) {
   if (spec.kind != api::SceneSpec::Kind::files || spec.files.empty()) {
     return make_error(ErrorCode::invalid_argument, "a scene upload needs its files", "scene");
   }
   const std::string id = content_id(spec.files);
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (auto it = index_.find(id); it != index_.end()) {
-      lru_.splice(lru_.begin(), lru_, it->second);
-      return StoredScene{id, it->second->scene, it->second->bytes, false};
-    }
+    if (auto it = index_.find(id); it != index_.end()) return claim_locked(it->second, owner);
   }
   // A slot among the loads running at once, waited for until the deadline.
   {
@@ -134,7 +132,7 @@ Result<StoredScene> SceneStore::put(const api::SceneSpec& spec, const StopToken&
       s.load_cv_.notify_one();
     }
   } slot{*this};
-  return load_files(spec, id, stop);
+  return load_files(spec, id, stop, owner);
 }
 
 namespace {
@@ -151,7 +149,7 @@ struct HeldScene {
 }  // namespace
 
 Result<StoredScene> SceneStore::load_files(const api::SceneSpec& spec, const std::string& id,
-                                           const StopToken& stop) {
+                                           const StopToken& stop, const std::string& owner) {
   // While it loads, the scene's files are held a second time (tinygltf's model copies every
   // buffer and image it reads), and each image's decoding is reserved as it comes.
   std::size_t file_bytes = 0;
@@ -199,21 +197,26 @@ Result<StoredScene> SceneStore::load_files(const api::SceneSpec& spec, const std
   e.bytes = bytes;
   std::lock_guard<std::mutex> lock(mutex_);
   if (auto it = index_.find(id); it != index_.end()) {  // another thread stored it meanwhile
-    lru_.splice(lru_.begin(), lru_, it->second);
-    return StoredScene{id, it->second->scene, it->second->bytes, false};
+    return claim_locked(it->second, owner);
   }
   lru_.push_front(std::move(e));
   index_[id] = lru_.begin();
   bytes_ += lru_.front().bytes;
-  StoredScene out{id, lru_.front().scene, lru_.front().bytes, true};
+  StoredScene out = claim_locked(lru_.begin(), owner);
   evict_locked();
   return out;
 }
 
-Result<StoredScene> SceneStore::get(const std::string& id) {
+StoredScene SceneStore::claim_locked(std::list<Entry>::iterator it, const std::string& owner) {
+  lru_.splice(lru_.begin(), lru_, it);
+  const bool created = it->owners.insert(owner).second;
+  return StoredScene{it->id, it->scene, it->bytes, created};
+}
+
+Result<StoredScene> SceneStore::get(const std::string& id, const std::string& owner) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = index_.find(id);
-  if (it == index_.end()) {
+  if (it == index_.end() || it->second->owners.count(owner) == 0) {
     return make_error(ErrorCode::not_found,
                       "no scene with id '" + id + "' (it may have been evicted)", "scene.id");
   }
@@ -221,10 +224,11 @@ Result<StoredScene> SceneStore::get(const std::string& id) {
   return StoredScene{id, it->second->scene, it->second->bytes, false};
 }
 
-bool SceneStore::erase(const std::string& id) {
+bool SceneStore::erase(const std::string& id, const std::string& owner) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = index_.find(id);
-  if (it == index_.end()) return false;
+  if (it == index_.end() || it->second->owners.erase(owner) == 0) return false;
+  if (!it->second->owners.empty()) return true;
   bytes_ -= it->second->bytes;
   lru_.erase(it->second);
   index_.erase(it);
@@ -248,19 +252,20 @@ Result<std::shared_ptr<const scene::Scene>> SceneStore::load(const api::SceneSpe
 
 Result<std::shared_ptr<const scene::Scene>> SceneStore::load(const api::SceneSpec& spec,
                                                              std::string* key,
-                                                             const StopToken& stop) {
+                                                             const StopToken& stop,
+                                                             const std::string& owner) {
   switch (spec.kind) {
     case api::SceneSpec::Kind::builtin:
       if (key != nullptr) *key = kBuiltinSceneKey;
       return builtin_;
     case api::SceneSpec::Kind::id: {
-      auto s = get(spec.id);
+      auto s = get(spec.id, owner);
       if (!s) return s.error();
       if (key != nullptr) *key = s->id;
       return s->scene;
     }
     case api::SceneSpec::Kind::files: {
-      auto s = put(spec, stop);
+      auto s = put(spec, stop, owner);
       if (!s) return s.error();
       if (key != nullptr) *key = s->id;
       return s->scene;

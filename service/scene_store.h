@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 
 #include "api/request_bodies.h"
@@ -44,9 +45,16 @@ class SceneStore final : public SceneSource {
   // Loads and keeps a scene given as files (SceneSpec::Kind::files). A scene larger than the
   // whole budget is refused (limit_exceeded); `stop` ends the wait for a load slot and the
   // load itself (deadline_exceeded).
-  Result<StoredScene> put(const api::SceneSpec& spec, const StopToken& stop = {});
-  Result<StoredScene> get(const std::string& id);
-  bool erase(const std::string& id);
+  //
+  // Every stored scene has owners: the principals (bearer_tokens.h; "" when the service has no
+  // tokens) that put it. Identical uploads share one copy, and each uploader becomes an owner
+  // (`created` is true for an owner that was not one yet). get() and erase() see only the
+  // scenes `owner` owns (not_found otherwise, as for an unknown id); erase() takes the owner
+  // off, and the scene goes when its last owner does.
+  Result<StoredScene> put(const api::SceneSpec& spec, const StopToken& stop = {},
+                          const std::string& owner = {});
+  Result<StoredScene> get(const std::string& id, const std::string& owner = {});
+  bool erase(const std::string& id, const std::string& owner = {});
   std::size_t bytes() const;
   std::size_t count() const;
   std::size_t budget() const { return budget_; }
@@ -55,9 +63,11 @@ class SceneStore final : public SceneSource {
   // SceneSource: builtin -> the box room; id -> get(); files -> put() (kept, content-addressed).
   Result<std::shared_ptr<const scene::Scene>> load(const api::SceneSpec& spec,
                                                    std::string* key) override;
-  // load() within a request's deadline.
+  // load() within a request's deadline, for `owner` (a scene id must be one it owns; files
+  // make it an owner).
   Result<std::shared_ptr<const scene::Scene>> load(const api::SceneSpec& spec, std::string* key,
-                                                   const StopToken& stop);
+                                                   const StopToken& stop,
+                                                   const std::string& owner = {});
   // Loads running now (tests and /metrics).
   int loads_running() const;
   Result<api::SceneSpec> files_for(const std::string& id) override;
@@ -69,14 +79,17 @@ class SceneStore final : public SceneSource {
     std::shared_ptr<const scene::FileSet> files;
     std::string main_file;
     std::size_t bytes = 0;
+    std::set<std::string> owners;
   };
   void evict_locked();
+  // The entry made most recently used, with `owner` among its owners (mutex_ held).
+  StoredScene claim_locked(std::list<Entry>::iterator it, const std::string& owner);
   // reserve() against the service's budget; when it cannot hold the bytes now, the store lets
   // go of its least recently used scenes (freed once no render holds them) and tries again.
   Result<MemoryBudget::Reservation> reserve_evicting(std::size_t bytes, const std::string& what);
   Status grow_evicting(MemoryBudget::Reservation& r, std::size_t more, const std::string& what);
   Result<StoredScene> load_files(const api::SceneSpec& spec, const std::string& id,
-                                 const StopToken& stop);
+                                 const StopToken& stop, const std::string& owner);
 
   std::size_t budget_;
   scene::LoadLimits limits_;

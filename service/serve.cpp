@@ -11,6 +11,7 @@
 
 #include "service/app.h"
 #include "service/batch_manager.h"
+#include "service/bearer_tokens.h"
 #include "service/config.h"
 #include "service/http_server.h"
 #include "service/memory_budget.h"
@@ -48,6 +49,9 @@ class PoolReadiness final : public Readiness {
   double queue_depth() const override { return static_cast<double>(pool_.stats().queued); }
   double busy_workers() const override { return pool_.stats().busy; }
   context::ContextInfo context_info() const override { return pool_.context_info(); }
+  double contexts_recycled() const override {
+    return static_cast<double>(pool_.stats().contexts_recycled);
+  }
   double gpu_scene_bytes() const override {
     return static_cast<double>(pool_.stats().gpu_scene_bytes);
   }
@@ -60,16 +64,36 @@ class PoolReadiness final : public Readiness {
 
 namespace {
 
-// Waits for SIGTERM or SIGINT (returned); SIGHUP is logged and ignored: the service has nothing
-// to reload (its settings are read once), and a terminal hang-up must not end it.
-int wait_for_stop(const sigset_t& signals) {
+// Rereads a tokens file; a failure keeps the tokens in use, and says so.
+void reload_tokens(BearerTokens* tokens, const char* what) {
+  if (tokens == nullptr) return;
+  if (auto st = tokens->reload(); !st) {
+    std::printf("terrell serve: SIGHUP: %s kept as they were: %s\n", what,
+                st.error().message.c_str());
+  } else {
+    std::printf("terrell serve: SIGHUP: %s reloaded (%zu)\n", what, tokens->size());
+  }
+}
+
+// Waits for SIGTERM or SIGINT (returned). SIGHUP rereads the tokens files; the other settings
+// are read once, and a terminal hang-up must not end the service.
+int wait_for_stop(const sigset_t& signals, BearerTokens* api, BearerTokens* metrics) {
   for (;;) {
     int sig = 0;
     sigwait(&signals, &sig);
     if (sig != SIGHUP) return sig;
-    std::printf("terrell serve: SIGHUP received: nothing to reload, ignored\n");
+    if (api == nullptr && metrics == nullptr)
+      std::printf("terrell serve: SIGHUP received: no tokens file to reload, ignored\n");
+    reload_tokens(api, "API tokens");
+    reload_tokens(metrics, "metrics tokens");
     std::fflush(stdout);
   }
+}
+
+// The tokens of a --*-tokens-file setting (null when it is empty).
+Result<std::unique_ptr<BearerTokens>> tokens_from(const std::string& file) {
+  if (file.empty()) return std::unique_ptr<BearerTokens>();
+  return BearerTokens::load(file);
 }
 
 // SIGTERM: no new requests (503), batches stop after their frame in progress, requests in
@@ -110,6 +134,14 @@ int run_serve(int argc, char** argv, int first) {
   sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
+  auto api_tokens = tokens_from(config->auth_tokens_file);
+  auto metrics_tokens = tokens_from(config->metrics_tokens_file);
+  for (const auto* t : {&api_tokens, &metrics_tokens}) {
+    if (!*t) {
+      std::cerr << "terrell serve: error: " << t->error().message << "\n";
+      return 2;
+    }
+  }
 
   MemoryBudget memory(config->memory_budget_bytes);
   PoolOptions po;
@@ -119,6 +151,7 @@ int run_serve(int argc, char** argv, int first) {
   po.limits = config->limits;
   po.gpu_cache_bytes = config->gpu_cache_bytes;
   po.release_idle_memory = !config->keep_idle_memory;
+  po.recycle_rss_bytes = config->recycle_rss_bytes;
   po.memory = &memory;
   RenderPool pool(po);
   pool.start();
@@ -135,7 +168,8 @@ int run_serve(int argc, char** argv, int first) {
     batches.reset();
   }
   PoolReadiness readiness(pool);
-  App app(*config, pool, readiness, scenes, batches.get(), metrics, batches_error, &memory);
+  AccessPolicy access{api_tokens->get(), metrics_tokens->get()};
+  App app(*config, pool, readiness, scenes, batches.get(), metrics, batches_error, &memory, access);
   HttpOptions ho;
   ho.host = config->host;
   ho.port = config->port;
@@ -159,7 +193,14 @@ int run_serve(int argc, char** argv, int first) {
       config->memory_budget_bytes >> 20);
   std::fflush(stdout);
 
-  const int sig = wait_for_stop(signals);
+  if (access.api != nullptr) {
+    std::printf(
+        "terrell serve: %zu API token(s) from %s: every route but /healthz and /readyz "
+        "needs one\n",
+        access.api->size(), config->auth_tokens_file.c_str());
+  }
+  std::fflush(stdout);
+  const int sig = wait_for_stop(signals, api_tokens->get(), metrics_tokens->get());
   std::printf("terrell serve: %s received, draining %ld request(s) in flight (at most %d ms)\n",
               sig == SIGTERM ? "SIGTERM" : "SIGINT", server.in_flight(), config->drain_timeout_ms);
   std::fflush(stdout);

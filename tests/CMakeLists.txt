@@ -31,6 +31,10 @@ terrell_warnings(terrell_llvmpipe_race)
 
 # The benchmark (not a test; see tests/bench/terrell_bench.cpp for the command).
 add_executable(terrell_bench bench/terrell_bench.cpp bench/markdown_report.cpp
-  bench/side_by_side.cpp)
-target_link_libraries(terrell_bench PRIVATE terrell_pipeline terrell_context terrell_scene terrell_image)
+  bench/side_by_side.cpp bench/http_bench.cpp)
+target_link_libraries(terrell_bench PRIVATE terrell_pipeline terrell_context terrell_scene terrell_image
+                      terrell_testsupport)
+# The http section runs the service beside it in the build tree.
+target_compile_definitions(terrell_bench PRIVATE TERRELL_BINARY="$<TARGET_FILE:terrell>")
+add_dependencies(terrell_bench terrell)
 terrell_warnings(terrell_bench)

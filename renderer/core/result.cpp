@@ -17,6 +17,7 @@ const char* to_string(ErrorCode code) {
     case ErrorCode::insufficient_storage: return "insufficient_storage";
     case ErrorCode::io: return "io";
     case ErrorCode::gl: return "gl";
+    case ErrorCode::unauthorized: return "unauthorized";
     case ErrorCode::internal: return "internal";
   }
   return "unknown";

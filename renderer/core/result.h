@@ -18,6 +18,7 @@ enum class ErrorCode {
   unsupported,           // valid input we do not support (extensionsRequired, ...)
   limit_exceeded,        // over a configured limit (bytes, pixels, vertices, ...)
   not_found,             // a named thing does not exist
+  unauthorized,          // no credentials, or ones that are not known
   overloaded,            // the work queue is full: try again later
   deadline_exceeded,     // the work's deadline passed (or it was cancelled) before it was done
   unavailable,           // nothing can do the work now (no GL context, shutting down)

@@ -16,6 +16,9 @@ struct DocumentHeader {
   std::string command;        // the command line that regenerates the document
   std::string legend;         // what the tables' configurations mean (markdown)
   std::string load_at_start;  // load_average() when the run started
+  // A run of some sections (--only): the sections it ran replace theirs in the existing
+  // document, the others are kept as they were.
+  bool keep_other_sections = false;
 };
 
 // /proc/loadavg's 1, 5 and 15 minute load averages ("unknown" without it).
@@ -35,7 +38,9 @@ class MarkdownReport {
   void clear() { sections_.clear(); }
 
   // Writes the document to `path` through `path`.tmp and a rename; sections without a row are
-  // left out. False when the file cannot be written.
+  // left out, and each section says when and with which command it ran. With
+  // header.keep_other_sections, the sections of the document already at `path` that this run
+  // did not make stay, in their place. False when the file cannot be written.
   bool write(const std::string& path, const DocumentHeader& header) const;
 
  private:

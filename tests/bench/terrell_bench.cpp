@@ -36,6 +36,7 @@
 #include "renderer/pipeline/uploaded_scene.h"
 #include "renderer/scene/box_room.h"
 #include "renderer/scene/loader.h"
+#include "tests/bench/http_bench.h"
 #include "tests/bench/markdown_report.h"
 #include "tests/bench/median.h"
 #include "tests/bench/side_by_side.h"
@@ -45,7 +46,7 @@ namespace {
 using namespace terrell;
 using bench::median;
 
-const char* const kSections[] = {"table1", "methods", "ablation", "footprint", "scaling"};
+const char* const kSections[] = {"table1", "methods", "ablation", "footprint", "scaling", "http"};
 
 struct Options {
   int frames = 9;
@@ -61,6 +62,7 @@ struct Options {
   std::vector<std::string> baseline_vars;  // ... as read
   int rounds = 3;                          // side by side: rounds of each binary, alternating
   std::vector<std::string> forwarded;      // the options the baseline runs with too
+  std::string terrell = TERRELL_BINARY;    // --terrell: the service the http section runs
 };
 
 struct Config {
@@ -383,9 +385,11 @@ bool load_corpus(const std::string& dir, const std::string& name, scene::Scene& 
 int usage() {
   std::cerr
       << "usage: terrell_bench [--quick] [--frames N] [--warmup N] [--csv FILE] [--scenes DIR]"
-         " [--only table1|methods|ablation|footprint|scaling[,...]] [--sphere-only]"
+         " [--only table1|methods|ablation|footprint|scaling|http[,...]] [--sphere-only]"
          " [--markdown FILE] [--baseline OLD_BENCH] [--baseline-env FILE] [--rounds N (at least "
-         "3)]\n"
+         "3)] [--terrell BIN]\n"
+         "  --markdown FILE with --only: the sections that ran replace theirs in FILE, the\n"
+         "  others are kept (each section says when and how it ran)\n"
          "  --baseline-env FILE: the baseline (this binary when --baseline is not given) runs\n"
          "  with FILE's KEY=VALUE lines set, e.g. another Mesa (tests/tools/mesa-folder.sh)\n";
   return 2;
@@ -413,7 +417,7 @@ bool parse_options(int argc, char** argv, Options& o) {
       o.forwarded.push_back(a);
     } else if (a == "--frames" || a == "--warmup" || a == "--csv" || a == "--scenes" ||
                a == "--only" || a == "--markdown" || a == "--baseline" || a == "--rounds" ||
-               a == "--baseline-env") {
+               a == "--baseline-env" || a == "--terrell") {
       const char* v = next();
       if (!v) return false;
       if (a == "--frames") o.frames = std::max(1, std::atoi(v));
@@ -423,6 +427,7 @@ bool parse_options(int argc, char** argv, Options& o) {
       if (a == "--markdown") o.markdown = v;
       if (a == "--baseline") o.baseline = v;
       if (a == "--baseline-env") o.baseline_env = v;
+      if (a == "--terrell") o.terrell = v;
       if (a == "--rounds") o.rounds = std::atoi(v);
       if (a == "--only") {
         std::stringstream list(v);
@@ -717,6 +722,33 @@ void print_ratios(Suite& s, Output& out) {
   }
 }
 
+// The service's throughput through HTTP (http_bench.h); false when it cannot be measured.
+bool run_http(Suite& s, Output& out) {
+  const int rounds = 3;
+  std::string error;
+  const auto rows = bench::measure_http(s.o.terrell, rounds, error);
+  if (rows.empty()) {
+    std::cerr << "terrell_bench: http: " << error << "\n";
+    return false;
+  }
+  out.heading("HTTP: requests per second, one kept-alive connection against a connection each",
+              "`terrell serve` of this build (`--terrell` names another), default settings "
+              "but no access log, on 127.0.0.1; one client, requests one "
+              "after another; kept alive: one connection, renewed when the per-connection "
+              "cap (100) closes it; a connection each: `Connection: close`. The two "
+              "alternate for " +
+                  plural(rounds, "round") + "; medians over the rounds.");
+  out.header(
+      "| request | per round | kept alive, req/s | a connection each, req/s | ratio |\n"
+      "|---|---:|---:|---:|---:|\n");
+  for (const bench::HttpRow& r : rows) {
+    const double kept = median(r.kept), fresh = median(r.fresh);
+    out.row("| %s | %d | %.0f | %.0f | %.2f× |\n", r.what.c_str(), r.requests, kept, fresh,
+            kept / fresh);
+  }
+  return true;
+}
+
 // Every section asked for, then the ratios; false on a failure that ends the run (exit 4).
 bool run_round(Suite& s, Output& out) {
   if (s.want("table1")) run_table1(s);
@@ -724,6 +756,7 @@ bool run_round(Suite& s, Output& out) {
   if (s.want("ablation")) run_ablation(s);
   if (s.want("footprint") && !run_footprint(s)) return false;
   if (s.want("scaling") && !run_scaling(s)) return false;
+  if (s.want("http") && !run_http(s, out)) return false;
   print_ratios(s, out);
   return true;
 }
@@ -735,6 +768,12 @@ bool run_baseline(const Options& o, const std::string& dir, int round,
                   std::vector<bench::RunTimes>& runs, std::string& gl) {
   bench::RunTimes run;
   std::vector<std::string> sections = o.only;
+  // The http section measures the service, not the binary run side by side.
+  sections.erase(std::remove(sections.begin(), sections.end(), "http"), sections.end());
+  if (sections.empty() && !o.only.empty()) {
+    runs.emplace_back();
+    return true;
+  }
   if (sections.empty()) sections.emplace_back();
   for (std::size_t k = 0; k < sections.size(); ++k) {
     const std::string stem = dir + "/baseline-" + std::to_string(round) + "-" + std::to_string(k);
@@ -774,6 +813,7 @@ int main(int argc, char** argv) {
   doc.command = bench::regenerate_command(argc, argv);
   doc.legend = kLegend;
   doc.load_at_start = bench::load_average();
+  doc.keep_other_sections = !o.only.empty();
   auto ctx = context::create_context({});
   if (!ctx) {
     std::cerr << "terrell_bench: " << ctx.error().message << "\n";

@@ -29,6 +29,7 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
 
 const std::map<std::string, std::string> kJson = {{"Content-Type", "application/json"}};
 
@@ -215,6 +216,78 @@ TEST(AttackDisk, QuotaAndFreeSpaceReserveRefuseWith507) {
   EXPECT_TRUE(is_problem(r, 507, 507));
   EXPECT_NE(r.body.find("free"), std::string::npos) << r.body;
   EXPECT_EQ(disk_use(data).batches, 0u);
+  EXPECT_EQ(s.terminate(), 0) << s.log();
+}
+
+// The server on a real full disk: its data folder is a 1 MiB tmpfs, mounted in a user and
+// mount namespace of its own (`unshare -rm`, no privileges needed where the kernel allows user
+// namespaces), with the free-space reserve off so that the writes themselves meet ENOSPC. The
+// batch fails at the frame that did not fit, saying which batch and frame and not where the
+// server keeps them; every finished frame stays fetchable, one by one and as the archive
+// (streamed, nothing written); single renders go on; deleting the batch makes room again.
+TEST(AttackDisk, AFullDiskFailsTheBatchAtItsFrameAndLosesNothingFinished) {
+  const std::string dir = fresh_dir("disk", "full");
+  const std::string data = dir + "/data";
+  fs::create_directories(data);
+  if (std::system(
+          ("unshare -rm sh -c 'mount -t tmpfs -o size=1m tmpfs " + data + "' > /dev/null 2>&1")
+              .c_str()) != 0) {
+    GTEST_SKIP() << "cannot mount a tmpfs in a user namespace here (unshare -rm: user "
+                    "namespaces disabled?), so a full disk cannot be made without root";
+  }
+  const std::string wrapper = dir + "/on-tmpfs.sh";
+  std::ofstream(wrapper) << "#!/bin/sh\nexec unshare -rm sh -c 'mount -t tmpfs -o size=1m tmpfs "
+                         << data << " && exec \"$0\" \"$@\"' " << TERRELL_BINARY << " \"$@\"\n";
+  fs::permissions(wrapper, fs::perms::owner_all);
+  ServerProcess s(wrapper, server_args(data, {"--workers", "1", "--min-free-bytes", "0"}));
+  TERRELL_NEED_SERVER(s);
+  // 256² frames of the room, tens of KB each: the tmpfs holds a dozen or so.
+  json frames = json::array();
+  for (int n = 0; n < 60; ++n) {
+    frames.push_back({{"observer", {{"velocity", {0, 0, -0.015 * n}}}}});
+  }
+  const json body = {{"image", {{"width", 256}, {"height", 256}}}, {"frames", frames}};
+  const auto created = http_request(s.port(), "POST", "/v1/batches", body.dump(), kJson);
+  ASSERT_EQ(created.status, 202) << created.body;
+  const std::string id = json::parse(created.body)["id"];
+  const json st = wait_batch(
+      s.port(), id, [](const json& j) { return j.value("state", "") == "failed"; }, 120s);
+  ASSERT_EQ(st.value("state", ""), "failed") << st.dump();
+  const int done = st.value("frames_done", -1);
+  const std::string error = st.value("error", "");
+  std::printf("[ disk ] full tmpfs: batch failed after %d of 60 frames: %s\n", done, error.c_str());
+  ASSERT_GT(done, 0);
+  ASSERT_LT(done, 60);
+  EXPECT_NE(error.find("frame " + std::to_string(done)), std::string::npos) << error;
+  EXPECT_NE(error.find("No space left on device"), std::string::npos) << error;
+  EXPECT_EQ(error.find(data), std::string::npos) << "the server's path leaked: " << error;
+  EXPECT_EQ(error.find(".tmp"), std::string::npos) << "a file name leaked: " << error;
+  for (int n = 0; n < done; ++n) {
+    const auto f =
+        http_request(s.port(), "GET", "/v1/batches/" + id + "/frames/" + std::to_string(n));
+    ASSERT_EQ(f.status, 200) << "finished frame " << n << " is lost";
+    EXPECT_EQ(f.body.substr(1, 3), "PNG");
+  }
+  EXPECT_EQ(
+      http_request(s.port(), "GET", "/v1/batches/" + id + "/frames/" + std::to_string(done)).status,
+      404);
+  const auto tar = http_request(s.port(), "GET", "/v1/batches/" + id + "/archive");
+  ASSERT_EQ(tar.status, 200) << tar.body;
+  for (int n = 0; n < done; ++n) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06d.png", n);
+    EXPECT_NE(tar.body.find(name), std::string::npos) << name << " is not in the archive";
+  }
+  EXPECT_NE(tar.body.find("timings.json"), std::string::npos);
+  const auto single = http_request(s.port(), "POST", "/v1/render",
+                                   R"({"image": {"width": 64, "height": 64}})", kJson);
+  EXPECT_EQ(single.status, 200) << single.body;
+  // Deleting the failed batch gives its space back: a small batch fits again.
+  EXPECT_EQ(http_request(s.port(), "DELETE", "/v1/batches/" + id).status, 204);
+  const auto again = http_request(s.port(), "POST", "/v1/batches", tiny_batch(), kJson);
+  ASSERT_EQ(again.status, 202) << again.body;
+  const json st2 = wait_batch(s.port(), json::parse(again.body)["id"], is_done, 60s);
+  EXPECT_EQ(st2.value("state", ""), "done") << st2.dump();
   EXPECT_EQ(s.terminate(), 0) << s.log();
 }
 

@@ -403,6 +403,78 @@ TEST(AttackMemory, ConcurrentUploadsAndTextureBombsStayUnderTheBudget) {
   EXPECT_EQ(s.terminate(), 0) << s.log();
 }
 
+// What the driver keeps (llvmpipe compiles a shader variant per pipeline state and keeps
+// them, and its pools) is memory no budget sees: a load that walks every method, projection,
+// effect and format grows it. Once idle, a worker over --recycle-rss-bytes remakes its
+// context, so the RSS beyond what the budget accounts for comes back under the bound, the GL
+// objects come back to what one worker holds, and the frames stay the same bytes.
+TEST(AttackMemory, DriverMemoryIsGivenBackOnceIdle) {
+  const std::string data = fresh_dir("attack", "driver-memory");
+  const long bound = 128L << 20;
+  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1", "--recycle-rss-bytes",
+                                                     std::to_string(bound)}));
+  TERRELL_NEED_SERVER(s);
+  const json probe = {{"observer", {{"velocity", {0, 0, -0.9}}}},
+                      {"image", {{"width", 96}, {"height", 64}}}};
+  const HttpResult before = http_request(s.port(), "POST", "/v1/render", probe.dump(), kJson);
+  ASSERT_EQ(before.status, 200) << before.body;
+  const auto settled = [&] {  // idle: the worker looks 2 s after its last job, then twice a second
+    std::this_thread::sleep_for(std::chrono::milliseconds(3000));
+  };
+  settled();
+  // At least what the server had at start (its floor for the bound).
+  const long floor_kib = rss_kib(s.pid());
+  const double objects_idle = metric(s.port(), "terrell_gl_objects");
+  const double recycled_before = metric(s.port(), "terrell_gl_contexts_recycled");
+  long peak_kib = 0;
+  int renders = 0;
+  for (const char* method : {"sphere", "cubemap", "exact", "polygon", "plain"}) {
+    for (const char* projection : {"perspective", "equirect", "fisheye"}) {
+      if (std::string(method) == "plain" && std::string(projection) != "perspective") continue;
+      for (const bool effects : {false, true}) {
+        if (effects && std::string(method) == "plain") continue;  // plain has no motion
+        for (const char* format : {"png", "exr"}) {
+          const bool equirect = std::string(projection) == "equirect";
+          json r = {{"observer", {{"velocity", {0, 0, -0.9}}}},
+                    {"image",
+                     {{"width", equirect ? 512 : 300},
+                      {"height", equirect ? 256 : 300},
+                      {"projection", projection},
+                      {"format", format}}},
+                    {"render",
+                     {{"method", method},
+                      {"effects", {{"doppler", effects}, {"searchlight", effects}}}}}};
+          if (effects) r["scene"] = {{"background", {{"stars", {{"count", 2000}}}}}};
+          const HttpResult got = http_request(s.port(), "POST", "/v1/render", r.dump(), kJson);
+          ASSERT_EQ(got.status, 200) << r.dump() << ": " << got.body;
+          peak_kib = std::max(peak_kib, rss_kib(s.pid()));
+          ++renders;
+        }
+      }
+    }
+  }
+  const double used_at_peak = metric(s.port(), "terrell_memory_budget_bytes{kind=\"used\"}");
+  settled();
+  const long idle_kib = rss_kib(s.pid());
+  const double used = metric(s.port(), "terrell_memory_budget_bytes{kind=\"used\"}");
+  const double recycled = metric(s.port(), "terrell_gl_contexts_recycled") - recycled_before;
+  std::printf(
+      "[ attack ] driver memory: %d renders; RSS warm %ld MiB, peak %ld MiB, idle %ld MiB; "
+      "budget used %.0f MiB; bound %ld MiB; contexts remade %.0f\n",
+      renders, floor_kib >> 10, peak_kib >> 10, idle_kib >> 10, used / (1 << 20), bound >> 20,
+      recycled);
+  ASSERT_GT(peak_kib * 1024.0, floor_kib * 1024.0 + used_at_peak + static_cast<double>(bound))
+      << "the load did not push the RSS past the bound: the test proves nothing";
+  EXPECT_GE(recycled, 1.0);
+  EXPECT_LE(idle_kib * 1024.0, floor_kib * 1024.0 + used + static_cast<double>(bound));
+  const HttpResult after = http_request(s.port(), "POST", "/v1/render", probe.dump(), kJson);
+  ASSERT_EQ(after.status, 200);
+  EXPECT_TRUE(after.body == before.body) << "a remade context rendered other bytes";
+  settled();
+  EXPECT_EQ(metric(s.port(), "terrell_gl_objects"), objects_idle);
+  EXPECT_EQ(s.terminate(), 0) << s.log();
+}
+
 // ---------------------------------------------------------------------------------------------
 // Signals and parsing.
 
@@ -414,7 +486,7 @@ TEST(AttackSignals, SighupIsLoggedAndIgnored) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_EQ(http_request(s.port(), "GET", "/healthz").status, 200);
   EXPECT_EQ(s.terminate(), 0);
-  EXPECT_NE(s.log().find("SIGHUP received: nothing to reload, ignored"), std::string::npos)
+  EXPECT_NE(s.log().find("SIGHUP received: no tokens file to reload, ignored"), std::string::npos)
       << s.log();
 }
 

@@ -28,69 +28,6 @@ using Clock = std::chrono::steady_clock;
 constexpr int kCap = 5;            // --max-requests-per-connection
 constexpr int kKeepAliveMs = 800;  // --keep-alive-timeout-ms
 
-// One client connection that sends requests and reads answers one at a time, by their
-// Content-Length (the server keeps the connection open between them).
-class Conn {
- public:
-  explicit Conn(int port) : fd_(connect_raw(port)) {}
-  ~Conn() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  Conn(const Conn&) = delete;
-  Conn& operator=(const Conn&) = delete;
-  bool ok() const { return fd_ >= 0; }
-  bool send(const std::string& bytes) {
-    return ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL) ==
-           static_cast<ssize_t>(bytes.size());
-  }
-  // The next answer (status 0 if none came within timeout_ms). `head`: it has no body.
-  HttpResult next(int timeout_ms = 10000, bool head = false) {
-    const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
-    for (;;) {
-      const auto end = buf_.find("\r\n\r\n");
-      if (end != std::string::npos) {
-        HttpResult r = parse_response(buf_.substr(0, end + 4));
-        const std::size_t length =
-            head ? 0 : static_cast<std::size_t>(std::atoll(r.header("content-length").c_str()));
-        if (buf_.size() >= end + 4 + length) {
-          r.body = buf_.substr(end + 4, length);
-          buf_.erase(0, end + 4 + length);
-          return r;
-        }
-      }
-      if (!fill(deadline)) return {};
-    }
-  }
-  // Whether the server closes the connection within timeout_ms (with nothing more sent).
-  bool closed_within(int timeout_ms) {
-    const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
-    while (Clock::now() < deadline) {
-      if (!fill(deadline)) return eof_;
-    }
-    return eof_;
-  }
-
- private:
-  bool fill(Clock::time_point deadline) {
-    while (Clock::now() < deadline) {
-      pollfd p{fd_, POLLIN, 0};
-      if (::poll(&p, 1, 20) <= 0) continue;
-      char chunk[8192];
-      const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
-      if (n <= 0) {
-        eof_ = true;
-        return false;
-      }
-      buf_.append(chunk, static_cast<std::size_t>(n));
-      return true;
-    }
-    return false;
-  }
-  int fd_;
-  std::string buf_;
-  bool eof_ = false;
-};
-
 std::string get(const std::string& path, const std::string& extra = {},
                 const char* method = "GET") {
   return std::string(method) + " " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n" + extra + "\r\n";
@@ -119,7 +56,7 @@ ServerProcess* HttpSemantics::server_ = nullptr;
 std::string* HttpSemantics::data_ = nullptr;
 
 TEST_F(HttpSemantics, OneConnectionCarriesRequestsUpToItsCap) {
-  Conn c(port());
+  RawConnection c(port());
   ASSERT_TRUE(c.ok());
   for (int i = 1; i <= kCap; ++i) {
     ASSERT_TRUE(c.send(get(i % 2 ? "/healthz" : "/v1/info")));
@@ -135,7 +72,7 @@ TEST_F(HttpSemantics, OneConnectionCarriesRequestsUpToItsCap) {
 }
 
 TEST_F(HttpSemantics, AnIdleConnectionClosesAfterTheKeepAliveTimeout) {
-  Conn c(port());
+  RawConnection c(port());
   ASSERT_TRUE(c.send(get("/healthz")));
   ASSERT_EQ(c.next().status, 200);
   const auto t0 = Clock::now();
@@ -145,14 +82,14 @@ TEST_F(HttpSemantics, AnIdleConnectionClosesAfterTheKeepAliveTimeout) {
 
 TEST_F(HttpSemantics, Http10KeepsAliveOnlyWhenAsked) {
   {
-    Conn c(port());
+    RawConnection c(port());
     ASSERT_TRUE(c.send("GET /healthz HTTP/1.0\r\n\r\n"));
     const HttpResult r = c.next();
     EXPECT_EQ(r.status, 200);
     EXPECT_EQ(r.header("connection"), "close");
     EXPECT_TRUE(c.closed_within(2000));
   }
-  Conn c(port());
+  RawConnection c(port());
   ASSERT_TRUE(c.send("GET /healthz HTTP/1.0\r\nConnection: keep-alive\r\n\r\n"));
   const HttpResult r = c.next();
   EXPECT_EQ(r.status, 200);
@@ -160,7 +97,7 @@ TEST_F(HttpSemantics, Http10KeepsAliveOnlyWhenAsked) {
   ASSERT_TRUE(c.send("GET /healthz HTTP/1.0\r\nConnection: keep-alive\r\n\r\n"));
   EXPECT_EQ(c.next().status, 200) << "the second request on the kept HTTP/1.0 connection";
   // And an HTTP/1.1 client that says close is closed.
-  Conn closing(port());
+  RawConnection closing(port());
   ASSERT_TRUE(closing.send(get("/healthz", "Connection: close\r\n")));
   EXPECT_EQ(closing.next().header("connection"), "close");
   EXPECT_TRUE(closing.closed_within(2000));
@@ -168,7 +105,7 @@ TEST_F(HttpSemantics, Http10KeepsAliveOnlyWhenAsked) {
 
 TEST_F(HttpSemantics, HundredContinueComesBeforeTheBodyAndNotForARefusal) {
   const std::string body = R"({"image": {"width": 32, "height": 32}})";
-  Conn c(port());
+  RawConnection c(port());
   ASSERT_TRUE(
       c.send("POST /v1/render HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
              "application/json\r\nExpect: 100-continue\r\nContent-Length: " +
@@ -180,7 +117,7 @@ TEST_F(HttpSemantics, HundredContinueComesBeforeTheBodyAndNotForARefusal) {
   EXPECT_EQ(r.status, 200) << r.body;
   EXPECT_EQ(r.header("content-type"), "image/png");
   // A body over the limit is refused at once, without a 100 (the client need not send it).
-  Conn big(port());
+  RawConnection big(port());
   ASSERT_TRUE(
       big.send("POST /v1/render HTTP/1.1\r\nHost: 127.0.0.1\r\nExpect: "
                "100-continue\r\nContent-Length: 2000000\r\n\r\n"));
@@ -188,7 +125,7 @@ TEST_F(HttpSemantics, HundredContinueComesBeforeTheBodyAndNotForARefusal) {
   EXPECT_EQ(refused.status, 413);
   EXPECT_TRUE(is_problem(refused, 413, 413));
   // An expectation the server does not know is 417.
-  Conn odd(port());
+  RawConnection odd(port());
   ASSERT_TRUE(
       odd.send("POST /v1/render HTTP/1.1\r\nHost: 127.0.0.1\r\nExpect: "
                "something-else\r\nContent-Length: 2\r\n\r\n{}"));
@@ -197,7 +134,7 @@ TEST_F(HttpSemantics, HundredContinueComesBeforeTheBodyAndNotForARefusal) {
 
 TEST_F(HttpSemantics, HeadWorksWhereGetDoesAndOptionsSaysWhatIsAllowed) {
   for (const char* path : {"/healthz", "/readyz", "/v1/info", "/v1/openapi.yaml", "/metrics"}) {
-    Conn c(port());
+    RawConnection c(port());
     ASSERT_TRUE(c.send(get(path)));
     const HttpResult full = c.next();
     ASSERT_EQ(full.status, 200) << path;
@@ -231,7 +168,7 @@ TEST_F(HttpSemantics, UnknownMethodsAre405ProblemsAndCivetwebsRefusalsToo) {
     EXPECT_EQ(r.header("allow"), "GET, HEAD, OPTIONS") << method;
   }
   EXPECT_TRUE(is_problem(http_request(port(), "TRACE", "/nowhere"), 404, 404));
-  Conn c(port());
+  RawConnection c(port());
   ASSERT_TRUE(c.send("this is not http\r\n\r\n"));
   EXPECT_TRUE(is_problem(c.next(5000), 400, 400));
 }
@@ -276,10 +213,10 @@ TEST(HttpKeepAliveAttack, IdleConnectionsHoldAtMostHalfTheThreads) {
                        server_args(data, {"--http-threads", std::to_string(kThreads),
                                           "--keep-alive-timeout-ms", "20000"}));
   TERRELL_NEED_SERVER(server);
-  std::vector<std::unique_ptr<Conn>> idle;
+  std::vector<std::unique_ptr<RawConnection>> idle;
   int kept = 0;
   for (int i = 0; i < kThreads; ++i) {
-    idle.push_back(std::make_unique<Conn>(server.port()));
+    idle.push_back(std::make_unique<RawConnection>(server.port()));
     ASSERT_TRUE(idle.back()->send(get("/healthz")));
     const HttpResult r = idle.back()->next(5000);
     ASSERT_EQ(r.status, 200) << "connection " << i;
@@ -296,7 +233,7 @@ TEST(HttpKeepAliveAttack, IdleConnectionsHoldAtMostHalfTheThreads) {
   // When idlers leave, their places are free again.
   idle.clear();
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  Conn again(server.port());
+  RawConnection again(server.port());
   ASSERT_TRUE(again.send(get("/healthz")));
   EXPECT_EQ(again.next().header("connection"), "");
 }
@@ -307,7 +244,7 @@ TEST(HttpKeepAlive, AnswersOnAKeptConnectionAreNotDelayed) {
   const std::string data = fresh_dir("http", "nodelay");
   ServerProcess server(TERRELL_BINARY, server_args(data));
   TERRELL_NEED_SERVER(server);
-  Conn c(server.port());
+  RawConnection c(server.port());
   constexpr int kRequests = 90;  // under the default cap of 100 a connection
   const auto t0 = Clock::now();
   for (int i = 0; i < kRequests; ++i) {

@@ -83,30 +83,6 @@ inline double metric(int port, const std::string& name) {
   return -1.0;
 }
 
-// A raw loopback connection, for clients that misbehave.
-// `from`: the source address (another loopback address stands for another client).
-inline int connect_raw(int port, const char* from = nullptr) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  if (from != nullptr) {
-    sockaddr_in src{};
-    src.sin_family = AF_INET;
-    ::inet_pton(AF_INET, from, &src.sin_addr);
-    if (::bind(fd, reinterpret_cast<sockaddr*>(&src), sizeof src) != 0) {
-      ::close(fd);
-      return -1;
-    }
-  }
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-    ::close(fd);
-    return -1;
-  }
-  return fd;
-}
-
 // Reads until the server closes or `timeout_ms` passes; returns what arrived.
 inline std::string read_until_close(int fd, int timeout_ms, bool* closed) {
   std::string got;
@@ -124,27 +100,6 @@ inline std::string read_until_close(int fd, int timeout_ms, bool* closed) {
     got.append(buf, static_cast<std::size_t>(n));
   }
   return got;
-}
-
-// A raw HTTP/1.1 response as HttpResult (status 0 if it is not one).
-inline HttpResult parse_response(const std::string& raw) {
-  HttpResult r;
-  const auto end = raw.find("\r\n\r\n");
-  if (raw.rfind("HTTP/1.", 0) != 0 || end == std::string::npos) return r;
-  r.status = std::atoi(raw.c_str() + 9);
-  for (std::size_t pos = raw.find("\r\n") + 2; pos < end;) {
-    const std::size_t eol = raw.find("\r\n", pos);
-    const std::string line = raw.substr(pos, eol - pos);
-    const auto colon = line.find(':');
-    if (colon != std::string::npos) {
-      std::string name = line.substr(0, colon);
-      for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      r.headers[name] = line.substr(line.find_first_not_of(' ', colon + 1));
-    }
-    pos = eol + 2;
-  }
-  r.body = raw.substr(end + 4);
-  return r;
 }
 
 }  // namespace terrell::testing

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -27,6 +28,35 @@ HttpResult http_request(int port, const std::string& method, const std::string& 
                         const std::string& body = {},
                         const std::map<std::string, std::string>& headers = {},
                         int timeout_ms = 60000);
+
+// A raw loopback connection (a socket fd, -1 on failure), for clients that misbehave.
+// `from`: the source address (another loopback address stands for another client).
+int connect_raw(int port, const char* from = nullptr);
+
+// A raw HTTP/1.1 response head (and what follows it) as HttpResult (status 0 if it is not one).
+HttpResult parse_response(const std::string& raw);
+
+// One client connection that sends requests and reads answers one at a time, by their
+// Content-Length (the server keeps the connection open between them): keep-alive clients.
+class RawConnection {
+ public:
+  explicit RawConnection(int port) : fd_(connect_raw(port)) {}
+  ~RawConnection();
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+  bool ok() const { return fd_ >= 0; }
+  bool send(const std::string& bytes);
+  // The next answer (status 0 if none came within timeout_ms). `head`: it has no body.
+  HttpResult next(int timeout_ms = 10000, bool head = false);
+  // Whether the server closes the connection within timeout_ms (with nothing more sent).
+  bool closed_within(int timeout_ms);
+
+ private:
+  bool fill(std::chrono::steady_clock::time_point deadline);
+  int fd_;
+  std::string buf_;
+  bool eof_ = false;
+};
 
 // Builds a multipart/form-data body; returns the Content-Type to send with it.
 struct FormPart {

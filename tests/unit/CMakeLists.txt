@@ -31,7 +31,7 @@ gtest_discover_tests(terrell_batch_tests DISCOVERY_TIMEOUT 60)
 
 # HTTP handlers without a server (fake renderer behind FrameRenderer).
 add_executable(terrell_service_tests app_test.cpp memory_budget_test.cpp scene_store_test.cpp options_test.cpp
-                                     cli_files_test.cpp access_log_test.cpp)
+                                     cli_files_test.cpp access_log_test.cpp access_test.cpp)
 target_link_libraries(terrell_service_tests PRIVATE terrell_service terrell_testsupport GTest::gtest_main
                       nlohmann_json::nlohmann_json)
 terrell_warnings(terrell_service_tests)
