@@ -5,8 +5,9 @@
 # default 180 s) and in request cost (tests/schemathesis/hooks.py caps image sizes and frame
 # counts inside the documented ranges). The server has API tokens (--auth-tokens-file), so the
 # documented security is what it enforces: schemathesis sends the token, and its ignored_auth
-# check tries every operation without it. Prints the server's RSS before and after. Reports:
-# build/test-output/schemathesis/. Exits non-zero on any failure.
+# check tries every operation without it. TERRELL_SCHEMATHESIS_SERVE_ARGS adds server settings
+# (a --recycle-rss-bytes to measure, say). Prints the server's RSS before, after and once idle.
+# Reports: build/test-output/schemathesis/. Exits non-zero on any failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 version=4.32.5
@@ -23,7 +24,8 @@ data=$(mktemp -d)
 token="schemathesis-$(od -An -N16 -tx1 /dev/urandom | tr -d ' \n')"
 echo "$token" > "$data/tokens"
 ./build/service/terrell serve --host 127.0.0.1 --port 0 --workers 2 --data-dir "$data/batches" \
-  --auth-tokens-file "$data/tokens" --log-format off > "$out/serve.log" 2>&1 &
+  --auth-tokens-file "$data/tokens" --log-format off ${TERRELL_SCHEMATHESIS_SERVE_ARGS:-} \
+  > "$out/serve.log" 2>&1 &
 pid=$!
 cleanup() { kill "$pid" 2>/dev/null || true; wait "$pid" 2>/dev/null || true; rm -rf "$data"; }
 trap cleanup EXIT
@@ -47,7 +49,9 @@ PYTHONPATH=tests/schemathesis SCHEMATHESIS_HOOKS=hooks "$venv/bin/schemathesis" 
   --url "http://127.0.0.1:$port" --header "Authorization: Bearer $token" --checks all --exclude-checks "$excluded" \
   --phases examples,coverage,fuzzing,stateful --max-time "$seconds" --request-timeout 60 \
   --seed 1 --no-color --report junit --report-dir "$out" || status=$?
-echo "schemathesis: RSS $(rss) after; what the service holds (/metrics):"
-curl -sf "127.0.0.1:$port/metrics" | grep -E '^terrell_(scene_cache_bytes|gpu_scene_cache_bytes|memory_budget_bytes|gl_objects|batch_disk_bytes)' \
+echo "schemathesis: RSS $(rss) after"
+sleep 4  # idle workers give back what they can (docs/design/memory.md)
+echo "schemathesis: RSS $(rss) idle 4 s later; what the service holds (/metrics):"
+curl -sf "127.0.0.1:$port/metrics" | grep -E '^terrell_(scene_cache_bytes|gpu_scene_cache_bytes|memory_budget_bytes|gl_objects|batch_disk_bytes|gl_contexts_recycled|process_resident_bytes)' \
   | sed 's/^/schemathesis:   /' || true
 exit $status

@@ -47,7 +47,7 @@ Result<Credentials> authenticate(const AccessPolicy& policy, const std::string& 
     return make_error(ErrorCode::unauthorized, "the bearer token is not known to this service",
                       "Authorization");
   }
-  return Credentials{*principal, true};
+  return Credentials{*principal};
 }
 
 std::string www_authenticate(bool token_sent) {

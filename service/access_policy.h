@@ -18,8 +18,7 @@ struct AccessPolicy {
 };
 
 struct Credentials {
-  std::string principal;    // who the request acts as ("" on an open route)
-  bool token_sent = false;  // an Authorization header with a bearer token came
+  std::string principal;  // who the request acts as ("" on an open route)
 };
 
 // The principal of a request to `path` with this Authorization header value, or an
@@ -28,7 +27,7 @@ Result<Credentials> authenticate(const AccessPolicy& policy, const std::string& 
                                  const std::string& authorization);
 
 // The WWW-Authenticate value of a 401 (RFC 6750 section 3): the realm, and error="invalid_token"
-// when a token came and was refused.
+// when a bearer token came and was refused (none for no credentials or another scheme's).
 std::string www_authenticate(bool token_sent);
 
 }  // namespace terrell::service

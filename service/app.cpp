@@ -147,7 +147,7 @@ std::optional<HttpResponse> App::refuse_unauthorized(const HttpRequest& request,
     return std::nullopt;
   }
   HttpResponse r = problem_response(who.error());
-  r.set("WWW-Authenticate", www_authenticate(!authorization.empty()));
+  r.set("WWW-Authenticate", www_authenticate(bearer_token(authorization).has_value()));
   return r;
 }
 

@@ -300,6 +300,12 @@ TEST_F(AuthAppTest, EveryRouteButHealthNeedsAToken) {
   // Paths and methods that are not in the file say nothing about what exists.
   EXPECT_EQ(call("GET", "/v2/nothing", nullptr).status, 401);
   EXPECT_EQ(call("TRACE", "/v1/render", nullptr).status, 401);
+  // Another scheme's credentials are no bearer token: no error code (RFC 6750 section 3.1).
+  HttpRequest basic;
+  basic.method = "GET";
+  basic.path = "/v1/info";
+  basic.headers["authorization"] = "Basic YWxhZGRpbjpvcGVuc2VzYW1l";
+  EXPECT_EQ(app->handle(basic).header("WWW-Authenticate"), www_authenticate(false));
   EXPECT_EQ(renderer.calls, 1);  // only the authenticated render reached the renderer
 }
 
