@@ -6,7 +6,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -243,24 +242,36 @@ class AuthAppTest : public ::testing::Test {
   std::unique_ptr<App> app;
 };
 
-// Every (method, path) of the OpenAPI file, with its parameters filled in.
+// Every (method, path) of the OpenAPI file, with its parameters filled in: the lines
+// "  /path:" under "paths:" and their "    get:" (post, put, patch, delete) lines.
 std::vector<std::pair<std::string, std::string>> documented_operations() {
   std::vector<std::pair<std::string, std::string>> ops;
   std::istringstream in(api::openapi_yaml());
-  const std::regex path_line(R"(^  (/[^:]*):\s*$)");
-  const std::regex method_line(R"(^    (get|post|put|patch|delete):\s*$)");
   std::string line, path;
-  std::smatch m;
+  bool in_paths = false;
   while (std::getline(in, line)) {
-    if (std::regex_match(line, m, path_line)) {
-      path = std::regex_replace(m[1].str(), std::regex(R"(\{n\})"), "0");
-      path = std::regex_replace(path, std::regex(R"(\{[a-z_]+\})"), "b-0123");
-    } else if (!path.empty() && std::regex_match(line, m, method_line)) {
-      std::string method = m[1].str();
-      for (char& c : method) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-      ops.emplace_back(method, path);
-    } else if (!line.empty() && line[0] != ' ' && line[0] != '#') {
-      path.clear();  // past "paths:"
+    if (!line.empty() && line[0] != ' ' && line[0] != '#') in_paths = line == "paths:";
+    if (!in_paths) continue;
+    if (line.rfind("  /", 0) == 0 && line.back() == ':') {
+      path.clear();
+      // Parameters: a frame number is 0, any other id a batch-shaped one.
+      for (std::size_t i = 2; i + 1 < line.size(); ++i) {
+        if (line[i] != '{') {
+          path += line[i];
+          continue;
+        }
+        const std::size_t end = line.find('}', i);
+        path += line.substr(i, end - i + 1) == "{n}" ? "0" : "b-0123";
+        i = end;
+      }
+      continue;
+    }
+    for (const char* m : {"get", "post", "put", "patch", "delete"}) {
+      if (!path.empty() && line == std::string("    ") + m + ":") {
+        std::string method = m;
+        for (char& c : method) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+        ops.emplace_back(method, path);
+      }
     }
   }
   return ops;
