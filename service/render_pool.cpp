@@ -318,6 +318,10 @@ void RenderPool::worker_main(int index) {
     }
     --ready_workers_;
     why_ = "a render worker could not remake its GL context: " + g.error;
+    if (ready_workers_ == 0) {  // nobody is left to take what was queued meanwhile
+      for (auto& job : queue_) job->promise.set_value(make_error(ErrorCode::unavailable, why_));
+      queue_.clear();
+    }
     return false;
   };
   bool worked = false;  // since the worker last gave free memory back
