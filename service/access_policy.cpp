@@ -1,28 +1,17 @@
 // Terrell service: who may use which route (see access_policy.h).
 #include "service/access_policy.h"
 
-#include <algorithm>
+#include "service/path_segments.h"
 
 namespace terrell::service {
 
 namespace {
 
-// The path as the router matches it: empty segments dropped ("//metrics/" is "/metrics").
-std::string normalised(const std::string& path) {
-  std::string out;
-  std::size_t i = 0;
-  while (i < path.size()) {
-    const std::size_t j = std::min(path.find('/', i), path.size());
-    if (j > i) out += "/" + path.substr(i, j - i);
-    i = j + 1;
-  }
-  return out.empty() ? std::string("/") : out;
-}
-
 const BearerTokens* tokens_for(const AccessPolicy& policy, const std::string& path) {
-  const std::string p = normalised(path);
-  if (p == "/healthz" || p == "/readyz") return nullptr;
-  if (p == "/metrics") return policy.metrics;
+  const auto seg = path_segments(path);
+  const std::string only = seg.size() == 1 ? seg[0] : std::string();
+  if (only == "healthz" || only == "readyz") return nullptr;
+  if (only == "metrics") return policy.metrics;
   return policy.api;
 }
 

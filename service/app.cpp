@@ -20,6 +20,7 @@
 #include "renderer/core/clock.h"
 #include "renderer/pipeline/renderer.h"
 #include "service/allocator.h"
+#include "service/path_segments.h"
 
 namespace terrell::service {
 
@@ -78,21 +79,6 @@ json scene_summary(const StoredScene& s) {
   j["textures"] = s.scene->stats.textures;
   j["memory_bytes"] = s.bytes;
   return j;
-}
-
-// Splits "/v1/batches/abc/frames/3" into {"v1", "batches", "abc", "frames", "3"}.
-std::vector<std::string> segments(const std::string& path) {
-  std::vector<std::string> out;
-  std::size_t i = 0;
-  while (i < path.size()) {
-    while (i < path.size() && path[i] == '/') ++i;
-    const std::size_t j = path.find('/', i);
-    if (i < path.size())
-      out.push_back(path.substr(i, j == std::string::npos ? std::string::npos : j - i));
-    if (j == std::string::npos) break;
-    i = j;
-  }
-  return out;
 }
 
 // The answer to a method the resource does not take: OPTIONS gets 204 with what it allows
@@ -156,7 +142,9 @@ HttpResponse App::handle(const HttpRequest& request) {
   HttpResponse r;
   try {
     std::string who;
-    if (auto refused = refuse_unauthorized(request, &who)) {
+    if (request.principal) {
+      who = *request.principal;
+    } else if (auto refused = refuse_unauthorized(request, &who)) {
       metrics_.count_request(request.method, "unauthorized", refused->status);
       return *refused;
     }
@@ -181,7 +169,7 @@ HttpResponse App::handle_rejected(const HttpRequest& request, HttpResponse respo
 }
 
 HttpResponse App::route(const HttpRequest& req, const std::string& who, std::string* name) {
-  const auto seg = segments(req.path);
+  const auto seg = path_segments(req.path);
   // HEAD is GET without the body (the server leaves it out); every resource answers OPTIONS.
   const std::string m = req.method == "HEAD" ? std::string("GET") : req.method;
   const auto method_not_allowed = [&](const char* allow) {

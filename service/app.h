@@ -32,9 +32,11 @@ struct HttpRequest {
   std::map<std::string, std::string> headers;  // names lower-case
   std::string body;
   // What the server knows of the request besides its message.
-  std::string id;         // X-Request-Id: the client's, when sane, else made up
-  std::string client;     // the client's address
-  std::string principal;  // who it acts as, once authenticated (access_policy.h): for the log
+  std::string id;      // X-Request-Id: the client's, when sane, else made up
+  std::string client;  // the client's address
+  // Who it acts as, once the server authenticated its head (access_policy.h); handle()
+  // authenticates a request that has none yet.
+  std::optional<std::string> principal;
   bool http10 = false;
   std::chrono::steady_clock::time_point started{};  // the head was read
   std::string header(const std::string& lower_name) const {
@@ -94,7 +96,8 @@ class App {
       SceneStore& scenes, BatchManager* batches, Metrics& metrics, std::string batches_error = {},
       const MemoryBudget* memory = nullptr, AccessPolicy access = {});
 
-  // Authenticates (a 401 unless the route is open or the token is known), then routes.
+  // Authenticates (a 401 unless the route is open or the token is known) unless the server
+  // already did (HttpRequest::principal), then routes.
   HttpResponse handle(const HttpRequest& request);
   // The 401 a request's head earns (the server asks before it reads a body), else nullopt and
   // *principal set.

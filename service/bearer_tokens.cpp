@@ -5,9 +5,9 @@
 #include <openssl/evp.h>
 
 #include <cctype>
-#include <cstdio>
 
 #include "service/file_io.h"
+#include "service/hex.h"
 
 namespace terrell::service {
 
@@ -62,15 +62,7 @@ TokenDigest sha256_of(std::string_view text) {
   return d;
 }
 
-std::string principal_of(const TokenDigest& digest) {
-  std::string p = "token:";
-  char hex[3];
-  for (std::size_t i = 0; i < 8; ++i) {
-    std::snprintf(hex, sizeof hex, "%02x", digest[i]);
-    p += hex;
-  }
-  return p;
-}
+std::string principal_of(const TokenDigest& digest) { return "token:" + to_hex(digest.data(), 8); }
 
 Result<std::vector<TokenDigest>> parse_tokens(const std::string& text) {
   std::vector<TokenDigest> out;

@@ -507,7 +507,7 @@ void HttpServer::answer(mg_connection* conn, const HttpRequest& req, HttpRespons
   a.duration_ms = std::chrono::duration<double, std::milli>(Clock::now() - req.started).count();
   a.server_timing = r.header("Server-Timing");
   a.batch = batch_of(req, r);
-  a.principal = req.principal;
+  a.principal = req.principal.value_or("");
   write_access(std::cerr, a, options_.log_format);
 }
 
@@ -654,9 +654,9 @@ int HttpServer::serve(mg_connection* conn) {
     return refuse(conn, req, malformed(st.error().message, st.error().field));
   }
   // Before the body: a client without a token sends no more than its head.
-  if (auto r = app_.refuse_unauthorized(req, &req.principal)) {
-    return refuse(conn, req, std::move(*r));
-  }
+  std::string who;
+  if (auto r = app_.refuse_unauthorized(req, &who)) return refuse(conn, req, std::move(*r));
+  req.principal = std::move(who);
   // The body, with our own bounds: Content-Length over the limit, or more than the memory
   // budget can hold now, is refused before reading; a chunked body is read up to the limit.
   const long long declared = info->content_length;

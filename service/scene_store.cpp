@@ -4,9 +4,9 @@
 #include <openssl/evp.h>
 
 #include <algorithm>
-#include <cstdio>
 
 #include "renderer/scene/box_room.h"
+#include "service/hex.h"
 
 namespace terrell::service {
 
@@ -28,13 +28,7 @@ std::string content_id(const scene::FileSet& files) {
   unsigned int len = 0;
   EVP_DigestFinal_ex(ctx, digest, &len);
   EVP_MD_CTX_free(ctx);
-  std::string id = "sha256:";
-  char hex[3];
-  for (unsigned int i = 0; i < len; ++i) {
-    std::snprintf(hex, sizeof hex, "%02x", digest[i]);
-    id += hex;
-  }
-  return id;
+  return "sha256:" + to_hex(digest, len);
 }
 
 std::size_t scene_memory_bytes(const scene::Scene& s) {

@@ -17,6 +17,7 @@
 #include "service/access_policy.h"
 #include "service/app.h"
 #include "service/bearer_tokens.h"
+#include "service/hex.h"
 #include "tests/support/test_support.h"
 #include "tests/support/triangle_scene.h"
 #include "tests/unit/service_fakes.h"
@@ -34,13 +35,7 @@ constexpr const char* kScraper = "scraper-token-0123456789";
 
 std::string hex_sha256(const std::string& text) {
   const TokenDigest d = sha256_of(text);
-  std::string out;
-  char hex[3];
-  for (std::uint8_t b : d) {
-    std::snprintf(hex, sizeof hex, "%02x", b);
-    out += hex;
-  }
-  return out;
+  return to_hex(d.data(), d.size());
 }
 
 fs::path write_tokens(const std::string& name, const std::string& text) {
