@@ -3,9 +3,14 @@
 Generated renders and batches stay inside the documented ranges, but a 4096 x 4096 frame or a
 10,000-frame batch costs minutes on a CPU renderer; these hooks cap the sizes so that the
 run's time goes into many cases, not a few expensive ones. Only values inside the schema's
-range are lowered (a value past the schema's maximum is a negative case, left as it is), and
-never the shape of a request, so every check still sees what the schema allows and forbids.
+range are lowered (a value past the schema's maximum is a negative case, left as it is). A
+listed batch is cut to its first frames, which can drop the one frame a negative case broke; so
+the caps run as a `map_case` hook and assign the body back, and schemathesis validates the body
+again and labels the case by what is sent (a `map_body` hook runs before the case exists, so a
+cut negative case stayed labelled negative and its 202 counted as a failure).
 """
+import copy
+
 import schemathesis
 
 MAX_EDGE = 64        # image width and height (the schema allows up to 8192)
@@ -52,8 +57,12 @@ def _cap_request(request):
 
 
 @schemathesis.hook
-def map_body(context, body):
-    _cap_request(body)
-    if isinstance(body, dict) and isinstance(body.get("request"), dict):
-        _cap_request(body["request"])  # the multipart form's JSON part
-    return body
+def map_case(context, case):
+    body = case.body
+    if isinstance(body, dict):
+        body = copy.deepcopy(body)
+        _cap_request(body)
+        if isinstance(body.get("request"), dict):
+            _cap_request(body["request"])  # the multipart form's JSON part
+        case.body = body  # marks the body changed: schemathesis checks it against the schema again
+    return case
