@@ -891,6 +891,22 @@ components:
           description: >-
             Method polygon only: each triangle split into 4^n by midpoint subdivision before its
             vertices are aberrated (smaller triangles bend closer to the true image).
+        sky_reuse:
+          type: boolean
+          default: false
+          description: >-
+            Keep the rest-frame sky this frame renders and reuse it: the render worker holds the
+            tiles of the sky (a fixed grid on each cube face, each at a power-of-two resolution)
+            and a later frame with the same scene, eye position and background renders only the
+            tiles it needs that are not held at its resolution or up to twice finer; a velocity
+            sweep, a look-around or a change of effects at one place then costs little more than
+            the lookup. Applies to method sphere with the per-pixel atlas lookup (a perspective
+            frame, automatic faces and tessellation, the scene's or a plain background); other
+            frames render fresh. A place's first frame renders fresh and its second fills the
+            worker's cache. Off by default: a frame that reuses is as close to the exact
+            reference as a fresh one but depends on the frames before it, so the same request
+            no longer gives the same bytes; sequences (sweeps, pans, β sliders, batches at one
+            place) turn it on.
         illuminant_k:
           type: number
           minimum: 1000
@@ -1196,6 +1212,20 @@ components:
           type: number
           description: Loading or finding the scene (single frames only).
 
+    TileCounts:
+      description: >-
+        The face atlas's tiles this frame drew (0 and 0 on paths without the atlas): rendered
+        for it, and held from earlier frames by the render worker's sky cache (render.sky_reuse).
+      type: object
+      properties:
+        sky_cache:
+          type: boolean
+          description: Whether the frame went through the sky cache.
+        rendered:
+          type: integer
+        reused:
+          type: integer
+
     View:
       description: The view actually rendered, every default resolved.
       type: object
@@ -1236,6 +1266,8 @@ components:
         tessellation:
           type: integer
           description: The sphere's largest cell count per face edge (0 when no sphere was drawn).
+        tiles:
+          $ref: '#/components/schemas/TileCounts'
         scene:
           type: string
           description: The scene's identity ("sha256:..." or "builtin:box-room").
@@ -1291,6 +1323,9 @@ components:
         timings:
           $ref: '#/components/schemas/Timings'
           description: Summed over finished frames (without queue and scene_load).
+        tiles:
+          $ref: '#/components/schemas/TileCounts'
+          description: Summed over finished frames.
         error:
           type: string
           description: Why the batch failed (state failed only).

@@ -56,6 +56,11 @@ struct RenderOptions {
   pipeline::Effects effects;
   double illuminant_k = 6500.0;
   int polygon_subdivision = 0;  // method polygon: triangles split into 4^n, n in [0, 4]
+  // The rest-frame sky kept by the render worker and reused by later frames with the same
+  // scene, eye position and background (pipeline::RenderSettings::sky_reuse). Off by default:
+  // a frame that reuses depends on the frames before it (as close to the truth, not the same
+  // bytes), and the same request must give the same bytes unless asked otherwise.
+  bool sky_reuse = false;
 };
 
 // scene.background: what the sky shows behind the scene (its rest frame).

@@ -208,7 +208,7 @@ Status read_image(Reader& rd, const json& j, const std::string& path, ImageReque
 Status read_render(Reader& rd, const json& j, const std::string& path, RenderOptions* r) {
   if (auto st = rd.members(j, path,
                            {"method", "face_size", "tessellation", "effects", "illuminant_k",
-                            "polygon_subdivision"});
+                            "polygon_subdivision", "sky_reuse"});
       !st) {
     return st;
   }
@@ -253,6 +253,11 @@ Status read_render(Reader& rd, const json& j, const std::string& path, RenderOpt
           !st) {
         return st;
       }
+    }
+  }
+  if (j.contains("sky_reuse")) {
+    if (auto st = rd.boolean(j["sky_reuse"], member_path(path, "sky_reuse"), &r->sky_reuse); !st) {
+      return st;
     }
   }
   if (j.contains("polygon_subdivision")) {
@@ -477,6 +482,7 @@ ojson render_json(const RenderOptions& r) {
   j["effects"] = std::move(effects);
   j["illuminant_k"] = r.illuminant_k;
   j["polygon_subdivision"] = r.polygon_subdivision;
+  j["sky_reuse"] = r.sky_reuse;
   return j;
 }
 

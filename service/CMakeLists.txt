@@ -4,7 +4,7 @@ find_package(prometheus-cpp REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(CLI11 REQUIRED)
 add_library(terrell_service STATIC allocator.cpp cli.cpp crash_report.cpp options.cpp
-                                   output_file.cpp progress.cpp scene_files.cpp)
+                                   output_file.cpp progress.cpp render_sequence.cpp scene_files.cpp)
 target_sources(terrell_service PRIVATE access_log.cpp access_policy.cpp bearer_tokens.cpp)
 target_sources(terrell_service PRIVATE app.cpp config.cpp http_server.cpp metrics.cpp render_pool.cpp
                                        memory_budget.cpp scene_store.cpp serve.cpp)

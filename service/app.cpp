@@ -58,13 +58,20 @@ json timings_object(const pipeline::StageTimings& t, double queue_ms, double sce
   return j;
 }
 
-std::string server_timing(const pipeline::StageTimings& t, double queue_ms, double scene_load_ms) {
+// The stages as Server-Timing metrics; with `tiles`, a metric "tiles" whose description counts
+// the atlas tiles rendered and reused.
+std::string server_timing(const pipeline::StageTimings& t, double queue_ms, double scene_load_ms,
+                          const pipeline::TileCounts* tiles = nullptr) {
   std::ostringstream s;
   s.precision(3);
   s << std::fixed << "faces_render;dur=" << t.faces_render
     << ", faces_transfer;dur=" << t.faces_transfer << ", sphere;dur=" << t.sphere
     << ", readback;dur=" << t.readback << ", encode;dur=" << t.encode << ", total;dur=" << t.total
     << ", queue;dur=" << queue_ms << ", scene_load;dur=" << scene_load_ms;
+  if (tiles != nullptr) {
+    s << ", tiles;desc=\"" << tiles->rendered << " rendered, " << tiles->reused << " reused"
+      << (tiles->sky_cache ? "" : ", no sky cache") << "\"";
+  }
   return s.str();
 }
 
@@ -301,6 +308,7 @@ HttpResponse App::info() {
   l["queue_capacity"] = config_.queue_capacity;
   l["memory_budget_bytes"] = config_.memory_budget_bytes;
   l["gpu_cache_bytes_per_worker"] = config_.gpu_cache_bytes;
+  l["sky_cache_bytes_per_worker"] = config_.sky_cache_bytes;
   l["max_concurrent_loads"] = config_.max_concurrent_loads;
   l["http_threads"] = config_.http_threads;
   l["header_timeout_ms"] = config_.header_timeout_ms;
@@ -388,7 +396,7 @@ HttpResponse App::post_render(const HttpRequest& req, const std::string& who) {
   metrics_.observe_render(out.timings, result->queue_ms, scene_load_ms);
 
   HttpResponse r;
-  r.set("Server-Timing", server_timing(out.timings, result->queue_ms, scene_load_ms));
+  r.set("Server-Timing", server_timing(out.timings, result->queue_ms, scene_load_ms, &out.tiles));
   if (lower(req.header("accept")).find("application/json") != std::string::npos) {
     json j;
     j["format"] = api::to_string(out.format);
@@ -404,6 +412,7 @@ HttpResponse App::post_render(const HttpRequest& req, const std::string& who) {
                  {"fov_y", out.view.fov_y * 180.0 / 3.14159265358979323846}};
     j["face_size"] = out.face_size;
     j["tessellation"] = out.tessellation;
+    j["tiles"] = api::tiles_to_json(out.tiles);
     j["scene"] = task.scene_key;
     j["image_base64"] = api::encode_base64(out.bytes);
     r.set("Content-Type", "application/json");
@@ -511,6 +520,7 @@ HttpResponse App::get_batch(const std::string& id, const std::string& who) {
   j["timings"] = timings_object(st->totals, 0.0, 0.0);
   j["timings"].erase("queue");
   j["timings"].erase("scene_load");
+  j["tiles"] = api::tiles_to_json(st->tiles);
   if (!st->error.empty()) j["error"] = st->error;
   return json_response(200, j);
 }

@@ -212,6 +212,7 @@ Result<BatchStatus> BatchManager::status(const std::string& id) const {
   s.frames_done = batch.frames_done;
   s.frames_total = batch.frames.size();
   s.totals = batch.totals;
+  s.tiles = batch.tile_totals;
   s.error = batch.error;
   if (batch.cancelled) {
     s.state = BatchState::cancelled;

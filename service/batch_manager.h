@@ -40,6 +40,7 @@ struct BatchStatus {
   std::size_t frames_done = 0;
   std::size_t frames_total = 0;
   pipeline::StageTimings totals;  // summed over finished frames, milliseconds
+  pipeline::TileCounts tiles;     // summed over finished frames
   std::string error;              // when failed
 };
 

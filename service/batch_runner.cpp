@@ -143,9 +143,11 @@ void BatchRunner::process(const std::shared_ptr<Batch>& b) {
     FrameRecord& f = b->frames[n];
     f.done = true;
     f.timings = r.output.timings;
+    f.tiles = r.output.tiles;
     f.queue_ms = r.queue_ms;
     ++b->frames_done;
     b->totals += f.timings;
+    b->tile_totals += f.tiles;
   }
 }
 

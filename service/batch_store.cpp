@@ -94,12 +94,14 @@ Result<std::shared_ptr<Batch>> BatchStore::load(const std::string& id, bool clea
       try {
         const json j = json::parse(*text);
         f.timings = api::timings_from_json(j.at("timings"));
+        if (j.contains("tiles")) f.tiles = api::tiles_from_json(j.at("tiles"));
         f.queue_ms = j.value("queue_ms", 0.0);
       } catch (const std::exception&) {
         // Timings are informative; a damaged file leaves them at zero.
       }
     }
     b->totals += f.timings;
+    b->tile_totals += f.tiles;
   }
   if (b->finished()) {
     b->requests.clear();
@@ -358,6 +360,7 @@ Status BatchStore::store_frame(Batch& b, std::size_t n, const RenderResult& r) {
              {"queue_ms", r.queue_ms},
              {"face_size", r.output.face_size},
              {"tessellation", r.output.tessellation},
+             {"tiles", api::tiles_to_json(r.output.tiles)},
              {"timings", api::timings_to_json(r.output.timings)}};
   const std::string text = j.dump();
   const std::uint64_t need = text.size() + r.output.bytes.size();

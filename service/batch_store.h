@@ -30,6 +30,7 @@ namespace terrell::service {
 struct FrameRecord {
   bool done = false;
   pipeline::StageTimings timings;
+  pipeline::TileCounts tiles;
   double queue_ms = 0.0;
 };
 
@@ -49,6 +50,7 @@ struct Batch {
   std::vector<FrameRecord> frames;
   std::size_t frames_done = 0;
   pipeline::StageTimings totals;
+  pipeline::TileCounts tile_totals;
   bool cancelled = false;
   bool failed = false;
   bool running = false;

@@ -38,6 +38,7 @@
 #include "service/options.h"
 #include "service/output_file.h"
 #include "service/render_job.h"
+#include "service/render_sequence.h"
 #include "service/scene_files.h"
 #include "service/serve.h"
 
@@ -63,6 +64,9 @@ A --scene's files are exactly those its URIs name, beside it (nothing else there
 frame is rendered N times and the times are the medians over frames 2..N (the first frame
 compiles shaders). --doppler-channel adds the Doppler factor D as a fifth EXR channel.
 An equirect image without --height is 2:1 (--width 1024 by default).
+--velocity-sweep B0:B1 and --pan DEG make --repeat N a sequence at one place (frame_000.png,
+...; with --timings a JSON line per frame, with its tiles rendered and reused): its frames
+reuse the rest-frame sky (--no-sky-reuse: each fresh); --sky-reuse does so for --repeat too.
 )";
 
 pipeline::StageTimings median_timings(std::vector<pipeline::StageTimings> runs) {
@@ -313,6 +317,8 @@ struct RenderArgs {
   std::optional<std::string> out;  // none: frame.png / frame.exr
   bool timings = false;
   int repeat = 1;
+  SequenceOptions sequence;  // --velocity-sweep, --pan (with --repeat's frame count)
+  bool sky_reuse = false, no_sky_reuse = false;
 };
 
 // The image and render options of `terrell render`, bound to a.req.
@@ -389,6 +395,20 @@ void declare_render(CLI::App& app, RenderArgs& a) {
   options::text(app, "out", a.out, "FILE", "output file (default frame.png / frame.exr)");
   options::flag(app, "timings", a.timings, "per-stage times (ms) as JSON on stdout");
   options::integer(app, "repeat", a.repeat, 1, 100000, "render N times (timings: medians)");
+  options::value(app, "velocity-sweep", "B0:B1",
+                 "with --repeat N: N frames, speed B0 to B1 (by rapidity) along --velocity",
+                 [&a](const std::string& v) -> Status {
+                   auto sweep = parse_sweep(v);
+                   if (!sweep) return sweep.error();
+                   a.sequence.beta0 = sweep->first;
+                   a.sequence.beta1 = sweep->second;
+                   return {};
+                 });
+  options::number(app, "pan", a.sequence.pan_deg, "DEG",
+                  "with --repeat N: N frames, the view turned DEG about +Y in all");
+  options::flag(app, "sky-reuse", a.sky_reuse,
+                "keep the rest-frame sky between --repeat frames (the default for sequences)");
+  options::flag(app, "no-sky-reuse", a.no_sky_reuse, "render every frame fresh (no sky cache)");
 }
 
 // The defaults that depend on other options, then the request's validation, naming options.
@@ -405,6 +425,11 @@ Status complete_request(const CLI::App& app, RenderArgs& a) {
     if (!format) return format.error();
     req.image.format = *format;
   }
+  if (a.sky_reuse && a.no_sky_reuse) {
+    return make_error(ErrorCode::invalid_argument, "--sky-reuse and --no-sky-reuse disagree",
+                      "sky-reuse");
+  }
+  req.render.sky_reuse = a.sky_reuse || (a.sequence.active() && !a.no_sky_reuse);
   // The demo default: the box room at beta = 0.9 toward its far wall.
   req.observer.velocity =
       a.velocity.value_or(a.scene ? glm::dvec3(0.0) : glm::dvec3(0.0, 0.0, -0.9));
@@ -459,6 +484,49 @@ Result<scene::Scene> load_scene(const RenderArgs& a) {
   return std::move(*loaded);
 }
 
+// --out's name for frame k of a sequence: "frame.png" -> "frame_007.png".
+std::string sequence_path(const std::string& path, int k) {
+  char n[16];
+  std::snprintf(n, sizeof n, "_%03d", k);
+  const auto dot = path.find_last_of('.');
+  const auto slash = path.find_last_of('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path + n;
+  return path.substr(0, dot) + n + path.substr(dot);
+}
+
+// A sequence (--velocity-sweep, --pan): --repeat frames, each written to its own file; with
+// --timings, a JSON line per frame (its speed, turn, stage times and tiles).
+int render_sequence(const RenderArgs& a, const scene::Scene& scene, pipeline::Renderer& renderer,
+                    const pipeline::UploadedScene& gpu, const std::string& path) {
+  auto resolved = api::resolve_view(a.req, scene);
+  if (!resolved) return fail(resolved.error());
+  SequenceOptions seq = a.sequence;
+  seq.frames = a.repeat;
+  for (int k = 0; k < a.repeat; ++k) {
+    const api::RenderRequest req = sequence_frame(a.req, *resolved, seq, k);
+    auto out = render_to_image(renderer, gpu, req);
+    if (!out) return fail(out.error());
+    const std::string file = sequence_path(path, k);
+    if (auto st = write_file(file, out->bytes.data(), out->bytes.size(), false); !st) {
+      return fail(make_error(st.error().code, "--out " + file + ": " + st.error().message, "out"));
+    }
+    if (a.timings) {
+      nlohmann::ordered_json j;
+      j["frame"] = k;
+      j["beta"] = glm::length(req.observer.velocity);
+      j["pan_deg"] = seq.pan_deg * k / a.repeat;
+      j["timings"] = api::timings_to_json(out->timings);
+      j["tiles"] = api::tiles_to_json(out->tiles);
+      std::cout << j.dump() << std::endl;
+    }
+  }
+  if (!a.timings) {
+    std::cerr << "terrell: wrote " << a.repeat << " frames, " << sequence_path(path, 0) << " to "
+              << sequence_path(path, a.repeat - 1) << "\n";
+  }
+  return 0;
+}
+
 // Renders the frame --repeat times and writes it (and the timings) out.
 int render_and_write(const RenderArgs& a, const scene::Scene& scene) {
   const std::string path =
@@ -470,6 +538,7 @@ int render_and_write(const RenderArgs& a, const scene::Scene& scene) {
   if (!gpu) return fail(gpu.error());
   auto renderer = pipeline::Renderer::create(**ctx);
   if (!renderer) return fail(renderer.error());
+  if (a.sequence.active()) return render_sequence(a, scene, *renderer, *gpu, path);
   auto out = render_to_image(*renderer, *gpu, a.req);
   if (!out) return fail(out.error());
   std::vector<pipeline::StageTimings> runs;
@@ -477,13 +546,16 @@ int render_and_write(const RenderArgs& a, const scene::Scene& scene) {
     auto again = render_to_image(*renderer, *gpu, a.req);
     if (!again) return fail(again.error());
     runs.push_back(again->timings);
+    out->tiles = again->tiles;
   }
   if (!runs.empty()) out->timings = median_timings(runs);
   if (auto st = write_file(path, out->bytes.data(), out->bytes.size(), false); !st) {
     return fail(make_error(st.error().code, "--out " + path + ": " + st.error().message, "out"));
   }
   if (a.timings) {
-    std::cout << api::timings_to_json(out->timings).dump() << std::endl;
+    nlohmann::ordered_json j = api::timings_to_json(out->timings);
+    j["tiles"] = api::tiles_to_json(out->tiles);  // of the last frame
+    std::cout << j.dump() << std::endl;
   } else {
     std::cerr << "terrell: wrote " << path << " (" << out->view.width << "x" << out->view.height
               << ", " << out->bytes.size() << " bytes)\n";

@@ -65,6 +65,10 @@ void declare_serve_options(CLI::App& app, ServiceConfig& c) {
                   "one access-log line per request on stderr");
   options::flag(app, "keep-idle-memory", c.keep_idle_memory,
                 "idle workers keep the heaps' free pages (no malloc_trim)");
+  integer(app, "sky-cache-bytes", c.sky_cache_bytes, 0, 1LL << 40,
+          "rest-frame sky kept per render worker for later frames at the same place (0: off)");
+  options::flag(app, "no-sky-reuse", c.no_sky_reuse,
+                "render every frame fresh (as --sky-cache-bytes 0)");
   integer(app, "recycle-rss-bytes", c.recycle_rss_bytes, 0, 1LL << 46,
           "an idle worker remakes its GL context while the RSS has grown since start by more "
           "than the memory budget's use plus this (0: never)");
@@ -102,6 +106,7 @@ Result<ServiceConfig> parse_serve_args(int argc, char** argv, int first) {
     c.workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (c.queue_capacity == 0) c.queue_capacity = static_cast<std::size_t>(4 * c.workers);
   if (c.memory_budget_bytes == 0) c.memory_budget_bytes = default_memory_budget();
+  if (c.no_sky_reuse) c.sky_cache_bytes = 0;
   c.scene_limits.max_total_bytes = std::min(c.scene_limits.max_total_bytes, c.max_body_bytes);
   return c;
 }

@@ -9,6 +9,7 @@
 #include "api/render_request.h"
 #include "api/request_bodies.h"
 #include "renderer/context/context.h"
+#include "renderer/pipeline/renderer.h"
 #include "renderer/scene/loader.h"
 #include "service/access_log.h"
 #include "service/batch_manager.h"
@@ -38,7 +39,11 @@ struct ServiceConfig {
   int drain_timeout_ms = 20000;            // SIGTERM: then renders still running are abandoned
   std::size_t memory_budget_bytes = 0;     // 0 = default_memory_budget() (memory_budget.h)
   std::size_t gpu_cache_bytes = 1u << 30;  // uploaded scenes kept per render worker
-  int max_concurrent_loads = 2;            // scene loads (decoding) at once, service-wide
+  // The rest-frame sky kept per render worker (pipeline::Renderer::set_sky_cache_bytes);
+  // --no-sky-reuse sets 0 (every frame fresh, whatever render.sky_reuse says).
+  std::size_t sky_cache_bytes = pipeline::kDefaultSkyCacheBytes;
+  bool no_sky_reuse = false;
+  int max_concurrent_loads = 2;  // scene loads (decoding) at once, service-wide
   std::string data_dir = "terrell-data";
   // Bearer tokens (bearer_tokens.h): empty = the API is open. Reread on SIGHUP.
   std::string auth_tokens_file;

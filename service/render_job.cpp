@@ -72,6 +72,7 @@ Result<RenderedFrame> render_frame(pipeline::Renderer& renderer,
   settings.effects = request.render.effects;
   settings.illuminant_k = request.render.illuminant_k;
   settings.polygon_subdivision = request.render.polygon_subdivision;
+  settings.sky_reuse = request.render.sky_reuse;
   settings.exposure_ev = request.image.exposure;
   settings.tonemap = request.image.tonemap;
   settings.doppler_channel = request.image.doppler_channel;
@@ -117,6 +118,7 @@ Result<RenderOutput> encode_frame(RenderedFrame&& rendered) {
   out.view = rendered.view;
   out.face_size = frame.face_size;
   out.tessellation = frame.tessellation;
+  out.tiles = {frame.sky_cached, frame.tiles_rendered, frame.tiles_reused};
   out.timings = frame.timings;
   const auto t0 = Clock::now();
   Result<std::vector<std::uint8_t>> bytes = out.format == api::ImageFormat::png

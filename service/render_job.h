@@ -1,5 +1,6 @@
 // Terrell service: one render from request to encoded bytes, the code path the CLI, the batch
-// runner and the HTTP service share (the same request gives the same bytes).
+// runner and the HTTP service share (the same request gives the same bytes, when it renders
+// fresh: render.sky_reuse off, or the first frame at its place).
 #pragma once
 
 #include <cstdint>
@@ -20,6 +21,7 @@ struct RenderOutput {
   pipeline::View view;             // the view actually rendered (defaults resolved)
   int face_size = 0;
   int tessellation = 0;
+  pipeline::TileCounts tiles;
 };
 
 // A frame rendered and read back but not yet encoded: what the GL thread hands on, so that

@@ -2,8 +2,11 @@
 #include "service/render_pool.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <exception>
+#include <functional>
 #include <list>
+#include <string>
 #include <utility>
 
 #include "renderer/pipeline/renderer.h"
@@ -16,14 +19,40 @@ namespace terrell::service {
 struct RenderPool::Job {
   RenderTask task;
   Clock::time_point enqueued;
+  std::uint64_t place = 0;  // sky_place(task); 0: none
   // The worker renders and reads back; the caller's thread encodes (RenderPool::render), so a
   // worker starts its next frame while the last one is still being encoded.
   std::promise<Result<std::pair<RenderedFrame, double>>> promise;  // frame, queue ms
   std::atomic<bool> abandoned{false};  // the caller gave up (deadline): skip if not started
 };
 
+namespace {
+
+// Where a task's rest-frame sky is (the sky cache's key as far as the request says it: the scene,
+// the given eye position, the background), as a hash; 0 when the task does not reuse the sky.
+std::uint64_t sky_place(const RenderTask& task) {
+  const api::RenderRequest& r = task.request;
+  if (!r.render.sky_reuse) return 0;
+  char text[256];
+  const glm::dvec3 p = r.observer.position.value_or(glm::dvec3(0.0));
+  const glm::dvec3 c = r.background.kind == pipeline::Background::Kind::color ? r.background.color
+                                                                              : glm::dvec3(-1.0);
+  std::snprintf(text, sizeof text, "|%d|%.17g|%.17g|%.17g|%d|%.9g|%.9g|%.9g",
+                r.observer.position ? 1 : 0, p.x, p.y, p.z, static_cast<int>(r.background.kind),
+                c.x, c.y, c.z);
+  const std::uint64_t h = std::hash<std::string>{}(task.scene_key + text);
+  return h == 0 ? 1 : h;
+}
+
+// How long a job waits for the idle worker that holds its sky to take it before any worker may.
+constexpr std::chrono::milliseconds kAffinityWait{10};
+
+}  // namespace
+
 RenderPool::RenderPool(PoolOptions options) : options_(std::move(options)) {
   if (options_.workers < 1) options_.workers = 1;
+  last_place_.assign(static_cast<std::size_t>(options_.workers), 0);
+  waiting_.assign(static_cast<std::size_t>(options_.workers), false);
   gpu_scenes_.assign(static_cast<std::size_t>(options_.workers), 0);
   gpu_scene_bytes_.assign(static_cast<std::size_t>(options_.workers), 0);
 }
@@ -102,6 +131,7 @@ Result<RenderResult> RenderPool::render(const RenderTask& task) {
   auto job = std::make_shared<Job>();
   job->task = task;
   job->enqueued = Clock::now();
+  job->place = sky_place(task);
   auto future = job->promise.get_future();
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -117,7 +147,7 @@ Result<RenderResult> RenderPool::render(const RenderTask& task) {
     }
     queue_.push_back(job);
   }
-  cv_.notify_one();
+  cv_.notify_all();  // the worker that holds the job's sky takes it, if it is waiting
   if (future.wait_until(task.deadline) != std::future_status::ready) {
     // A queued job leaves the queue now; a running one stops at its worker's next check.
     std::lock_guard<std::mutex> lock(mutex_);
@@ -267,6 +297,7 @@ RenderPool::WorkerGl RenderPool::make_worker_gl() const {
   }
   gl.context = std::move(*c);
   gl.renderer = std::make_unique<pipeline::Renderer>(std::move(*r));
+  gl.renderer->set_sky_cache_bytes(options_.sky_cache_bytes);
   return gl;
 }
 
@@ -275,9 +306,29 @@ namespace {
 constexpr std::chrono::seconds kRecycleIdle{2};
 }  // namespace
 
+std::deque<std::shared_ptr<RenderPool::Job>>::iterator RenderPool::pick(int w) {
+  const auto now = Clock::now();
+  for (auto it = queue_.begin(); it != queue_.end(); ++it) {
+    const Job& j = **it;
+    if (j.place == 0 || j.place == last_place_[static_cast<std::size_t>(w)] ||
+        now - j.enqueued >= kAffinityWait) {
+      return it;
+    }
+    bool held_by_waiting = false;
+    for (std::size_t u = 0; u < last_place_.size(); ++u) {
+      held_by_waiting =
+          held_by_waiting || (static_cast<int>(u) != w && waiting_[u] && last_place_[u] == j.place);
+    }
+    if (!held_by_waiting) return it;
+  }
+  return queue_.end();
+}
+
 bool RenderPool::over_recycle_bound() const {
   if (options_.recycle_rss_bytes == 0) return false;
-  const std::size_t accounted = options_.memory != nullptr ? options_.memory->used() : 0;
+  const std::size_t accounted =
+      (options_.memory != nullptr ? options_.memory->used() : 0) +
+      static_cast<std::size_t>(options_.workers) * options_.sky_cache_bytes;
   std::size_t floor = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -336,8 +387,11 @@ void RenderPool::worker_main(int index) {
       // Idle, the worker looks at the memory budget twice a second (yield_to_pressure), once
       // after work gives the heaps' free pages back (return_free_memory), and once idle for
       // kRecycleIdle after work remakes its context if the process is over recycle_rss_bytes.
-      while (!cv_.wait_for(lock, std::chrono::milliseconds(500),
-                           [this] { return stopping_ || !queue_.empty(); })) {
+      waiting_[w] = true;
+      while (!cv_.wait_for(lock,
+                           queue_.empty() ? std::chrono::milliseconds(500) : kAffinityWait / 2,
+                           [&] { return stopping_ || pick(index) != queue_.end(); })) {
+        if (!queue_.empty()) continue;  // a job waits for the worker that holds its sky
         lock.unlock();
         if (unchecked && Clock::now() - last_job >= kRecycleIdle) {
           unchecked = false;
@@ -352,9 +406,13 @@ void RenderPool::worker_main(int index) {
         gpu_scenes_[w] = cache->count();
         gpu_scene_bytes_[w] = cache->bytes();
       }
+      waiting_[w] = false;
       if (queue_.empty()) break;  // stopping and drained
-      job = queue_.front();
-      queue_.pop_front();
+      auto picked = pick(index);
+      if (picked == queue_.end()) picked = queue_.begin();  // stopping: any
+      job = *picked;
+      queue_.erase(picked);
+      if (job->place != 0) last_place_[w] = job->place;
       running_.push_back(job);
       ++busy_;
     }

@@ -1,7 +1,10 @@
 // Terrell service: the render workers. N threads, each owning one GL context (and one
 // pipeline::Renderer and a small cache of uploaded scenes) for its whole life, fed by a
 // bounded queue. A full queue refuses work at once (ErrorCode::overloaded) instead of queueing
-// without bound; every task carries a deadline. Thread-safe.
+// without bound; every task carries a deadline. A queued task goes to the waiting worker that
+// rendered its place last (its scene, eye and background: the sky that worker's renderer keeps,
+// pipeline/sky_cache.h) when there is one, else to any; it waits for that worker at most
+// kAffinityWait, so a busy worker never holds the queue up. Thread-safe.
 #pragma once
 
 #include <atomic>
@@ -38,6 +41,9 @@ struct PoolOptions {
   // keeps for a context (llvmpipe's compiled shader variants, its texture and scene pools)
   // goes with it, and its uploaded scenes are uploaded again when next asked for. 0: never.
   std::size_t recycle_rss_bytes = 0;
+  // Each worker's sky cache (pipeline::Renderer::set_sky_cache_bytes; counted with `memory`'s
+  // use against recycle_rss_bytes, allocated or not).
+  std::size_t sky_cache_bytes = pipeline::kDefaultSkyCacheBytes;
 };
 
 struct PoolStats {
@@ -84,9 +90,14 @@ class RenderPool final : public FrameRenderer {
     std::string error;
   };
   WorkerGl make_worker_gl() const;
-  bool over_recycle_bound() const;       // recycle_rss_bytes
-  std::uint64_t contexts_recycled_ = 0;  // under mutex_
-  std::size_t rss_at_start_ = 0;         // under mutex_: the RSS once every worker was up
+  bool over_recycle_bound() const;  // recycle_rss_bytes
+  // The queued job worker `w` takes next (under mutex_): the first whose sky it holds, or that
+  // no waiting worker holds, or that has waited kAffinityWait; end() when none.
+  std::deque<std::shared_ptr<Job>>::iterator pick(int w);
+  std::vector<std::uint64_t> last_place_;  // under mutex_: per worker, the sky it rendered last
+  std::vector<bool> waiting_;              // under mutex_: per worker, waiting for a job
+  std::uint64_t contexts_recycled_ = 0;    // under mutex_
+  std::size_t rss_at_start_ = 0;           // under mutex_: the RSS once every worker was up
 
   PoolOptions options_;
   mutable std::mutex mutex_;

@@ -152,6 +152,7 @@ int run_serve(int argc, char** argv, int first) {
   po.gpu_cache_bytes = config->gpu_cache_bytes;
   po.release_idle_memory = !config->keep_idle_memory;
   po.recycle_rss_bytes = config->recycle_rss_bytes;
+  po.sky_cache_bytes = config->sky_cache_bytes;
   po.memory = &memory;
   RenderPool pool(po);
   pool.start();

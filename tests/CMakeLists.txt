@@ -31,7 +31,7 @@ terrell_warnings(terrell_llvmpipe_race)
 
 # The benchmark (not a test; see tests/bench/terrell_bench.cpp for the command).
 add_executable(terrell_bench bench/terrell_bench.cpp bench/markdown_report.cpp
-  bench/side_by_side.cpp bench/http_bench.cpp)
+  bench/side_by_side.cpp bench/http_bench.cpp bench/sequence_bench.cpp)
 target_link_libraries(terrell_bench PRIVATE terrell_pipeline terrell_context terrell_scene terrell_image
                       terrell_testsupport)
 # The http section runs the service beside it in the build tree.

@@ -357,7 +357,8 @@ glm::dvec4 atlas_uv_transform(const AtlasTile& tile, int gutter, int atlas_width
 }
 
 FaceAtlasProbes probe_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
-                                 double margin_px) {
+                                 double margin_px, int stride) {
+  stride = std::clamp(stride, 1, kCells);
   const double x0 = -margin_px, y0 = -margin_px;
   const double x1 = view.width + margin_px, y1 = view.height + margin_px;
   auto inside = [&](const glm::dvec2& p) {
@@ -373,16 +374,16 @@ FaceAtlasProbes probe_face_atlas(const glm::dvec3& beta, const PerspectiveView& 
   for (int f = 0; f < kFaceCount; ++f) {
     FaceProbes& cells = probes[static_cast<std::size_t>(f)];
     cells.assign(static_cast<std::size_t>(kCells * kCells), AtlasProbeCell{});
-    for (int b = 0; b <= kCells; ++b) {
-      for (int a = 0; a <= kCells; ++a) {
+    for (int b = 0; b <= kCells; b += stride) {
+      for (int a = 0; a <= kCells; a += stride) {
         const double s = grid[static_cast<std::size_t>(a)], t = grid[static_cast<std::size_t>(b)];
         const auto p =
             project_to_pixel(view, aberrate_to_observer(face_direction_st(f, s, t), beta));
         if (!p || !inside(*p)) continue;
         double ds = 0.0, dt = 0.0;
         if (!magnification(beta, view, f, s, t, *p, &ds, &dt)) continue;
-        for (int cj = b - 1; cj <= b; ++cj)
-          for (int ci = a - 1; ci <= a; ++ci) mark(cells, ci, cj, s, t, ds, dt);
+        for (int cj = b - stride; cj < b + stride; ++cj)
+          for (int ci = a - stride; ci < a + stride; ++ci) mark(cells, ci, cj, s, t, ds, dt);
       }
     }
   }

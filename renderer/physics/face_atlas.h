@@ -46,6 +46,7 @@ struct AtlasTile {
   double s0 = -1.0, s1 = 1.0, t0 = -1.0, t1 = 1.0;
   int width = 0, height = 0;  // texels of the tile itself (gutter excluded)
   int x = 0, y = 0;           // atlas texel of the lower-left corner of the tile's gutter
+  bool operator==(const AtlasTile&) const = default;
 };
 
 struct FaceAtlas {
@@ -120,8 +121,11 @@ struct FaceAtlasProbes {
   std::array<std::vector<AtlasProbeCell>, kFaceCount> cells;
 };
 
+// `stride` > 1 probes every stride-th corner only, each standing for the stride x stride cells
+// around it (a quarter of the work at 2): enough for plans whose tiles span many probe cells
+// (the sky grid's, physics/sky_tiles.h), not for the adaptive split down to single cells.
 FaceAtlasProbes probe_face_atlas(const glm::dvec3& beta, const PerspectiveView& view,
-                                 double margin_px = FaceAtlasOptions{}.margin_px);
+                                 double margin_px = FaceAtlasOptions{}.margin_px, int stride = 1);
 // The plan from probes (every option but margin_px, which the probes already used).
 FaceAtlas plan_face_atlas(const FaceAtlasProbes& probes, const FaceAtlasOptions& options);
 // Both steps.

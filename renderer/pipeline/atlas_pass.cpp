@@ -36,6 +36,23 @@ uniform float u_cap_chord2;  // its radius as a squared chord, 4 sin^2(r / 2)
 uniform vec4 u_background;   // outside the cap
 #endif
 
+#ifdef FOOTPRINT
+// (m, s m, t m) of direction n on face f (the bases of physics/cube.cpp, as main() selects).
+vec3 face_mst(vec3 n, int f) {
+  if (f == 0) return vec3(n.x, -n.z, -n.y);
+  if (f == 1) return vec3(-n.x, n.z, -n.y);
+  if (f == 2) return vec3(n.y, n.x, n.z);
+  if (f == 3) return vec3(-n.y, n.x, -n.z);
+  if (f == 4) return vec3(n.z, n.x, -n.y);
+  return vec3(-n.z, -n.x, -n.y);
+}
+// The step of the face coordinates (s, t) on face f, at mst = face_mst(n, f), for a step dn of
+// the direction: s = mst.y / mst.x, so ds = (dmst.y - s dmst.x) / mst.x (likewise t).
+vec2 face_step(vec3 mst, vec3 dn, int f) {
+  vec3 d = face_mst(dn, f);
+  return (d.yz - (mst.yz / mst.x) * d.x) / mst.x;
+}
+#endif
 // physics::atlas_tile_index on the probe grid: N equi-angular cells an edge, boundaries at
 // tan(pi/4 (2k/N - 1)).
 const int N = PROBE_CELLS;
@@ -75,7 +92,35 @@ void main() {
     o_color = u_uncovered;
   } else {
     vec2 uv = 0.5 * vec2(s, t) + 0.5;
-    o_color = textureLod(u_atlas, vec2(xf.x * uv.x + xf.y, xf.z * uv.y + xf.w), 0.0);
+    vec2 at = vec2(xf.x * uv.x + xf.y, xf.z * uv.y + xf.w);
+#ifdef FOOTPRINT
+    // Where the tile holds more texels than the pixel spans (minified: a tile sized for its
+    // most magnified point, or kept from a frame that needed more), one bilinear tap aliases:
+    // average four taps over the pixel's footprint (from its neighbours' (s, t), exactly). The
+    // taps sit at +-k pixel along both of the pixel's axes, k chosen so that the taps and the
+    // bilinear kernel (variance 1 / (6 span^2) pixel^2 at `span` texels a pixel) together have
+    // the variance of a one-pixel box, 1/12: none at sqrt(2) texels a pixel or fewer, where one
+    // bilinear tap already spans the pixel. No tap lies more than a texel from the pixel's own,
+    // so that reads stay inside the tile's gutter (physics::kSkyGutter).
+    // The direction is continuous across faces (s and t are not): its step to the next pixel
+    // (the quad's derivatives), taken onto this pixel's face.
+    vec2 per_st = 0.5 * vec2(xf.x, xf.z);  // atlas units per unit of s and t
+    vec2 ax = face_step(mst, dFdx(n), f) * per_st;
+    vec2 ay = face_step(mst, dFdy(n), f) * per_st;
+    vec2 texels = vec2(textureSize(u_atlas, 0));
+    float span = max(length(ax * texels), length(ay * texels));
+    float k2 = 1.0 / 12.0 - 1.0 / (6.0 * span * span);
+    if (k2 > 0.0) {
+      float k = sqrt(k2);
+      vec2 p = k * (ax + ay), q = k * (ax - ay);
+      p *= min(1.0, 1.0 / max(length(p * texels), 1e-6));
+      q *= min(1.0, 1.0 / max(length(q * texels), 1e-6));
+      o_color = 0.25 * (textureLod(u_atlas, at + p, 0.0) + textureLod(u_atlas, at + q, 0.0) +
+                        textureLod(u_atlas, at - q, 0.0) + textureLod(u_atlas, at - p, 0.0));
+      return;
+    }
+#endif
+    o_color = textureLod(u_atlas, at, 0.0);
   }
 }
 )";
@@ -88,14 +133,15 @@ struct AtlasLookupPass::Locations {
 
 Result<AtlasLookupPass> AtlasLookupPass::create(const gl::Api& gl) {
   AtlasLookupPass pass;
-  auto loc = std::make_shared<std::array<Locations, 2>>();
-  // Two variants: without the scene-cap test (llvmpipe pays for a branch everywhere, taken or
-  // not), and with it.
-  for (std::size_t k = 0; k < 2; ++k) {
+  auto loc = std::make_shared<std::array<Locations, kVariants>>();
+  // Four variants: without the scene-cap test (llvmpipe pays for a branch everywhere, taken or
+  // not) and with it; each with one bilinear tap, or with the footprint filter.
+  for (std::size_t k = 0; k < kVariants; ++k) {
     const std::string vs = std::string(glsl::kVersion) + glsl::kFullScreenTriangle;
-    const std::string fs = std::string(glsl::kVersion) + (k == 1 ? "#define SCENE_CAP\n" : "") +
-                           "#define PROBE_CELLS " + std::to_string(physics::kAtlasProbeCells) +
-                           "\n" + glsl::kAberrate + kFragmentShader;
+    const std::string fs = std::string(glsl::kVersion) + ((k & 1) ? "#define SCENE_CAP\n" : "") +
+                           ((k & 2) ? "#define FOOTPRINT\n" : "") + "#define PROBE_CELLS " +
+                           std::to_string(physics::kAtlasProbeCells) + "\n" + glsl::kAberrate +
+                           kFragmentShader;
     auto program = gl::make_program(gl, vs.c_str(), fs.c_str());
     if (!program) return program.error();
     pass.programs_[k] = std::move(*program);
@@ -151,7 +197,7 @@ void AtlasLookupPass::set_tiles(const gl::Api& gl, const physics::FaceAtlas& atl
 }
 
 void AtlasLookupPass::draw(const gl::Api& gl, const AtlasLookupParams& p) const {
-  const std::size_t variant = p.scene_cap ? 1 : 0;
+  const std::size_t variant = (p.scene_cap ? 1 : 0) + (p.footprint_filter ? 2 : 0);
   const Locations& l = (*loc_)[variant];
   gl.Disable(GL_DEPTH_TEST);
   gl.DepthMask(GL_FALSE);

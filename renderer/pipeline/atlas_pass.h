@@ -36,6 +36,10 @@ struct AtlasLookupParams {
   // `background` (linear RGBA), whether or not its tile is in the plan.
   std::optional<physics::DirectionCap> scene_cap;
   glm::vec4 background{0.0f};
+  // Average four taps over each pixel's footprint where the atlas holds more texels than the
+  // pixel spans (the sky cache's tiles, sized for a tile's most magnified point or kept from a
+  // frame that needed more); off: one bilinear tap, the fresh atlas's (its goldens').
+  bool footprint_filter = false;
 };
 
 class AtlasLookupPass {
@@ -52,11 +56,12 @@ class AtlasLookupPass {
   void draw(const gl::Api& gl, const AtlasLookupParams& params) const;
 
  private:
-  std::array<gl::Program, 2> programs_;  // without, with the scene-cap test
+  static constexpr std::size_t kVariants = 4;  // scene-cap test (bit 0), footprint filter (bit 1)
+  std::array<gl::Program, kVariants> programs_;
   gl::VertexArray vao_;
   gl::Texture table_;
   struct Locations;
-  std::shared_ptr<const std::array<Locations, 2>> loc_;
+  std::shared_ptr<const std::array<Locations, kVariants>> loc_;
 };
 
 }  // namespace terrell::pipeline

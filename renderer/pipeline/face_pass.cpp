@@ -8,8 +8,6 @@
 
 namespace terrell::pipeline {
 
-namespace {}  // namespace
-
 Status FacePass::allocate_atlas(const FaceDraw& d, AtlasLookupPass& lookup) {
   const gl::Api& g = d.gl;
   const physics::FaceAtlas& atlas = *d.plan.atlas;
@@ -111,6 +109,138 @@ Status FacePass::render_atlas(const FaceDraw& d, AtlasLookupPass& lookup, Frame*
   frame->texels_rendered = atlas.texels();
   frame->tiles_rendered = static_cast<int>(atlas.tiles.size());
   return gl::check_errors(g, "rendering the face atlas");
+}
+
+std::size_t FacePass::sky_bytes() const {
+  // RGBA16F colour and a 32-bit depth texel; the copy path's back buffer as much again.
+  return static_cast<std::size_t>(sky_w_) * static_cast<std::size_t>(sky_h_) * 8 +
+         static_cast<std::size_t>(sky_depth_w_) * static_cast<std::size_t>(sky_depth_h_) * 4;
+}
+
+void FacePass::release_sky() {
+  sky_texture_ = {};
+  sky_depth_ = {};
+  sky_fbo_ = {};
+  sky_read_fbo_ = {};
+  sky_w_ = sky_h_ = sky_depth_w_ = sky_depth_h_ = 0;
+}
+
+// SkyFrameTiles::repacked: the held tiles the frame keeps copied into a new texture at their
+// new places (exact copies: same size, nearest), which then replaces the old one.
+Status FacePass::repack_sky(const FaceDraw& d, const SkyFrameTiles& tiles) {
+  const gl::Api& g = d.gl;
+  gl::Texture fresh = gl::make_texture(g);
+  allocate_texture(g, GL_TEXTURE_2D, fresh.id(), GL_RGBA16F, sky_w_, sky_h_);
+  if (!tiles.moves.empty()) {
+    if (!sky_read_fbo_) sky_read_fbo_ = gl::make_framebuffer(g);
+    if (!sky_fbo_) sky_fbo_ = gl::make_framebuffer(g);
+    g.BindFramebuffer(GL_READ_FRAMEBUFFER, sky_read_fbo_.id());
+    g.FramebufferTexture2D(GL_READ_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D,
+                           sky_texture_.id(), 0);
+    g.ReadBuffer(GL_COLOR_ATTACHMENT0);
+    g.BindFramebuffer(GL_DRAW_FRAMEBUFFER, sky_fbo_.id());
+    g.FramebufferTexture2D(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, fresh.id(), 0);
+    g.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, 0);
+    g.Disable(GL_SCISSOR_TEST);
+    for (const SkyMove& m : tiles.moves) {
+      g.BlitFramebuffer(m.from_x, m.from_y, m.from_x + m.edge, m.from_y + m.edge, m.to_x, m.to_y,
+                        m.to_x + m.edge, m.to_y + m.edge, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    }
+    g.FramebufferTexture2D(GL_READ_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, 0, 0);
+    g.FramebufferTexture2D(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, 0, 0);
+    g.BindFramebuffer(GL_FRAMEBUFFER, 0);
+  }
+  sky_texture_ = std::move(fresh);
+  return gl::check_errors(g, "repacking the sky tiles");
+}
+
+Status FacePass::allocate_sky(const FaceDraw& d, const SkyLayout& layout) {
+  const gl::Api& g = d.gl;
+  const int w = layout.width(), h = layout.height();
+  if (!sky_texture_ || sky_w_ != w || sky_h_ != h) {
+    sky_texture_ = gl::make_texture(g);
+    allocate_texture(g, GL_TEXTURE_2D, sky_texture_.id(), GL_RGBA16F, w, h);
+    sky_w_ = w;
+    sky_h_ = h;
+  }
+  if (d.settings.transfer == FaceTransfer::direct) {
+    if (!sky_fbo_) sky_fbo_ = gl::make_framebuffer(g);
+    ensure_depth(g, sky_depth_, sky_depth_w_, sky_depth_h_, w, h, true);
+    return attach(g, sky_fbo_, GL_TEXTURE_2D, sky_texture_.id(), sky_depth_,
+                  "sky texture framebuffer");
+  }
+  if (auto st = make_target(g, back_buffer_, w, h, GL_RGBA16F, true); !st) return st;
+  g.BindFramebuffer(GL_FRAMEBUFFER, back_buffer_.fbo.id());
+  return gl::check_errors(g, "sky texture allocation");
+}
+
+Status FacePass::render_sky(const FaceDraw& d, const SkyLayout& layout, const SkyFrameTiles& tiles,
+                            AtlasLookupPass& lookup, Frame* frame) {
+  const auto t_repack = Clock::now();
+  if (tiles.repacked && sky_texture_ && sky_w_ == layout.width() && sky_h_ == layout.height()) {
+    if (auto st = repack_sky(d, tiles); !st) return st;
+    d.gl.Finish();
+    frame->timings.faces_transfer += ms_since(t_repack);
+  }
+  if (auto st = allocate_sky(d, layout); !st) return st;
+  const gl::Api& g = d.gl;
+  const physics::FaceAtlas& atlas = tiles.atlas;
+  const glm::vec4 clear = d.plan.clear;
+  const int gut = atlas.gutter;
+  const double near = static_cast<double>(d.depth.x), far = static_cast<double>(d.depth.y);
+  auto t0 = Clock::now();
+  SceneCamera cam;
+  cam.eye = glm::vec3(d.view.position);
+  Status drawn;
+  for (std::size_t k : tiles.render) {
+    const physics::AtlasTile& t = atlas.tiles[k];
+    const glm::ivec4 rect(t.x, t.y, t.width + 2 * gut, t.height + 2 * gut);
+    // Each slot cleared on its own: the texture holds other frames' tiles around it.
+    g.Viewport(rect.x, rect.y, rect.z, rect.w);
+    g.Enable(GL_SCISSOR_TEST);
+    g.Scissor(rect.x, rect.y, rect.z, rect.w);
+    g.ClearColor(clear.r, clear.g, clear.b, clear.a);
+    g.ClearDepth(1.0);
+    g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    const double gs = gut * (t.s1 - t.s0) / t.width, gt = gut * (t.t1 - t.t0) / t.height;
+    cam.projection = glm::mat4(glm::frustum((t.s0 - gs) * near, (t.s1 + gs) * near,
+                                            (t.t0 - gt) * near, (t.t1 + gt) * near, near, far));
+    cam.view = glm::mat4(physics::face_view_matrix(t.face, d.view.position));
+    cam.scissor = rect;
+    drawn = d.scene_pass.draw(g, d.scene, cam, nullptr, &d.budget);
+    if (!drawn) break;
+    frame->texels_rendered += static_cast<long long>(rect.z) * rect.w;
+  }
+  g.Disable(GL_SCISSOR_TEST);
+  if (!drawn) return drawn;
+  g.Finish();
+  frame->timings.faces_render += ms_since(t0);
+  if (d.settings.transfer != FaceTransfer::direct && !tiles.render.empty()) {
+    t0 = Clock::now();
+    g.BindFramebuffer(GL_READ_FRAMEBUFFER, back_buffer_.fbo.id());
+    g.ReadBuffer(GL_COLOR_ATTACHMENT0);
+    g.ActiveTexture(GL_TEXTURE0);
+    g.BindTexture(GL_TEXTURE_2D, sky_texture_.id());
+    for (std::size_t k : tiles.render) {
+      const physics::AtlasTile& t = atlas.tiles[k];
+      const int e = t.width + 2 * gut;
+      g.CopyTexSubImage2D(GL_TEXTURE_2D, 0, t.x, t.y, t.x, t.y, e, e);
+    }
+    g.BindTexture(GL_TEXTURE_2D, 0);
+    g.Finish();
+    frame->timings.faces_transfer += ms_since(t0);
+  }
+  g.BindFramebuffer(GL_FRAMEBUFFER, 0);
+  lookup.set_tiles(g, atlas, sky_w_, sky_h_);
+  lookup_version_ = 0;  // the atlas path's table is gone
+  std::array<bool, physics::kFaceCount> seen{};
+  for (const physics::AtlasTile& t : atlas.tiles) seen[static_cast<std::size_t>(t.face)] = true;
+  frame->face_size = std::max(sky_w_, sky_h_);
+  frame->faces_rendered = static_cast<int>(std::count(seen.begin(), seen.end(), true));
+  frame->tiles_rendered = static_cast<int>(tiles.render.size());
+  frame->tiles_reused = tiles.reused;
+  frame->sky_cached = true;
+  return gl::check_errors(g, "rendering the sky tiles");
 }
 
 Status FacePass::allocate_faces(const FaceDraw& d) {

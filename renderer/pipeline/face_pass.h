@@ -22,6 +22,7 @@
 #include "renderer/pipeline/gpu_scene.h"
 #include "renderer/pipeline/render_target.h"
 #include "renderer/pipeline/scene_pass.h"
+#include "renderer/pipeline/sky_cache.h"
 #include "renderer/pipeline/sky_pass.h"
 
 namespace terrell::pipeline {
@@ -48,6 +49,16 @@ class FacePass {
   Status render_atlas(const FaceDraw& d, AtlasLookupPass& lookup, Frame* frame);
   // Path faces: renders each face's planned rectangle into its texture (or cube face).
   Status render_faces(const FaceDraw& d, Frame* frame);
+  // Path atlas on the sky grid (FramePlan::sky): renders the tiles `tiles.render` names into
+  // their slots of the sky texture (kept between frames, `layout`'s size, linear half float),
+  // each cleared first, and hands the frame's placed tiles to `lookup`; the other tiles are
+  // held from earlier frames. Fills the frame's tile counts and face times.
+  Status render_sky(const FaceDraw& d, const SkyLayout& layout, const SkyFrameTiles& tiles,
+                    AtlasLookupPass& lookup, Frame* frame);
+  GLuint sky_texture() const { return sky_texture_.id(); }
+  void release_sky();  // frees the sky texture and its depth buffer
+  // The sky texture's and its depth buffer's bytes (0 before the first frame on the grid).
+  std::size_t sky_bytes() const;
 
   GLuint atlas_texture() const { return atlas_texture_.id(); }
   int atlas_width() const { return atlas_w_; }
@@ -81,6 +92,16 @@ class FacePass {
   gl::Renderbuffer atlas_depth_;
   int atlas_depth_w_ = 0, atlas_depth_h_ = 0;
   std::uint64_t lookup_version_ = 0;
+  // The sky grid: its texture, depth buffer and framebuffer.
+  gl::Texture sky_texture_;
+  int sky_w_ = 0, sky_h_ = 0;
+  gl::Renderbuffer sky_depth_;
+  int sky_depth_w_ = 0, sky_depth_h_ = 0;
+  gl::Framebuffer sky_fbo_;
+  gl::Framebuffer sky_read_fbo_;  // repacking: the old texture, read
+
+  Status allocate_sky(const FaceDraw& d, const SkyLayout& layout);
+  Status repack_sky(const FaceDraw& d, const SkyFrameTiles& tiles);
 };
 
 }  // namespace terrell::pipeline

@@ -134,6 +134,12 @@ struct RenderSettings {
   Background background;
   // Method polygon: each triangle split into 4^n before its vertices are aberrated (0..4).
   int polygon_subdivision = 0;
+  // Layout atlas with the per-pixel lookup: the rest-frame sky on a fixed grid of tiles at
+  // power-of-two levels (physics/sky_tiles.h), kept by the renderer between frames and reused by
+  // later frames with the same scene, eye position and background (pipeline/sky_cache.h), so
+  // a velocity sweep or a pan at one place renders few tiles per frame. Off by default (the
+  // API's render.sky_reuse too): a frame that reuses depends on the frames before it.
+  bool sky_reuse = false;
   // Colour of output pixels the sphere does not cover (there should be none; tests use a
   // sentinel to find holes). Linear RGBA.
   glm::vec4 uncovered_color{0.0f, 0.0f, 0.0f, 1.0f};
@@ -187,6 +193,20 @@ struct StageTimings {
   }
 };
 
+// The atlas tiles frames drew: rendered for them, and held from earlier frames by the sky cache
+// (RenderSettings::sky_reuse); sums over frames for batches.
+struct TileCounts {
+  bool sky_cache = false;  // the frame (any of the frames) went through the sky cache
+  long long rendered = 0;
+  long long reused = 0;
+  TileCounts& operator+=(const TileCounts& t) {
+    sky_cache = sky_cache || t.sky_cache;
+    rendered += t.rendered;
+    reused += t.reused;
+    return *this;
+  }
+};
+
 struct Frame {
   int width = 0, height = 0;
   bool is_float = false;
@@ -201,6 +221,10 @@ struct Frame {
   int faces_rendered = 0;
   long long texels_rendered = 0;
   int tiles_rendered = 0;  // layout atlas: tiles rendered (one scene draw each)
+  // RenderSettings::sky_reuse: whether the frame's tiles came through the worker's sky cache,
+  // and how many of them were held from earlier frames (not rendered for this one).
+  bool sky_cached = false;
+  int tiles_reused = 0;
   // Per-pixel atlas lookup: output pixels looked up (RenderSettings::scene_footprint: those in
   // the scene's rectangle); 0 when the frame has no per-pixel lookup.
   long long lookup_pixels = 0;

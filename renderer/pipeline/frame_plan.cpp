@@ -6,10 +6,14 @@
 #include <string>
 
 #include "renderer/core/clock.h"
+#include "renderer/physics/sky_tiles.h"
 
 namespace terrell::pipeline {
 
 namespace {
+
+// The sky grid's probes: every second corner (its tiles span 4 x 4 probe cells).
+constexpr int kSkyProbeStride = 2;
 
 bool needs_rest_faces(Method m) {
   return m == Method::sphere || m == Method::cubemap || m == Method::exact;
@@ -104,6 +108,7 @@ Result<FramePlan> FramePlanner::plan(const View& view, const RenderSettings& set
       use_atlas && settings.atlas_lookup == AtlasLookup::per_pixel && settings.tessellation == 0;
   if (use_atlas) {
     p.path = FacePath::atlas;
+    p.sky = p.per_pixel && settings.sky_reuse;
     plan_atlas(view, settings, inputs, p);
   } else if (needs_rest_faces(method)) {
     p.path = FacePath::faces;
@@ -147,6 +152,7 @@ void FramePlanner::plan_atlas(const View& view, const RenderSettings& settings,
   // The per-pixel lookup finds tiles by probe cell, so its tiles may follow the magnification
   // (adaptive); the sphere's triangles are grouped by a uniform T x T split.
   o.adaptive = p.per_pixel && settings.atlas_split == AtlasSplit::adaptive;
+  if (p.sky) o.gutter = physics::kSkyGutter;
   // RenderSettings::scene_footprint: the rest directions the scene's box lies in, from outside
   // it (none from inside: it is seen all around); widened by FaceAtlasOptions::scene_margin_texels.
   const scene::Bounds& bounds = inputs.bounds;
@@ -157,8 +163,12 @@ void FramePlanner::plan_atlas(const View& view, const RenderSettings& settings,
   const PlanView pv = plan_view(view);
   bool made = false;
   const physics::FaceAtlas& atlas = atlas_.get(
-      AtlasKey{pv, o},
+      AtlasKey{pv, o, p.sky},
       [&] {
+        if (p.sky) {
+          return physics::plan_sky_atlas(
+              physics::probe_face_atlas(view.velocity, p.pv, o.margin_px, kSkyProbeStride), o);
+        }
         const physics::FaceAtlasProbes& probes = probes_.get(
             pv, [&] { return physics::probe_face_atlas(view.velocity, p.pv, o.margin_px); });
         return physics::plan_face_atlas(probes, o);

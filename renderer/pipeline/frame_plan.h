@@ -68,6 +68,9 @@ struct FramePlan {
   // the per-pixel lookup (RenderSettings::atlas_split), else uniform T x T.
   const physics::FaceAtlas* atlas = nullptr;
   std::uint64_t atlas_version = 0;
+  // Path atlas, looked up per pixel, with RenderSettings::sky_reuse: the atlas's tiles are the
+  // sky grid's (physics::plan_sky_atlas), not yet placed; the renderer's sky cache places them.
+  bool sky = false;
   // Path atlas looked up per output pixel (AtlasLookup::per_pixel with the adaptive sphere);
   // else the sphere's triangles sample the faces.
   bool per_pixel = false;
@@ -125,6 +128,7 @@ class FramePlanner {
   struct AtlasKey {
     PlanView view;
     physics::FaceAtlasOptions options;
+    bool sky = false;
     bool operator==(const AtlasKey&) const = default;
   };
   struct SphereKey {

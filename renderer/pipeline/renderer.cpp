@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -23,6 +24,7 @@
 #include "renderer/pipeline/memo.h"
 #include "renderer/pipeline/render_target.h"
 #include "renderer/pipeline/scene_pass.h"
+#include "renderer/pipeline/sky_cache.h"
 #include "renderer/pipeline/sky_pass.h"
 #include "renderer/pipeline/sphere_pass.h"
 #include "renderer/scene/subdivide.h"
@@ -74,6 +76,8 @@ struct Renderer::State {
   BackgroundPass background;
   AtlasLookupPass atlas_pass;  // holds the current atlas plan's tile table
   FacePass faces;
+  SkyCache sky_cache;  // RenderSettings::sky_reuse: the tiles faces.sky_texture() holds
+  std::size_t sky_cache_bytes = kDefaultSkyCacheBytes;
   SpherePass sphere_pass;
   Target observed_target;     // the observer's picture before effects (or the final one)
   Target final_target;        // after the sky pass: effects, tone mapping, projections
@@ -109,6 +113,8 @@ struct Renderer::State {
   Status draw_scene_directly(const FrameInputs& in, const SkyCamera& c, Frame& frame);
   Status draw_observer_cube(const FrameInputs& in, Frame& frame);
   Result<const Target*> observe(const FrameInputs& in, Frame& frame);
+  std::optional<SkyFrameTiles> acquire_sky(const GpuScene& gpu, const View& view,
+                                           const RenderSettings& settings, const FramePlan& plan);
   void read_back(const Target& result, const View& view, bool linear_float, Frame& frame);
 };
 
@@ -124,6 +130,16 @@ std::size_t Renderer::scene_programs() const { return s_->scene_pass.variant_cou
 std::size_t Renderer::scene_programs_compiled() const { return s_->scene_pass.variants_compiled(); }
 const DriverQuirks& Renderer::quirks() const { return s_->quirks; }
 void Renderer::set_quirks(const DriverQuirks& quirks) { s_->quirks = quirks; }
+void Renderer::set_sky_cache_bytes(std::size_t bytes) {
+  if (bytes == s_->sky_cache_bytes) return;
+  s_->sky_cache_bytes = bytes;
+  s_->sky_cache.set_layout({});
+  s_->faces.release_sky();
+}
+Renderer::SkyCacheStats Renderer::sky_cache_stats() const {
+  return {s_->sky_cache_bytes,         s_->faces.sky_bytes(),     s_->sky_cache.tiles_held(),
+          s_->sky_cache.texels_held(), s_->sky_cache.evictions(), s_->sky_cache.repacks()};
+}
 
 Result<Renderer> Renderer::create(const context::Context& context) {
   Renderer r;
@@ -270,10 +286,11 @@ Status Renderer::State::draw_observed(const FrameInputs& in, const SkyCamera& c,
                         .width = c.width,
                         .height = c.height,
                         .beta = in.view.velocity,
-                        .atlas = faces.atlas_texture(),
+                        .atlas = plan.sky ? faces.sky_texture() : faces.atlas_texture(),
                         .uncovered = in.settings.uncovered_color,
                         .scene_cap = plan.atlas->scene_cap,
-                        .background = plan.clear});
+                        .background = plan.clear,
+                        .footprint_filter = plan.sky});
     g.Disable(GL_SCISSOR_TEST);
     return {};
   }
@@ -379,6 +396,19 @@ Result<const Target*> Renderer::State::observe(const FrameInputs& in, Frame& fra
   return &final_target;
 }
 
+// The sky grid's tiles for this frame from the cache (nullopt: render the fresh atlas: the cache
+// is off or too small for the frame, or this is the first frame at its place).
+std::optional<SkyFrameTiles> Renderer::State::acquire_sky(const GpuScene& gpu, const View& view,
+                                                          const RenderSettings& settings,
+                                                          const FramePlan& plan) {
+  // Bytes a texel: RGBA16F colour, 32-bit depth, and the copy path's RGBA16F back buffer.
+  const int per_texel = settings.transfer == FaceTransfer::direct ? 12 : 20;
+  sky_cache.set_layout(sky_layout(sky_cache_bytes, per_texel, plan.limit));
+  const SkyKey key{gpu.id, view.position, plan.clear, plan.atlas->gutter};
+  if (!sky_cache.admit(key)) return std::nullopt;  // the first frame at this place: fresh
+  return sky_cache.acquire(key, *plan.atlas);
+}
+
 // Reads the result back, top row first.
 void Renderer::State::read_back(const Target& result, const View& view, bool linear_float,
                                 Frame& frame) {
@@ -435,6 +465,17 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
                           gpu.scene->background};
   auto plan = s.planner.plan(view, settings, inputs);
   if (!plan) return plan.error();
+  std::optional<SkyFrameTiles> sky;
+  if (plan->sky) {
+    sky = s.acquire_sky(gpu, view, settings, *plan);
+    if (!sky) {
+      // The cache is off or too small for this frame: the fresh atlas instead.
+      RenderSettings fresh = settings;
+      fresh.sky_reuse = false;
+      plan = s.planner.plan(view, fresh, inputs);
+      if (!plan) return plan.error();
+    }
+  }
   auto polygon = s.polygon_meshes(gpu, settings);
   if (!polygon) return polygon.error();
   const FrameInputs in{
@@ -446,7 +487,14 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   // 1, 2. The rest-frame faces, each reaching its texture.
   const FaceDraw faces{gl,       gpu,          view,     settings,     *plan,
                        in.depth, s.scene_pass, s.budget, s.background, s.sky_pass};
-  if (plan->path == FacePath::atlas) {
+  if (plan->sky) {
+    if (auto st = s.faces.render_sky(faces, s.sky_cache.layout(), *sky, s.atlas_pass, &frame);
+        !st) {
+      s.sky_cache.abandon();
+      return st.error();
+    }
+    s.sky_cache.commit();
+  } else if (plan->path == FacePath::atlas) {
     if (auto st = s.faces.render_atlas(faces, s.atlas_pass, &frame); !st) return st.error();
   } else if (plan->path == FacePath::faces) {
     if (auto st = s.faces.render_faces(faces, &frame); !st) return st.error();

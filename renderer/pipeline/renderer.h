@@ -36,6 +36,9 @@ namespace terrell::pipeline {
 
 struct GpuScene;  // gpu_scene.h: a scene's GL objects (UploadedScene holds one)
 
+// The sky cache's default byte budget per renderer (per render worker).
+inline constexpr std::size_t kDefaultSkyCacheBytes = std::size_t{128} << 20;
+
 class Renderer {
  public:
   // The context must be current on the calling thread for every call.
@@ -58,6 +61,19 @@ class Renderer {
   // The driver quirks worked around: quirks_for(GL_RENDERER) from create(); tests set others.
   const DriverQuirks& quirks() const;
   void set_quirks(const DriverQuirks& quirks);
+  // The sky cache (RenderSettings::sky_reuse): its byte budget covers its texture (linear half
+  // float), depth buffer and, with FaceTransfer::copy, back buffer; 0 turns it off (frames on
+  // the sky grid then render as without it). Changing it drops what the cache holds.
+  void set_sky_cache_bytes(std::size_t bytes);
+  struct SkyCacheStats {
+    std::size_t budget = 0;   // bytes allowed
+    std::size_t bytes = 0;    // bytes allocated now
+    std::size_t tiles = 0;    // tiles held
+    long long texels = 0;     // texels of the slots held
+    long long evictions = 0;  // tiles evicted to make room, over the renderer's life
+    long long repacks = 0;    // frames that packed their tiles afresh (SkyFrameTiles)
+  };
+  SkyCacheStats sky_cache_stats() const;
 
  private:
   Renderer();

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -59,9 +60,27 @@ double fresh_rate(int port, const Request& r) {
   return r.count / std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+// Frames per second of one drag (DragRow); 0 when an answer is not 200.
+double drag_rate(int port, bool reuse, int frames) {
+  const auto t0 = Clock::now();
+  auto conn = std::make_unique<RawConnection>(port);
+  for (int i = 0; i < frames; ++i) {
+    char body[256];
+    std::snprintf(body, sizeof body,
+                  R"({"observer": {"velocity": [0, 0, -%.2f]}, "image": {"width": 512, )"
+                  R"("height": 512}, "render": {"sky_reuse": %s}})",
+                  0.5 + 0.01 * i, reuse ? "true" : "false");
+    if (!conn->send(wire(Request{"", "POST", "/v1/render", body, 1}, false))) return 0.0;
+    const HttpResult a = conn->next(60000);
+    if (a.status != 200) return 0.0;
+    if (a.header("connection") == "close") conn = std::make_unique<RawConnection>(port);
+  }
+  return frames / std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
 }  // namespace
 
-std::vector<HttpRow> measure_http(const std::string& terrell_binary, int rounds,
+std::vector<HttpRow> measure_http(const std::string& terrell_binary, int rounds, DragRow& drag,
                                   std::string& error) {
   const std::filesystem::path data =
       std::filesystem::temp_directory_path() / ("terrell_bench_http." + std::to_string(::getpid()));
@@ -89,6 +108,17 @@ std::vector<HttpRow> measure_http(const std::string& terrell_binary, int rounds,
       }
     }
     rows.push_back(std::move(row));
+  }
+  // The server's one worker (the default on two cores) holds the sky between the drag's frames.
+  drag.frames = 50;
+  drag_rate(server.port(), true, 5);  // warm-up: shaders
+  for (int k = 0; k < rounds; ++k) {
+    drag.reuse.push_back(drag_rate(server.port(), true, drag.frames));
+    drag.fresh.push_back(drag_rate(server.port(), false, drag.frames));
+    if (drag.reuse.back() == 0.0 || drag.fresh.back() == 0.0) {
+      error = "the drag: an answer was not 200";
+      return {};
+    }
   }
   server.terminate();
   std::error_code ec;

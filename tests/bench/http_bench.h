@@ -16,9 +16,17 @@ struct HttpRow {
   std::vector<double> fresh;  // requests per second, a connection each, per round
 };
 
-// The service's throughput rows; `error` says why none could be measured (the server did not
-// start, a request failed).
-std::vector<HttpRow> measure_http(const std::string& terrell_binary, int rounds,
+// One client dragging a beta slider: frames of the box room at 512², beta 0.50 to 0.99 in
+// steps of 0.01 (50 requests, one kept-alive connection), with render.sky_reuse and without,
+// alternating; frames per second per round.
+struct DragRow {
+  int frames = 0;
+  std::vector<double> reuse, fresh;
+};
+
+// The service's throughput rows (and the drag's); `error` says why none could be measured
+// (the server did not start, a request failed).
+std::vector<HttpRow> measure_http(const std::string& terrell_binary, int rounds, DragRow& drag,
                                   std::string& error);
 
 }  // namespace terrell::bench

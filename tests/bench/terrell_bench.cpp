@@ -39,6 +39,7 @@
 #include "tests/bench/http_bench.h"
 #include "tests/bench/markdown_report.h"
 #include "tests/bench/median.h"
+#include "tests/bench/sequence_bench.h"
 #include "tests/bench/side_by_side.h"
 
 namespace {
@@ -46,7 +47,8 @@ namespace {
 using namespace terrell;
 using bench::median;
 
-const char* const kSections[] = {"table1", "methods", "ablation", "footprint", "scaling", "http"};
+const char* const kSections[] = {"table1",  "methods",   "ablation", "footprint",
+                                 "scaling", "sequences", "http"};
 
 struct Options {
   int frames = 9;
@@ -385,7 +387,7 @@ bool load_corpus(const std::string& dir, const std::string& name, scene::Scene& 
 int usage() {
   std::cerr
       << "usage: terrell_bench [--quick] [--frames N] [--warmup N] [--csv FILE] [--scenes DIR]"
-         " [--only table1|methods|ablation|footprint|scaling|http[,...]] [--sphere-only]"
+         " [--only table1|methods|ablation|footprint|scaling|sequences|http[,...]] [--sphere-only]"
          " [--markdown FILE] [--baseline OLD_BENCH] [--baseline-env FILE] [--rounds N (at least "
          "3)] [--terrell BIN]\n"
          "  --markdown FILE with --only: the sections that ran replace theirs in FILE, the\n"
@@ -722,11 +724,68 @@ void print_ratios(Suite& s, Output& out) {
   }
 }
 
+// Sequences at one place with the sky cache and without (sequence_bench.h); false when a scene
+// cannot be uploaded or a frame fails.
+bool run_sequences(Suite& s, Output& out) {
+  const int rounds = s.o.quick ? 2 : 3;
+  out.heading("Sequences at one place: with the sky cache (render.sky_reuse) and without",
+              "Per frame: the render call's wall time to readback (planning included, PNG "
+              "encoding not), medians over frames 2..N of each run, then the median over " +
+                  plural(rounds, "round") +
+                  " alternating fresh, cached (a cold cache each run) and plain runs in one "
+                  "process; sky cache budget " +
+                  std::to_string(s.renderer.sky_cache_stats().budget >> 20) +
+                  " MiB (the default). Lookup + readback: the cached frames' own lookup and "
+                  "readback stages alone. Plain: method plain (no relativity) of the same "
+                  "views.");
+  out.header(
+      "| scene | sequence | output | frames (through the cache) | fresh ms | cached ms | "
+      "speed-up | cached first frame ms | lookup + readback ms | cached / (lookup + readback) | "
+      "plain ms | tiles rendered / reused per frame |\n"
+      "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
+  std::vector<std::pair<std::string, scene::Scene>> first;
+  first.emplace_back("box_room", scene::make_box_room());
+  auto scenes =
+      corpus_scenes(s.o, std::move(first), {"MetalRoughSpheresNoTextures", "OrientationTest"});
+  for (auto& [name, sc] : scenes) {
+    auto g = pipeline::UploadedScene::upload(s.ctx, sc);
+    if (!g) return false;
+    const std::string scene_name = name;
+    const pipeline::UploadedScene& uploaded = *g;
+    const bench::ViewOf view_of = [&](const bench::SequenceStep& st, int size) {
+      pipeline::View v = Bench::view_for(scene_name, uploaded, size, st.beta, "forward");
+      v.orientation = glm::angleAxis(glm::radians(st.yaw_deg), glm::dvec3(0, 1, 0));
+      return v;
+    };
+    for (const bench::Sequence& seq : bench::standard_sequences()) {
+      for (int size : {512, 1024}) {
+        bench::SequenceRow r;
+        std::string error;
+        if (!bench::measure_sequence(s.renderer, uploaded, name, view_of, seq, size, rounds, r,
+                                     error)) {
+          std::cerr << "terrell_bench: sequences: " << error << "\n";
+          return false;
+        }
+        const double fresh = median(r.fresh), reuse = median(r.reuse);
+        const double lookup = median(r.lookup);
+        out.row(
+            "| %s | %s | %d² | %d (%d) | %.1f | %.1f | %.2f× | %.1f | %.1f | %.2f | %.1f | "
+            "%.0f / %.0f |\n",
+            name.c_str(), seq.name.c_str(), size, r.frames, r.frames_cached, fresh, reuse,
+            fresh / reuse, median(r.reuse_first), lookup, reuse / lookup, median(r.plain),
+            r.tiles_rendered, r.tiles_reused);
+      }
+    }
+  }
+  return true;
+}
+
 // The service's throughput through HTTP (http_bench.h); false when it cannot be measured.
 bool run_http(Suite& s, Output& out) {
   const int rounds = 3;
   std::string error;
-  const auto rows = bench::measure_http(s.o.terrell, rounds, error);
+  bench::DragRow drag;
+  const auto rows = bench::measure_http(s.o.terrell, rounds, drag, error);
   if (rows.empty()) {
     std::cerr << "terrell_bench: http: " << error << "\n";
     return false;
@@ -746,6 +805,17 @@ bool run_http(Suite& s, Output& out) {
     out.row("| %s | %d | %.0f | %.0f | %.2f× |\n", r.what.c_str(), r.requests, kept, fresh,
             kept / fresh);
   }
+  out.heading("HTTP: one client dragging β, with the sky cache and without",
+              "POST /v1/render, the box room at 512², β 0.50 to 0.99 in steps of 0.01 (" +
+                  std::to_string(drag.frames) +
+                  " requests, one after another) over one kept-alive connection, "
+                  "render.sky_reuse true against false, alternating for " +
+                  plural(rounds, "round") + "; medians over the rounds.");
+  out.header(
+      "| frames per drag | with the cache, frames/s | without, frames/s | ratio |\n"
+      "|---:|---:|---:|---:|\n");
+  const double with = median(drag.reuse), without = median(drag.fresh);
+  out.row("| %d | %.1f | %.1f | %.2f× |\n", drag.frames, with, without, with / without);
   return true;
 }
 
@@ -756,6 +826,7 @@ bool run_round(Suite& s, Output& out) {
   if (s.want("ablation")) run_ablation(s);
   if (s.want("footprint") && !run_footprint(s)) return false;
   if (s.want("scaling") && !run_scaling(s)) return false;
+  if (s.want("sequences") && !run_sequences(s, out)) return false;
   if (s.want("http") && !run_http(s, out)) return false;
   print_ratios(s, out);
   return true;

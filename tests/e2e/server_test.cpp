@@ -21,6 +21,7 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
+#include "api/base64.h"
 #include "renderer/image/image.h"
 #include "tests/e2e/e2e_support.h"
 #include "tests/support/http_client.h"
@@ -362,6 +363,49 @@ TEST_F(ServerTest, AcceptJsonGivesTimingsAndBase64) {
     EXPECT_TRUE(j["timings"].contains(k)) << k;
   }
   EXPECT_GT(j["image_base64"].get<std::string>().size(), 100u);
+}
+
+// render.sky_reuse through HTTP, on the suite's server of two workers: a beta drag at one place
+// stays on the worker that holds its sky (the first frame fresh, the second filling the cache,
+// every later one reusing tiles), each frame says so (JSON `tiles`, Server-Timing) and is as
+// close to the exact reference (method exact at twice the size, box-filtered) as the fresh
+// frame, within 0.5 dB; without the flag nothing is cached.
+TEST_F(ServerTest, SkyReuseKeepsAPlaceOnItsWorkerAndThePicture) {
+  auto headers = kJson;
+  headers["Accept"] = "application/json";
+  auto render = [&](double beta, bool reuse, const char* method = "sphere", int size = 128) {
+    json body = {{"observer", {{"velocity", {0.0, 0.0, -beta}}}},
+                 {"image", {{"width", size}, {"height", size}}},
+                 {"render", {{"method", method}, {"sky_reuse", reuse}}}};
+    const auto r = http_request(port(), "POST", "/v1/render", body.dump(), headers);
+    EXPECT_EQ(r.status, 200) << r.body;
+    return r;
+  };
+  auto picture = [](const HttpResult& r) {
+    const auto bytes = api::decode_base64(json::parse(r.body)["image_base64"].get<std::string>());
+    if (!bytes) return image::Image8{};
+    auto img = image::decode8(*bytes);
+    EXPECT_TRUE(img);
+    return img ? *img : image::Image8{};
+  };
+  for (int k = 0; k < 6; ++k) {
+    SCOPED_TRACE(k);
+    const double beta = 0.5 + 0.05 * k;
+    const auto cached = render(beta, true);
+    const auto fresh = render(beta, false);
+    const json c = json::parse(cached.body), f = json::parse(fresh.body);
+    EXPECT_EQ(c["tiles"]["sky_cache"], k > 0) << "a place's first frame is fresh";
+    EXPECT_FALSE(f["tiles"]["sky_cache"]);
+    if (k > 1) {
+      EXPECT_GT(c["tiles"]["reused"].get<int>(), 0) << "the same worker, its sky kept";
+    }
+    EXPECT_NE(cached.header("server-timing").find("tiles;desc=\""), std::string::npos);
+    const image::Image8 ref = image::downsample(picture(render(beta, false, "exact", 256)), 2);
+    EXPECT_GE(image::compare(picture(cached), ref).psnr_db,
+              image::compare(picture(fresh), ref).psnr_db - 0.5);
+  }
+  const json info = json::parse(http_request(port(), "GET", "/v1/info").body);
+  EXPECT_EQ(info["limits"]["sky_cache_bytes_per_worker"], 128 << 20);
 }
 
 TEST_F(ServerTest, EveryErrorIsProblemJson) {

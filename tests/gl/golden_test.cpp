@@ -1,8 +1,10 @@
 // Terrell golden images: the box room and two conformance scenes at beta = 0, 0.5, 0.9, 0.99,
 // compared with tests/golden/*.png (per-pixel tolerance 5/255 on all but 0.1% of pixels, PSNR
 // >= 40 dB). A failing test writes <name>.actual.png and <name>.diff.png to the test output
-// folder. TERRELL_UPDATE_GOLDENS=1 (scripts/update-goldens.sh) writes the goldens instead:
-// look at them before committing.
+// folder. The goldens are fresh frames (render.sky_reuse off): a frame through the sky cache
+// samples other texels (whole grid tiles, up to twice finer) and is held to the exact reference
+// instead (tests/gl/sky_reuse_test.cpp). TERRELL_UPDATE_GOLDENS=1 (scripts/update-goldens.sh)
+// writes the goldens instead: look at them before committing.
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -30,7 +32,9 @@ class GoldenTest : public GlTest {
     SCOPED_TRACE(name);
     auto gpu = pipeline::UploadedScene::upload(*ctx_, s);
     ASSERT_TRUE(gpu) << gpu.error().message;
-    auto out = service::render_to_image(*renderer_, *gpu, req);
+    api::RenderRequest fresh = req;
+    fresh.render.sky_reuse = false;
+    auto out = service::render_to_image(*renderer_, *gpu, fresh);
     ASSERT_TRUE(out) << out.error().message;
     const std::string golden = golden_dir() + "/" + name + ".png";
     if (updating()) {

@@ -22,6 +22,7 @@
 #include "renderer/scene/box_room.h"
 #include "service/render_job.h"
 #include "tests/gl/gl_fixture.h"
+#include "tests/gl/reference_frames.h"
 #include "tests/gl/test_scenes.h"
 
 namespace terrell::testing {
@@ -273,11 +274,15 @@ TEST_F(PipelineTest, ExrValuesRoundTrip) {
   }
 }
 
+// Fresh frames (render.sky_reuse off) are a function of the request alone. (With the sky cache a
+// frame at a place seen before reuses tiles other frames rendered: as close to the reference,
+// not the same bytes; the same sequence gives the same pixels: tests/gl/sky_reuse_test.cpp.)
 TEST_F(PipelineTest, SameRequestSameBytes) {
   const scene::Scene room = scene::make_box_room();
   auto gpu = pipeline::UploadedScene::upload(*ctx_, room);
   ASSERT_TRUE(gpu);
   api::RenderRequest req;
+  req.render.sky_reuse = false;
   req.observer.velocity = glm::dvec3(0.3, 0.1, -0.8);
   req.image.width = 200;
   req.image.height = 120;
@@ -334,34 +339,6 @@ TEST_F(PipelineTest, FastPathsMatchThePapersPath) {
       ++index;
     }
   }
-}
-
-// The sentinel colour the atlas tests give uncovered pixels, and how many pixels show it.
-constexpr glm::vec4 kHoleColor{1.0f, 0.0f, 1.0f, 1.0f};
-int count_holes(const image::Image8& im) {
-  int holes = 0;
-  for (int y = 0; y < im.height; ++y) {
-    for (int x = 0; x < im.width; ++x) {
-      const std::uint8_t* p = im.row(y) + x * 4;
-      holes += (p[0] == 255 && p[1] == 0 && p[2] == 255) ? 1 : 0;
-    }
-  }
-  return holes;
-}
-
-// The exact reference for view v: method exact at 2 texels per pixel, rendered at 2x and
-// box-filtered to v's size.
-Result<image::Image8> exact_reference(pipeline::Renderer& r, const pipeline::GpuScene& gpu,
-                                      const pipeline::View& v) {
-  pipeline::RenderSettings reference;
-  reference.method = Method::exact;
-  reference.face_texels_per_pixel = 2.0;
-  pipeline::View big = v;
-  big.width *= 2;
-  big.height *= 2;
-  auto ref = r.render(gpu, big, reference);
-  if (!ref) return ref.error();
-  return image::downsample(ref->srgb, 2);
 }
 
 // The face atlas renders each tile at its own 1/D resolution instead of each face at its most

@@ -2,6 +2,7 @@
 add_executable(terrell_unit_tests
   physics_test.cpp
   face_atlas_test.cpp
+  sky_cache_test.cpp
   direction_cap_test.cpp
   frustum_test.cpp
   doppler_color_test.cpp

@@ -18,6 +18,7 @@
 #include "renderer/physics/direction_cap.h"
 #include "renderer/physics/face_atlas.h"
 #include "renderer/physics/relativity.h"
+#include "renderer/physics/sky_tiles.h"
 #include "renderer/physics/sphere_mesh.h"
 
 namespace terrell::physics {
@@ -484,6 +485,112 @@ TEST(FaceAtlas, GroupByTilesKeepsEveryTriangleInItsTile) {
     }
     EXPECT_EQ(total, mesh.faces[static_cast<std::size_t>(f)].count);
   }
+}
+
+// The sky grid (physics/sky_tiles.h): tiles hold what the rule asks for, in slots of powers of
+// two.
+TEST(SkyTiles, TexelsRoundTheWantUpAndSlotsArePowersOfTwo) {
+  for (double want : {0.5, 5.0, 6.0, 6.5, 30.0, 62.0, 62.5, 100.0, 1000.0}) {
+    const int texels = sky_tile_texels(want, 1, 4096);
+    EXPECT_EQ(texels, std::max(kSkyMinTexels, static_cast<int>(std::ceil(want)))) << want;
+    const int slot = sky_slot_edge(texels, 1);
+    EXPECT_EQ(slot & (slot - 1), 0) << want;
+    EXPECT_GE(slot, kSkyMinSlot);
+    EXPECT_GE(slot, texels + 2) << want;
+    if (slot > kSkyMinSlot) {
+      EXPECT_LT(slot / 2, texels + 2) << want;
+    }
+  }
+  EXPECT_EQ(sky_tile_texels(62.0 + 1e-12, 1, 4096), 62) << "rounding noise is not a texel";
+  EXPECT_EQ(sky_tile_texels(0.3, 1, 4096), kSkyMinTexels);
+  EXPECT_EQ(sky_tile_texels(5000.0, 1, 3000), 2046) << "what the largest slot holds";
+}
+
+TEST(SkyTiles, GridTileIsTheWholeTileOnTheEquiAngularGrid) {
+  const AtlasTile t = sky_tile(kPosY, 3, 11, 62, 128, 256);
+  EXPECT_EQ(t.tiles, kSkyTilesPerEdge);
+  EXPECT_EQ(t.c0, 3 * kSkyCellsPerTile);
+  EXPECT_EQ(t.c1, 4 * kSkyCellsPerTile);
+  EXPECT_EQ(t.r0, 11 * kSkyCellsPerTile);
+  EXPECT_EQ(t.r1, 12 * kSkyCellsPerTile);
+  EXPECT_DOUBLE_EQ(t.s0, grid_coordinate(t.c0, kAtlasProbeCells));
+  EXPECT_DOUBLE_EQ(t.s1, grid_coordinate(t.c1, kAtlasProbeCells));
+  EXPECT_DOUBLE_EQ(t.t0, grid_coordinate(t.r0, kAtlasProbeCells));
+  EXPECT_DOUBLE_EQ(t.t1, grid_coordinate(t.r1, kAtlasProbeCells));
+  EXPECT_EQ(t.width, 62);
+  EXPECT_EQ(sky_slot_of(t, 1), 64);
+}
+
+class SkyAtSpeed : public ::testing::TestWithParam<Case> {};
+
+// Every pixel lands in a tile at least as fine as the rule asks, and no more than twice as fine
+// as the power-of-two rounding allows (between probe corners the magnification may rise a little).
+TEST_P(SkyAtSpeed, EveryPixelLandsInAGridTileAtLeastAsFineAsTheRuleAsks) {
+  const Case c = GetParam();
+  const glm::dvec3 beta(0.0, 0.0, -c.beta);
+  const PerspectiveView view = view_of(256, 192, c.yaw);
+  const FaceAtlas a = plan_sky_atlas(probe_face_atlas(beta, view, 2.0, 2), FaceAtlasOptions{});
+  ASSERT_FALSE(a.tiles.empty());
+  std::vector<double> steps;
+  const double worst = check_pixels_in_tiles(a, view, beta, 3, std::nullopt, nullptr, &steps);
+  EXPECT_LE(worst, 1.1) << "a texel covers " << worst << " output pixels";
+  EXPECT_GT(worst, 0.5) << "tiles are finer than the rule asks";
+  for (const AtlasTile& t : a.tiles) {
+    EXPECT_EQ(t, sky_tile(t.face, t.i, t.j, t.width)) << "not the grid's own tile";
+  }
+}
+
+// What makes reuse pay: one step of a 48-frame sweep (by rapidity) changes most tiles' texel
+// counts by less than the cache's slack (pipeline/sky_cache.h: 1.25), so they serve again.
+TEST(SkyTiles, OneStepOfASweepKeepsMostTilesWithinAQuarterOfTheirTexels) {
+  const double eta = std::atanh(0.9), step = std::atanh(0.99) / 47.0;
+  const FaceAtlas a =
+      plan_sky_atlas(probe_face_atlas({0, 0, -std::tanh(eta)}, view_of(256, 256)), {});
+  const FaceAtlas b =
+      plan_sky_atlas(probe_face_atlas({0, 0, -std::tanh(eta + step)}, view_of(256, 256)), {});
+  int within = 0;
+  for (const AtlasTile& t : b.tiles) {
+    for (const AtlasTile& u : a.tiles) {
+      if (u.face == t.face && u.i == t.i && u.j == t.j && u.width >= t.width &&
+          u.width <= 1.25 * t.width) {
+        ++within;
+      }
+    }
+  }
+  EXPECT_GT(within, static_cast<int>(b.tiles.size()) / 2) << within << " of " << b.tiles.size();
+}
+
+INSTANTIATE_TEST_SUITE_P(Speeds, SkyAtSpeed,
+                         ::testing::Values(Case{0.0, 0.0}, Case{0.5, 0.0}, Case{0.9, 0.0},
+                                           Case{0.99, 0.0}, Case{0.9, 90.0}, Case{0.9, 180.0}));
+
+// With the scene's cap, the tiles dropped lie beyond the lookup's cap, and every pixel inside
+// it still finds a tile as fine as it needs.
+TEST(SkyTiles, SceneCapDropsOnlyTilesBeyondTheLookupsCap) {
+  const glm::dvec3 eye(0.0, 0.0, 5.0), toward(0.0, 0.0, -1.0), beta = 0.5 * toward;
+  const auto cap = box_direction_cap(eye, glm::dvec3(-1.0), glm::dvec3(1.0));
+  ASSERT_TRUE(cap);
+  FaceAtlasOptions o;
+  o.scene_cap = cap;
+  const PerspectiveView view = view_of(192, 192, 10.0);
+  const FaceAtlasProbes probes = probe_face_atlas(beta, view);
+  const FaceAtlas whole = plan_sky_atlas(probes, {});
+  const FaceAtlas culled = plan_sky_atlas(probes, o);
+  ASSERT_TRUE(culled.scene_cap);
+  EXPECT_GT(culled.tiles_dropped, 0);
+  EXPECT_EQ(culled.tiles.size() + static_cast<std::size_t>(culled.tiles_dropped),
+            whole.tiles.size());
+  EXPECT_NEAR(culled.scene_cap->radius, cap->radius + 4.0 * whole.max_texel_angle(), 1e-12);
+  for (const AtlasTile& t : whole.tiles) {
+    const bool kept = std::any_of(culled.tiles.begin(), culled.tiles.end(),
+                                  [&](const AtlasTile& k) { return k == t; });
+    if (kept) continue;
+    EXPECT_GT(angle_to_face_rect(cap->axis, t.face, t.s0, t.s1, t.t0, t.t1),
+              culled.scene_cap->radius + kSceneCapSlack);
+  }
+  int checked = 0;
+  EXPECT_LE(check_pixels_in_tiles(culled, view, beta, 1, culled.scene_cap, &checked), 1.1);
+  EXPECT_GT(checked, 100);
 }
 
 }  // namespace
