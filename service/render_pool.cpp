@@ -52,6 +52,7 @@ constexpr std::chrono::milliseconds kAffinityWait{10};
 RenderPool::RenderPool(PoolOptions options) : options_(std::move(options)) {
   if (options_.workers < 1) options_.workers = 1;
   last_place_.assign(static_cast<std::size_t>(options_.workers), 0);
+  sky_bytes_.assign(static_cast<std::size_t>(options_.workers), 0);
   waiting_.assign(static_cast<std::size_t>(options_.workers), false);
   gpu_scenes_.assign(static_cast<std::size_t>(options_.workers), 0);
   gpu_scene_bytes_.assign(static_cast<std::size_t>(options_.workers), 0);
@@ -326,13 +327,12 @@ std::deque<std::shared_ptr<RenderPool::Job>>::iterator RenderPool::pick(int w) {
 
 bool RenderPool::over_recycle_bound() const {
   if (options_.recycle_rss_bytes == 0) return false;
-  const std::size_t accounted =
-      (options_.memory != nullptr ? options_.memory->used() : 0) +
-      static_cast<std::size_t>(options_.workers) * options_.sky_cache_bytes;
+  std::size_t accounted = options_.memory != nullptr ? options_.memory->used() : 0;
   std::size_t floor = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     floor = rss_at_start_;
+    for (std::size_t b : sky_bytes_) accounted += b;
   }
   return process_rss_bytes() > floor + accounted + options_.recycle_rss_bytes;
 }
@@ -363,6 +363,7 @@ void RenderPool::worker_main(int index) {
     std::lock_guard<std::mutex> lock(mutex_);
     gpu_scenes_[w] = 0;
     gpu_scene_bytes_[w] = 0;
+    sky_bytes_[w] = 0;
     if (g.context) {
       ++contexts_recycled_;
       return true;
@@ -435,6 +436,7 @@ void RenderPool::worker_main(int index) {
     --busy_;
     gpu_scenes_[w] = cache->count();
     gpu_scene_bytes_[w] = cache->bytes();
+    sky_bytes_[w] = gl.renderer->sky_cache_stats().bytes;
   }
   cache.reset();  // GL objects go while the context is current
   gl.renderer.reset();

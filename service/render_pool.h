@@ -41,8 +41,8 @@ struct PoolOptions {
   // keeps for a context (llvmpipe's compiled shader variants, its texture and scene pools)
   // goes with it, and its uploaded scenes are uploaded again when next asked for. 0: never.
   std::size_t recycle_rss_bytes = 0;
-  // Each worker's sky cache (pipeline::Renderer::set_sky_cache_bytes; counted with `memory`'s
-  // use against recycle_rss_bytes, allocated or not).
+  // Each worker's sky cache (pipeline::Renderer::set_sky_cache_bytes); what it has allocated is
+  // counted with `memory`'s use against recycle_rss_bytes.
   std::size_t sky_cache_bytes = pipeline::kDefaultSkyCacheBytes;
 };
 
@@ -96,6 +96,7 @@ class RenderPool final : public FrameRenderer {
   std::deque<std::shared_ptr<Job>>::iterator pick(int w);
   std::vector<std::uint64_t> last_place_;  // under mutex_: per worker, the sky it rendered last
   std::vector<bool> waiting_;              // under mutex_: per worker, waiting for a job
+  std::vector<std::size_t> sky_bytes_;     // under mutex_: per worker, its sky cache's bytes
   std::uint64_t contexts_recycled_ = 0;    // under mutex_
   std::size_t rss_at_start_ = 0;           // under mutex_: the RSS once every worker was up
 
