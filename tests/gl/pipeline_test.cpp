@@ -136,6 +136,11 @@ struct MarkerCase {
   // tessellation), cubemap and exact; polygon's straight edges are its artifact, measured and
   // printed, bounded only so that a marker in the wrong place still fails.
   double bound_px = 0.5;
+  // Through the sky cache: the frame measured is the third at its place, after frames at
+  // `before` times its speed, so that it reuses their tiles (held tiles serve needs that fell:
+  // speeding up ahead, slowing down behind).
+  bool sky_reuse = false;
+  std::vector<double> before = {0.8, 0.9};
 };
 
 void PrintTo(const MarkerCase& c, std::ostream* os) { *os << c.name; }
@@ -165,11 +170,21 @@ TEST_P(MarkerTest, MarkersAppearWhereTheFormulaPutsThem) {
     }
   }
   const scene::Scene markers = make_marker_scene(dirs, alphas);
-  v.velocity = beta;
+  auto gpu = pipeline::upload_scene(gl(), markers);
+  ASSERT_TRUE(gpu);
   pipeline::RenderSettings settings;
   settings.method = c.method;
-  auto frame = render(markers, v, settings);
+  settings.sky_reuse = c.sky_reuse;
+  for (double before : c.sky_reuse ? c.before : std::vector<double>{}) {
+    v.velocity = before * beta;
+    ASSERT_TRUE(renderer_->render(*gpu, v, settings));
+  }
+  v.velocity = beta;
+  auto frame = renderer_->render(*gpu, v, settings);
   ASSERT_TRUE(frame) << frame.error().message;
+  if (c.sky_reuse) {
+    EXPECT_GT(frame->tiles_reused, 0) << "the measured frame reuses tiles";
+  }
   save_for_review(frame->srgb,
                   std::string("markers_") + pipeline::to_string(c.method) + "_" + c.name);
   double worst = 0.0;
@@ -188,15 +203,17 @@ TEST_P(MarkerTest, MarkersAppearWhereTheFormulaPutsThem) {
               c.name, worst);
 }
 
-INSTANTIATE_TEST_SUITE_P(AlongAndAcross, MarkerTest,
-                         ::testing::Values(MarkerCase{0.5, {0, 0, -1}, "along_0_5"},
-                                           MarkerCase{0.9, {0, 0, -1}, "along_0_9"},
-                                           MarkerCase{0.99, {0, 0, -1}, "along_0_99"},
-                                           MarkerCase{0.5, {1, 0, 0}, "across_0_5"},
-                                           MarkerCase{0.9, {1, 0, 0}, "across_0_9"},
-                                           MarkerCase{0.99, {1, 0, 0}, "across_0_99"},
-                                           MarkerCase{0.9, {0, 0, 1}, "against_0_9"}),
-                         [](const auto& param_info) { return std::string(param_info.param.name); });
+INSTANTIATE_TEST_SUITE_P(
+    AlongAndAcross, MarkerTest,
+    ::testing::Values(
+        MarkerCase{0.5, {0, 0, -1}, "along_0_5"}, MarkerCase{0.9, {0, 0, -1}, "along_0_9"},
+        MarkerCase{0.99, {0, 0, -1}, "along_0_99"}, MarkerCase{0.5, {1, 0, 0}, "across_0_5"},
+        MarkerCase{0.9, {1, 0, 0}, "across_0_9"}, MarkerCase{0.99, {1, 0, 0}, "across_0_99"},
+        MarkerCase{0.9, {0, 0, 1}, "against_0_9"},
+        MarkerCase{0.9, {0, 0, -1}, "sky_along_0_9", Method::sphere, 0.5, true},
+        MarkerCase{0.99, {1, 0, 0}, "sky_across_0_99", Method::sphere, 0.5, true},
+        MarkerCase{0.9, {0, 0, 1}, "sky_against_0_9", Method::sphere, 0.5, true, {1.05, 1.02}}),
+    [](const auto& param_info) { return std::string(param_info.param.name); });
 
 MarkerCase with(MarkerCase c, Method m, double bound_px = 0.5) {
   c.method = m;
