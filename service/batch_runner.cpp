@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -14,6 +15,20 @@
 namespace terrell::service {
 
 namespace fs = std::filesystem;
+
+std::vector<std::size_t> run_order(const std::string& scene_key,
+                                   const std::vector<api::RenderRequest>& requests) {
+  std::map<std::uint64_t, std::size_t> first;  // place -> the first frame there
+  std::vector<std::size_t> group(requests.size()), order(requests.size());
+  for (std::size_t n = 0; n < requests.size(); ++n) {
+    const std::uint64_t place = sky_place(scene_key, requests[n]);
+    group[n] = place == 0 ? n : first.emplace(place, n).first->second;
+    order[n] = n;
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return group[a] < group[b]; });
+  return order;
+}
 
 BatchRunner::BatchRunner(BatchStore& store, FrameRenderer& renderer, SceneSource& scenes)
     : store_(store), renderer_(renderer), scenes_(scenes) {}
@@ -101,7 +116,7 @@ void BatchRunner::process(const std::shared_ptr<Batch>& b) {
   if (!scene) return store_.mark_failed(b, "scene: " + scene.error().message);
   if (!*scene) return store_.mark_failed(b, "scene: not loaded");
 
-  for (std::size_t n = 0; n < b->requests.size(); ++n) {
+  for (std::size_t n : run_order(key, b->requests)) {
     store_.expire_due();
     {
       std::lock_guard lk(store_.mu);

@@ -1,16 +1,25 @@
 // Terrell service: the batch runner, the one thread that renders: the queued batches' missing
-// frames in creation order, through the FrameRenderer, with the store's expiry passes between
-// them (so expiry needs no thread of its own).
+// frames in creation order (run_order), through the FrameRenderer, with the store's expiry
+// passes between them (so expiry needs no thread of its own).
 #pragma once
 
 #include <chrono>
+#include <cstddef>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "service/batch_manager.h"
 #include "service/batch_store.h"
 #include "service/frame_renderer.h"
 
 namespace terrell::service {
+
+// The order a batch's frames render in: frame order, but frames that reuse the sky
+// (render.sky_reuse) grouped by place (sky_place), each group where its first frame is, so that
+// the worker holding a place's sky renders its frames back to back. Frame numbers do not change.
+std::vector<std::size_t> run_order(const std::string& scene_key,
+                                   const std::vector<api::RenderRequest>& requests);
 
 class BatchRunner {
  public:

@@ -2,6 +2,8 @@
 #include "service/render_job.h"
 
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <memory>
 
 #include "renderer/core/clock.h"
@@ -109,6 +111,19 @@ Result<RenderedFrame> render_frame(pipeline::Renderer& renderer,
   rendered.exr.compression = request.image.exr_compression;
   rendered.view = *view;
   return rendered;
+}
+
+std::uint64_t sky_place(const std::string& scene_key, const api::RenderRequest& r) {
+  if (!r.render.sky_reuse) return 0;
+  char text[256];
+  const glm::dvec3 p = r.observer.position.value_or(glm::dvec3(0.0));
+  const glm::dvec3 c = r.background.kind == pipeline::Background::Kind::color ? r.background.color
+                                                                              : glm::dvec3(-1.0);
+  std::snprintf(text, sizeof text, "|%d|%.17g|%.17g|%.17g|%d|%.9g|%.9g|%.9g",
+                r.observer.position ? 1 : 0, p.x, p.y, p.z, static_cast<int>(r.background.kind),
+                c.x, c.y, c.z);
+  const std::uint64_t h = std::hash<std::string>{}(scene_key + text);
+  return h == 0 ? 1 : h;
 }
 
 Result<RenderOutput> encode_frame(RenderedFrame&& rendered) {

@@ -40,6 +40,11 @@ Result<RenderedFrame> render_frame(pipeline::Renderer& renderer,
                                    const pipeline::UploadedScene& scene,
                                    const api::RenderRequest& request,
                                    const api::Limits& limits = {}, const StopToken& stop = {});
+// Where a request's rest-frame sky is, as far as the request says (the scene, the eye when given,
+// the background), hashed: requests with the same place can share a worker's sky cache. 0 when
+// the request does not reuse the sky (render.sky_reuse off).
+std::uint64_t sky_place(const std::string& scene_key, const api::RenderRequest& request);
+
 // Encodes a rendered frame (PNG or EXR); needs no GL context.
 Result<RenderOutput> encode_frame(RenderedFrame&& rendered);
 

@@ -19,7 +19,7 @@ namespace terrell::service {
 struct RenderPool::Job {
   RenderTask task;
   Clock::time_point enqueued;
-  std::uint64_t place = 0;  // sky_place(task); 0: none
+  std::uint64_t place = 0;  // sky_place(); 0: none
   // The worker renders and reads back; the caller's thread encodes (RenderPool::render), so a
   // worker starts its next frame while the last one is still being encoded.
   std::promise<Result<std::pair<RenderedFrame, double>>> promise;  // frame, queue ms
@@ -27,22 +27,6 @@ struct RenderPool::Job {
 };
 
 namespace {
-
-// Where a task's rest-frame sky is (the sky cache's key as far as the request says it: the scene,
-// the given eye position, the background), as a hash; 0 when the task does not reuse the sky.
-std::uint64_t sky_place(const RenderTask& task) {
-  const api::RenderRequest& r = task.request;
-  if (!r.render.sky_reuse) return 0;
-  char text[256];
-  const glm::dvec3 p = r.observer.position.value_or(glm::dvec3(0.0));
-  const glm::dvec3 c = r.background.kind == pipeline::Background::Kind::color ? r.background.color
-                                                                              : glm::dvec3(-1.0);
-  std::snprintf(text, sizeof text, "|%d|%.17g|%.17g|%.17g|%d|%.9g|%.9g|%.9g",
-                r.observer.position ? 1 : 0, p.x, p.y, p.z, static_cast<int>(r.background.kind),
-                c.x, c.y, c.z);
-  const std::uint64_t h = std::hash<std::string>{}(task.scene_key + text);
-  return h == 0 ? 1 : h;
-}
 
 // How long a job waits for the idle worker that holds its sky to take it before any worker may.
 constexpr std::chrono::milliseconds kAffinityWait{10};
@@ -132,7 +116,7 @@ Result<RenderResult> RenderPool::render(const RenderTask& task) {
   auto job = std::make_shared<Job>();
   job->task = task;
   job->enqueued = Clock::now();
-  job->place = sky_place(task);
+  job->place = sky_place(task.scene_key, task.request);
   auto future = job->promise.get_future();
   {
     std::lock_guard<std::mutex> lock(mutex_);

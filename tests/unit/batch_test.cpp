@@ -24,6 +24,7 @@
 
 #include "service/batch_cli.h"
 #include "service/batch_manager.h"
+#include "service/batch_runner.h"
 #include "tests/support/test_support.h"
 
 namespace terrell::service {
@@ -259,6 +260,27 @@ std::vector<TarMember> read_tar(const std::vector<BodyPart>& parts) {
 }
 
 // ---- tests --------------------------------------------------------------------------------
+
+// Frames that reuse the sky run grouped by place, each group where its first frame is; frames
+// that do not keep their places in the order; frame numbers are untouched (the order is of
+// indices).
+TEST(BatchRunOrder, FramesThatReuseTheSkyRunGroupedByPlace) {
+  auto at = [](double x, bool reuse) {
+    api::RenderRequest r;
+    r.observer.position = glm::dvec3(x, 1.0, 5.0);
+    r.render.sky_reuse = reuse;
+    return r;
+  };
+  const std::vector<api::RenderRequest> frames = {at(0, true),  at(1, true), at(0, true),
+                                                  at(0, false), at(1, true), at(0, true)};
+  EXPECT_EQ(run_order("builtin:box-room", frames), (std::vector<std::size_t>{0, 2, 5, 1, 4, 3}));
+  std::vector<api::RenderRequest> fresh = frames;
+  for (auto& r : fresh) r.render.sky_reuse = false;
+  EXPECT_EQ(run_order("builtin:box-room", fresh), (std::vector<std::size_t>{0, 1, 2, 3, 4, 5}))
+      << "without sky reuse, frame order";
+  EXPECT_NE(sky_place("builtin:box-room", frames[0]), sky_place("sha256:other", frames[0]));
+  EXPECT_EQ(sky_place("builtin:box-room", frames[3]), 0u);
+}
 
 TEST(BatchManager, RunsToDoneFramesAndTotals) {
   const std::string dir = temp_dir("done");
