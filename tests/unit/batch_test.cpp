@@ -311,7 +311,9 @@ TEST(BatchManager, RunsToDoneFramesAndTotals) {
   EXPECT_DOUBLE_EQ(s->totals.faces_render, want.faces_render);
   EXPECT_DOUBLE_EQ(s->totals.total, want.total);
   EXPECT_DOUBLE_EQ(s->totals.encode, want.encode);
-  EXPECT_EQ(m.batches_pending(), 0u);
+  // The runner lets go of a batch just after it reads as done (the done marker is written
+  // first): the queue empties a moment later.
+  EXPECT_TRUE(wait_until([&] { return m.batches_pending() == 0; }));
 
   for (int n = 0; n < 5; ++n) {
     std::string type;
