@@ -45,7 +45,8 @@ ALLOWED = {
     "api/": RENDERER_BASE + ["renderer/pipeline/frame.h", "api/"],
     "service/": RENDERER_BASE + sorted(GL_FREE_PIPELINE) + ["api/", "service/"],
     "tests/unit/": RENDERER_BASE + sorted(GL_FREE_PIPELINE) + [
-        "renderer/pipeline/frame_plan.h", "renderer/pipeline/memo.h", "api/", "service/",
+        "renderer/pipeline/frame_plan.h", "renderer/pipeline/memo.h",
+        "renderer/pipeline/sky_cache.h", "api/", "service/",
         "tests/unit/", "tests/support/", "tests/e2e/e2e_support.h"],
 }
 GL_FREE_FOLDERS = ["renderer/core/", "renderer/physics/", "renderer/scene/", "renderer/image/",
