@@ -112,7 +112,7 @@ Status FacePass::render_atlas(const FaceDraw& d, AtlasLookupPass& lookup, Frame*
 }
 
 std::size_t FacePass::sky_bytes() const {
-  // RGBA16F colour and a 32-bit depth texel; the copy path's back buffer as much again.
+  // RGBA16F colour and a 32-bit depth texel (the copy path's back buffer is not counted here).
   return static_cast<std::size_t>(sky_w_) * static_cast<std::size_t>(sky_h_) * 8 +
          static_cast<std::size_t>(sky_depth_w_) * static_cast<std::size_t>(sky_depth_h_) * 4;
 }

@@ -33,6 +33,10 @@ void SkyCache::set_layout(const SkyLayout& layout) {
 void SkyCache::clear() {
   entries_.clear();
   keys_.clear();
+  free_roots();
+}
+
+void SkyCache::free_roots() {
   free_.clear();
   for (int r = 0; r < layout_.cols * layout_.rows; ++r) free_[layout_.root].insert({r, 0, 0});
 }
@@ -182,8 +186,7 @@ std::optional<SkyFrameTiles> SkyCache::repack(int key, const physics::FaceAtlas&
       std::count_if(held.begin(), held.end(), [](const auto& e) { return e.has_value(); });
   std::erase_if(keys_, [&](const auto& k) { return k.second != key; });
   entries_.clear();
-  free_.clear();
-  for (int r = 0; r < layout_.cols * layout_.rows; ++r) free_[layout_.root].insert({r, 0, 0});
+  free_roots();
   std::vector<std::size_t> order(plan.tiles.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
   auto edge_of = [&](std::size_t k) {

@@ -124,6 +124,7 @@ class SkyCache {
   std::optional<SkyFrameTiles> repack(int key, const physics::FaceAtlas& plan);
   static bool serves(const Entry& e, int need_texels);
   int key_id(const SkyKey& key);
+  void free_roots();  // every root one free block
   std::optional<Block> allocate(int edge);
   void release(const Block& b);
   bool evict_one();  // the least recently used tile not used by this frame; false: none
