@@ -15,6 +15,19 @@ option(TERRELL_WITH_OSMESA "Build the OSMesa context backend (Mesa removed OSMes
 option(TERRELL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(TERRELL_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; everything gets ASan+UBSan)" OFF)
 
+# A file's text as a C++ raw string literal R"<delim>(...)<delim>" into <out_var>, for files
+# built into the program (the OpenAPI document, the viewer). A change to the file re-runs the
+# configure step; a file holding the literal's closing sequence is an error.
+function(terrell_raw_string out_var file delim)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${file})
+  file(READ ${file} text)
+  string(FIND "${text}" ")${delim}\"" at)
+  if(NOT at EQUAL -1)
+    message(FATAL_ERROR "${file} contains the raw string delimiter )${delim}\"")
+  endif()
+  set(${out_var} "R\"${delim}(${text})${delim}\"" PARENT_SCOPE)
+endfunction()
+
 # Warnings for our own targets only; call terrell_warnings(<target>) in each folder.
 function(terrell_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor

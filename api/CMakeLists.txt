@@ -1,23 +1,17 @@
 # Request types, validation, request parsing (JSON, multipart), problem details, batch paths and
 # the OpenAPI document. No civetweb, no GL.
 
-# api/openapi.yaml -> a generated .cpp holding it as a raw string literal. Regenerated (at
-# configure time, which a change to the YAML triggers) whenever the YAML changes.
-set(TERRELL_OPENAPI_YAML ${CMAKE_CURRENT_SOURCE_DIR}/openapi.yaml)
+# api/openapi.yaml -> a generated .cpp holding it as a raw string literal (regenerated whenever
+# the YAML changes: terrell_raw_string).
 set(TERRELL_OPENAPI_CPP ${CMAKE_CURRENT_BINARY_DIR}/openapi_yaml.cpp)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${TERRELL_OPENAPI_YAML})
-file(READ ${TERRELL_OPENAPI_YAML} TERRELL_OPENAPI_TEXT)
-string(FIND "${TERRELL_OPENAPI_TEXT}" ")terrell_openapi\"" TERRELL_OPENAPI_DELIM_AT)
-if(NOT TERRELL_OPENAPI_DELIM_AT EQUAL -1)
-  message(FATAL_ERROR "api/openapi.yaml contains the raw string delimiter )terrell_openapi\"")
-endif()
+terrell_raw_string(TERRELL_OPENAPI_LITERAL ${CMAKE_CURRENT_SOURCE_DIR}/openapi.yaml terrell_openapi)
 file(CONFIGURE OUTPUT ${TERRELL_OPENAPI_CPP} @ONLY CONTENT
 "// Generated from api/openapi.yaml by api/CMakeLists.txt; do not edit.
 #include \"api/openapi.h\"
 
 namespace terrell::api {
 
-const char* const kOpenApiYaml = R\"terrell_openapi(@TERRELL_OPENAPI_TEXT@)terrell_openapi\";
+const char* const kOpenApiYaml = @TERRELL_OPENAPI_LITERAL@;
 
 const char* openapi_yaml() { return kOpenApiYaml; }
 

@@ -30,7 +30,8 @@ info:
     (`urn:terrell:request:<id>`), and the service's access log has it too.
 
     Access: a service started with `--auth-tokens-file` needs `Authorization: Bearer <token>` on
-    every route but `/healthz` and `/readyz` (401 with `WWW-Authenticate: Bearer` otherwise);
+    every route but `/healthz`, `/readyz` and the viewer's page (`/`, `/viewer`, `/viewer/{file}`)
+    (401 with `WWW-Authenticate: Bearer` otherwise);
     `/metrics` needs a token of `--metrics-tokens-file` when that is set, and is open otherwise.
     Scenes and batches belong to the token that made them: another token gets 404, as for an id
     that does not exist. Without a tokens file every route is open (`/v1/info` says which:
@@ -48,6 +49,8 @@ tags:
     description: Many frames of one scene, persisted on disk and rendered in the background.
   - name: service
     description: Health, readiness, metrics and information.
+  - name: viewer
+    description: The service's own page for looking at frames and batches in a browser.
 
 paths:
   /v1/render:
@@ -141,6 +144,29 @@ paths:
           $ref: '#/components/responses/Unavailable'
 
   /v1/scenes:
+    get:
+      tags: [scenes]
+      operationId: listScenes
+      summary: The scenes this token uploaded that are still stored.
+      description: Most recently used first, at most 100.
+      responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '200':
+          description: The scenes.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [scenes]
+                properties:
+                  scenes:
+                    type: array
+                    maxItems: 100
+                    items:
+                      $ref: '#/components/schemas/SceneSummary'
     post:
       tags: [scenes]
       operationId: uploadScene
@@ -268,6 +294,33 @@ paths:
           $ref: '#/components/responses/NotFound'
 
   /v1/batches:
+    get:
+      tags: [batches]
+      operationId: listBatches
+      summary: The batches this token made that are still kept.
+      description: >-
+        Queued, running and finished batches not yet expired or deleted, newest first, at most
+        100.
+      responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '200':
+          description: The batches.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [batches]
+                properties:
+                  batches:
+                    type: array
+                    maxItems: 100
+                    items:
+                      $ref: '#/components/schemas/BatchStatus'
+        '503':
+          $ref: '#/components/responses/Unavailable'
     post:
       tags: [batches]
       operationId: createBatch
@@ -463,6 +516,70 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
 
+  /:
+    get:
+      tags: [viewer]
+      operationId: viewerRoot
+      summary: The viewer page (the same as /viewer).
+      security: []
+      responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '200':
+          $ref: '#/components/responses/ViewerPage'
+
+  /viewer:
+    get:
+      tags: [viewer]
+      operationId: viewer
+      summary: The viewer page.
+      description: >-
+        One HTML page with its script and styles (`/viewer/viewer.js`, `/viewer/viewer.css`),
+        built into the program: it renders with POST /v1/render while its controls move, uploads
+        scenes and starts and follows batches. It fetches only from this origin, by relative
+        URLs (so it works behind a proxy under a path prefix); its API calls carry the bearer
+        token typed into it when the service has tokens.
+      security: []
+      responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '200':
+          $ref: '#/components/responses/ViewerPage'
+
+  /viewer/{file}:
+    parameters:
+      - name: file
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: '^[A-Za-z0-9._-]{1,64}$'
+    get:
+      tags: [viewer]
+      operationId: viewerFile
+      summary: The viewer's script, styles or icon.
+      security: []
+      responses:
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '200':
+          description: The file.
+          headers:
+            Content-Security-Policy:
+              $ref: '#/components/headers/ContentSecurityPolicy'
+          content:
+            text/javascript:
+              schema:
+                type: string
+            text/css:
+              schema:
+                type: string
+            image/svg+xml:
+              schema:
+                type: string
+        '404':
+          $ref: '#/components/responses/NotFound'
+
   /healthz:
     get:
       tags: [service]
@@ -586,6 +703,12 @@ components:
       scheme: bearer
       description: A token of --metrics-tokens-file, for /metrics (open when none is set).
   headers:
+    ContentSecurityPolicy:
+      description: >-
+        Only this origin's scripts, styles, images (and blob: images the page makes from
+        frames) and fetches; no inline script or style; never framed.
+      schema:
+        type: string
     WWWAuthenticate:
       description: >-
         `Bearer realm="terrell"`, with `error="invalid_token"` when a token came and is not known.
@@ -617,6 +740,15 @@ components:
         type: string
 
   responses:
+    ViewerPage:
+      description: The page (HTML).
+      headers:
+        Content-Security-Policy:
+          $ref: '#/components/headers/ContentSecurityPolicy'
+      content:
+        text/html:
+          schema:
+            type: string
     Unauthorized:
       description: >-
         The service needs a bearer token and the request had none, or one it does not know.

@@ -11,6 +11,8 @@ const BearerTokens* tokens_for(const AccessPolicy& policy, const std::string& pa
   const auto seg = path_segments(path);
   const std::string only = seg.size() == 1 ? seg[0] : std::string();
   if (only == "healthz" || only == "readyz") return nullptr;
+  // The viewer's page and its script: the same bytes for everyone, no data of anyone's.
+  if (seg.empty() || seg[0] == "viewer") return nullptr;
   if (only == "metrics") return policy.metrics;
   return policy.api;
 }

@@ -1,6 +1,7 @@
 // Terrell service: who may use which route. With no tokens every route is open and every
 // request acts as the principal "". With API tokens (--auth-tokens-file) every route but the
-// health checks (/healthz, /readyz) needs "Authorization: Bearer <token>" naming one of them;
+// health checks (/healthz, /readyz) and the viewer's page (/, /viewer, /viewer/*: static files,
+// the same for everyone) needs "Authorization: Bearer <token>" naming one of them;
 // /metrics is open unless it has tokens of its own (--metrics-tokens-file), so a scraper's
 // token cannot render. The principal a request acts as owns what it makes (scenes, batches).
 #pragma once

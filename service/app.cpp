@@ -21,6 +21,7 @@
 #include "renderer/pipeline/renderer.h"
 #include "service/allocator.h"
 #include "service/path_segments.h"
+#include "service/viewer_assets.h"
 
 namespace terrell::service {
 
@@ -86,6 +87,38 @@ json scene_summary(const StoredScene& s) {
   j["textures"] = s.scene->stats.textures;
   j["memory_bytes"] = s.bytes;
   return j;
+}
+
+// A batch's status as GET /v1/batches/{id} and the list show it.
+json batch_status_json(const BatchStatus& st) {
+  json j;
+  j["id"] = st.id;
+  j["state"] = to_string(st.state);
+  j["frames_done"] = st.frames_done;
+  j["frames_total"] = st.frames_total;
+  j["timings"] = timings_object(st.totals, 0.0, 0.0);
+  j["timings"].erase("queue");
+  j["timings"].erase("scene_load");
+  j["tiles"] = api::tiles_to_json(st.tiles);
+  if (!st.error.empty()) j["error"] = st.error;
+  return j;
+}
+
+// The most scenes or batches a list answer holds.
+constexpr std::size_t kListLimit = 100;
+
+// A page of the viewer: its own origin only, no inline script or style, never framed.
+HttpResponse viewer_response(const ViewerAsset& asset) {
+  HttpResponse r;
+  r.set("Content-Type", asset.content_type);
+  r.set("Content-Security-Policy",
+        "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' blob:; "
+        "connect-src 'self'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'");
+  r.set("X-Content-Type-Options", "nosniff");
+  r.set("Referrer-Policy", "no-referrer");
+  r.set("Cache-Control", "no-cache");
+  r.body = std::string(asset.body);
+  return r;
 }
 
 // The answer to a method the resource does not take: OPTIONS gets 204 with what it allows
@@ -186,6 +219,13 @@ HttpResponse App::route(const HttpRequest& req, const std::string& who, std::str
     *name = route_name;
     return m == method;
   };
+  if (seg.empty() || seg[0] == "viewer") {
+    if (const ViewerAsset* asset = viewer_asset(seg)) {
+      if (!only("GET", seg.size() <= 1 ? "/viewer" : "/viewer/{asset}"))
+        return method_not_allowed("GET");
+      return viewer_response(*asset);
+    }
+  }
   if (seg.size() == 1 && seg[0] == "healthz") {
     if (!only("GET", "/healthz")) return method_not_allowed("GET");
     return json_response(200, json{{"status", "alive"}});
@@ -240,8 +280,10 @@ HttpResponse App::route(const HttpRequest& req, const std::string& who, std::str
     }
     if (seg[1] == "scenes") {
       if (seg.size() == 2) {
-        if (!only("POST", "/v1/scenes")) return method_not_allowed("POST");
-        return post_scene(req, who);
+        *name = "/v1/scenes";
+        if (m == "GET") return list_scenes(who);
+        if (m == "POST") return post_scene(req, who);
+        return method_not_allowed("GET, POST");
       }
       if (seg.size() == 3) {
         *name = "/v1/scenes/{id}";
@@ -252,8 +294,10 @@ HttpResponse App::route(const HttpRequest& req, const std::string& who, std::str
     }
     if (seg[1] == "batches") {
       if (seg.size() == 2) {
-        if (!only("POST", "/v1/batches")) return method_not_allowed("POST");
-        return post_batch(req, who);
+        *name = "/v1/batches";
+        if (m == "GET") return list_batches(who);
+        if (m == "POST") return post_batch(req, who);
+        return method_not_allowed("GET, POST");
       }
       if (seg.size() == 3) {
         *name = "/v1/batches/{id}";
@@ -456,6 +500,12 @@ HttpResponse App::get_scene(const std::string& id, const std::string& who) {
   return json_response(200, scene_summary(*s));
 }
 
+HttpResponse App::list_scenes(const std::string& who) {
+  json list = json::array();
+  for (const StoredScene& s : scenes_.list(who, kListLimit)) list.push_back(scene_summary(s));
+  return json_response(200, json{{"scenes", list}});
+}
+
 HttpResponse App::delete_scene(const std::string& id, const std::string& who) {
   if (!scenes_.erase(id, who))
     return problem_response(make_error(ErrorCode::not_found, "no scene with id '" + id + "'"));
@@ -512,17 +562,17 @@ HttpResponse App::get_batch(const std::string& id, const std::string& who) {
         make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
   auto st = own_batch(id, who);
   if (!st) return problem_response(st.error());
-  json j;
-  j["id"] = st->id;
-  j["state"] = to_string(st->state);
-  j["frames_done"] = st->frames_done;
-  j["frames_total"] = st->frames_total;
-  j["timings"] = timings_object(st->totals, 0.0, 0.0);
-  j["timings"].erase("queue");
-  j["timings"].erase("scene_load");
-  j["tiles"] = api::tiles_to_json(st->tiles);
-  if (!st->error.empty()) j["error"] = st->error;
-  return json_response(200, j);
+  return json_response(200, batch_status_json(*st));
+}
+
+HttpResponse App::list_batches(const std::string& who) {
+  if (batches_ == nullptr)
+    return problem_response(
+        make_error(ErrorCode::unavailable, "batches are disabled: " + batches_error_));
+  json list = json::array();
+  for (const BatchStatus& st : batches_->list(who, kListLimit))
+    list.push_back(batch_status_json(st));
+  return json_response(200, json{{"batches", list}});
 }
 
 HttpResponse App::delete_batch(const std::string& id, const std::string& who) {

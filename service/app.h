@@ -113,9 +113,11 @@ class App {
   HttpResponse post_render(const HttpRequest& request, const std::string& who);
   HttpResponse post_scene(const HttpRequest& request, const std::string& who);
   HttpResponse get_scene(const std::string& id, const std::string& who);
+  HttpResponse list_scenes(const std::string& who);
   HttpResponse delete_scene(const std::string& id, const std::string& who);
   HttpResponse post_batch(const HttpRequest& request, const std::string& who);
   HttpResponse get_batch(const std::string& id, const std::string& who);
+  HttpResponse list_batches(const std::string& who);
   HttpResponse delete_batch(const std::string& id, const std::string& who);
   HttpResponse get_batch_frame(const std::string& id, const std::string& n, const std::string& who);
   HttpResponse get_batch_archive(const std::string& id, const std::string& who);

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <system_error>
 #include <thread>
 #include <utility>
@@ -201,11 +202,10 @@ Result<std::string> BatchManager::create(const api::BatchBody& body, const std::
   return id;
 }
 
-Result<BatchStatus> BatchManager::status(const std::string& id) const {
-  auto b = impl_->store.find(id);
-  if (!b) return b.error();
-  std::lock_guard lk(impl_->store.mu);
-  const Batch& batch = **b;
+namespace {
+
+// A batch's status (BatchStore::mu held).
+BatchStatus status_of(const Batch& batch) {
   BatchStatus s;
   s.id = batch.id;
   s.owner = batch.owner;
@@ -226,6 +226,39 @@ Result<BatchStatus> BatchManager::status(const std::string& id) const {
     s.state = BatchState::queued;
   }
   return s;
+}
+
+}  // namespace
+
+Result<BatchStatus> BatchManager::status(const std::string& id) const {
+  auto b = impl_->store.find(id);
+  if (!b) return b.error();
+  std::lock_guard lk(impl_->store.mu);
+  return status_of(**b);
+}
+
+std::vector<BatchStatus> BatchManager::list(const std::string& owner, std::size_t limit) const {
+  BatchStore& store = impl_->store;
+  std::set<std::string> ids;
+  {
+    std::lock_guard lk(store.mu);
+    for (const auto& [id, batch] : store.batches) ids.insert(id);
+    for (const auto& [id, at] : store.finished_at) ids.insert(id);
+  }
+  std::vector<std::pair<std::int64_t, BatchStatus>> found;
+  for (const std::string& id : ids) {
+    auto b = store.find(id);
+    if (!b) continue;  // removed or expired since
+    std::lock_guard lk(store.mu);
+    if ((*b)->owner != owner) continue;
+    found.emplace_back((*b)->created_at_ns, status_of(**b));
+  }
+  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second.id > b.second.id;
+  });
+  std::vector<BatchStatus> out;
+  for (std::size_t i = 0; i < found.size() && i < limit; ++i) out.push_back(found[i].second);
+  return out;
 }
 
 Result<std::vector<std::uint8_t>> BatchManager::frame(const std::string& id, std::size_t n,

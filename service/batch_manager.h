@@ -86,6 +86,10 @@ class BatchManager {
   // it (BatchStatus::owner): the service shows a batch only to the principal that made it.
   Result<std::string> create(const api::BatchBody& body, const std::string& owner = {});
   Result<BatchStatus> status(const std::string& id) const;
+  // The batches `owner` made that are still kept (queued, running, or finished and not yet
+  // expired), newest first, at most `limit` of them. Finished batches not yet in memory are
+  // loaded (the disk quota bounds how many there are).
+  std::vector<BatchStatus> list(const std::string& owner, std::size_t limit) const;
   // A finished frame's bytes; not_found when the batch or frame does not exist or is not done.
   Result<std::vector<std::uint8_t>> frame(const std::string& id, std::size_t n,
                                           std::string* content_type) const;

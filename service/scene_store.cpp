@@ -218,6 +218,16 @@ Result<StoredScene> SceneStore::get(const std::string& id, const std::string& ow
   return StoredScene{id, it->second->scene, it->second->bytes, false};
 }
 
+std::vector<StoredScene> SceneStore::list(const std::string& owner, std::size_t limit) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<StoredScene> out;
+  for (const Entry& e : lru_) {
+    if (out.size() >= limit) break;
+    if (e.owners.count(owner) != 0) out.push_back(StoredScene{e.id, e.scene, e.bytes, false});
+  }
+  return out;
+}
+
 bool SceneStore::erase(const std::string& id, const std::string& owner) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = index_.find(id);

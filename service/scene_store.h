@@ -11,6 +11,7 @@
 #include <mutex>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "api/request_bodies.h"
 #include "renderer/scene/loader.h"
@@ -55,6 +56,9 @@ class SceneStore final : public SceneSource {
                           const std::string& owner = {});
   Result<StoredScene> get(const std::string& id, const std::string& owner = {});
   bool erase(const std::string& id, const std::string& owner = {});
+  // The scenes `owner` owns, most recently used first, at most `limit` (their order of use is
+  // left as it was).
+  std::vector<StoredScene> list(const std::string& owner, std::size_t limit) const;
   std::size_t bytes() const;
   std::size_t count() const;
   std::size_t budget() const { return budget_; }

@@ -13,11 +13,13 @@
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/e2e/e2e_support.h"
 #include "tests/support/http_client.h"
 
 namespace terrell::testing {
@@ -40,6 +42,27 @@ inline bool require_gl() {
       GTEST_SKIP() << "server did not become ready (no GL context?):\n" << (s).log(); \
     }                                                                                 \
   } while (0)
+
+// A suite whose tests share one `terrell serve`, started before its first test and stopped
+// after its last: Suite::server_arguments(data_dir) gives the server's arguments, data_dir a
+// fresh folder for the suite.
+template <typename Suite>
+class SharedServerSuite : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    data_ = std::make_unique<std::string>(
+        fresh_dir("suite", ::testing::UnitTest::GetInstance()->current_test_suite()->name()));
+    server_ = std::make_unique<ServerProcess>(TERRELL_BINARY, Suite::server_arguments(*data_));
+  }
+  static void TearDownTestSuite() {
+    server_.reset();
+    data_.reset();
+  }
+  void SetUp() override { TERRELL_NEED_SERVER(*server_); }
+  int port() const { return server_->port(); }
+  static inline std::unique_ptr<ServerProcess> server_;
+  static inline std::unique_ptr<std::string> data_;
+};
 
 // A well-formed problem+json of a 4xx (or the given) status.
 inline ::testing::AssertionResult is_problem(const HttpResult& r, int lo, int hi) {

@@ -277,7 +277,9 @@ TEST_F(AuthAppTest, EveryRouteButHealthNeedsAToken) {
   ASSERT_GE(ops.size(), 14u) << "the OpenAPI file's operations were not found";
   std::set<std::string> open_seen;
   for (const auto& [method, path] : ops) {
-    const bool health = path == "/healthz" || path == "/readyz";
+    // Health checks and the viewer's page (static files, the same for everyone) are open.
+    const bool health = path == "/healthz" || path == "/readyz" || path == "/" ||
+                        path == "/viewer" || path.rfind("/viewer/", 0) == 0;
     const bool metrics_route = path == "/metrics";
     for (const char* token : {static_cast<const char*>(nullptr), "wrong-token-0123456789"}) {
       for (const std::string& m : {method, std::string("HEAD"), std::string("OPTIONS")}) {
@@ -302,7 +304,8 @@ TEST_F(AuthAppTest, EveryRouteButHealthNeedsAToken) {
           << method << " " << path;
     }
   }
-  EXPECT_EQ(open_seen, (std::set<std::string>{"/healthz", "/readyz"}));
+  EXPECT_EQ(open_seen,
+            (std::set<std::string>{"/healthz", "/readyz", "/", "/viewer", "/viewer/b-0123"}));
   // Paths and methods that are not in the file say nothing about what exists.
   EXPECT_EQ(call("GET", "/v2/nothing", nullptr).status, 401);
   EXPECT_EQ(call("TRACE", "/v1/render", nullptr).status, 401);

@@ -1027,6 +1027,54 @@ TEST(BatchDisk, BatchesExpiredWhileStoppedGoAtStartAndZeroKeepsThem) {
   EXPECT_TRUE(r.render_counts().empty());
 }
 
+TEST(BatchDisk, ListShowsAnOwnersBatchesNewestFirstFromMemoryAndDisk) {
+  const std::string dir = temp_dir("list");
+  FakeSceneSource scenes;
+  std::vector<std::string> alice;
+  std::string bob;
+  {
+    FakeRenderer r;
+    BatchManager m(dir, r, scenes);
+    ASSERT_TRUE(m.start());
+    for (int i = 0; i < 3; ++i) {
+      alice.push_back(*m.create(make_body(1), "alice"));
+      std::this_thread::sleep_for(2ms);  // distinct creation times
+    }
+    bob = *m.create(make_body(1), "bob");
+    ASSERT_TRUE(wait_until([&] {
+      return finished(m, alice[0]) && finished(m, alice[1]) && finished(m, alice[2]) &&
+             finished(m, bob);
+    }));
+    const auto live = m.list("alice", 100);
+    ASSERT_EQ(live.size(), 3u);
+    EXPECT_EQ(live[0].id, alice[2]);
+    EXPECT_EQ(live[2].id, alice[0]);
+  }
+  // After a restart the finished batches are on disk only: the list loads them.
+  FakeRenderer r;
+  BatchManager m(dir, r, scenes);
+  ASSERT_TRUE(m.start());
+  const auto listed = m.list("alice", 100);
+  ASSERT_EQ(listed.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(listed[i].id, alice[2 - i]);
+    EXPECT_EQ(listed[i].owner, "alice");
+    EXPECT_EQ(listed[i].state, BatchState::done);
+    EXPECT_EQ(listed[i].frames_done, 1u);
+  }
+  const auto two = m.list("alice", 2);
+  ASSERT_EQ(two.size(), 2u);
+  EXPECT_EQ(two[0].id, alice[2]);
+  ASSERT_EQ(m.list("bob", 100).size(), 1u);
+  EXPECT_EQ(m.list("bob", 100)[0].id, bob);
+  EXPECT_TRUE(m.list("", 100).empty());
+  ASSERT_TRUE(m.remove(alice[1]));
+  const auto after = m.list("alice", 100);
+  ASSERT_EQ(after.size(), 2u);
+  EXPECT_EQ(after[0].id, alice[2]);
+  EXPECT_EQ(after[1].id, alice[0]);
+}
+
 TEST(BatchDisk, DeleteOfAFinishedOrQueuedBatchRemovesItsFolder) {
   const std::string dir = temp_dir("delete_finished");
   FakeSceneSource scenes;

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -85,6 +86,33 @@ TEST(SceneStore, DecodingIsReservedFirstAndStoredScenesHoldTheirBytes) {
   EXPECT_TRUE(store.erase(b->id));
   b = make_error(ErrorCode::internal, "dropped");
   EXPECT_EQ(budget.used(), 0u);
+}
+
+// A list holds the scenes its owner put, most recently used first, up to its limit, and
+// leaves the order of use as it was; a scene two owners put is in both lists until one erases it.
+TEST(SceneStore, ListHoldsAnOwnersScenesMostRecentlyUsedFirst) {
+  SceneStore store(1u << 30, {}, nullptr, 2);
+  const auto a = store.put(scene_spec(0, 1), {}, "alice");
+  const auto b = store.put(scene_spec(0, 2), {}, "alice");
+  const auto c = store.put(scene_spec(0, 3), {}, "bob");
+  ASSERT_TRUE(a && b && c);
+  ASSERT_TRUE(store.get(a->id, "alice"));  // a is now the most recently used
+  const auto ids = [&](const std::string& owner, std::size_t limit) {
+    std::vector<std::string> out;
+    for (const StoredScene& s : store.list(owner, limit)) out.push_back(s.id);
+    return out;
+  };
+  EXPECT_EQ(ids("alice", 10), (std::vector<std::string>{a->id, b->id}));
+  EXPECT_EQ(ids("alice", 1), (std::vector<std::string>{a->id}));
+  EXPECT_EQ(ids("alice", 10), (std::vector<std::string>{a->id, b->id})) << "order unchanged";
+  EXPECT_EQ(ids("bob", 10), (std::vector<std::string>{c->id}));
+  EXPECT_TRUE(ids("", 10).empty());
+  ASSERT_TRUE(store.put(scene_spec(0, 2), {}, "bob"));
+  EXPECT_EQ(ids("bob", 10), (std::vector<std::string>{b->id, c->id}));
+  EXPECT_TRUE(store.erase(b->id, "alice"));
+  EXPECT_EQ(ids("alice", 10), (std::vector<std::string>{a->id}));
+  EXPECT_EQ(ids("bob", 10), (std::vector<std::string>{b->id, c->id}));
+  EXPECT_EQ(store.list("bob", 10).front().scene->stats.triangles, 1u);
 }
 
 }  // namespace
