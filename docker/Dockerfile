@@ -15,7 +15,8 @@ ARG TERRELL_MESA=backports
 FROM debian:bookworm AS build
 ARG TERRELL_MESA
 COPY scripts/setup.sh scripts/mesa-apt.sh /src/scripts/
-RUN TERRELL_MESA="$TERRELL_MESA" /src/scripts/setup.sh && rm -rf /var/lib/apt/lists/*
+RUN TERRELL_MESA="$TERRELL_MESA" TERRELL_SETUP_BROWSER=0 /src/scripts/setup.sh \
+    && rm -rf /var/lib/apt/lists/*
 COPY . /src
 RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DTERRELL_BUILD_TESTS=OFF \
         -DTERRELL_WERROR=ON \

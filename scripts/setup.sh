@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every build and run dependency of Terrell on Debian 12 (bookworm) with apt-get.
 # Idempotent: packages already present are left as they are. Needs root (or sudo).
+# TERRELL_SETUP_BROWSER=0: without the browser test's packages (see below).
 #
 # Mesa comes from bookworm-backports (25.0.7) unless TERRELL_MESA=bookworm asks for bookworm's
 # own 22.3.6, whose llvmpipe has a rare crash under concurrent load (docs/known-problems.md);
@@ -21,6 +22,12 @@ packages=(
   curl python3 python3-venv
   libgtest-dev libgmock-dev zlib1g-dev
 )
+# The viewer's browser test (tests/browser/viewer_test.py): headless Chromium, its driver and
+# Selenium for Debian's python3. TERRELL_SETUP_BROWSER=0 leaves them out (the image's build
+# stage, which runs no tests).
+if [ "${TERRELL_SETUP_BROWSER:-1}" != 0 ]; then
+  packages+=(chromium chromium-driver python3-selenium)
+fi
 
 # Mesa's packages here, whose version must be the one the pins choose.
 mesa_packages=(libegl-mesa0 libgl1-mesa-dri libosmesa6 libosmesa6-dev)

@@ -19,6 +19,14 @@ add_subdirectory(unit)
 add_subdirectory(gl)
 add_subdirectory(e2e)
 
+# The viewer page in headless Chromium (tests/browser/viewer_test.py): Debian's python3, which
+# has python3-selenium (a pyenv or venv python on PATH would not). 77 = skipped (no browser).
+add_test(NAME Viewer.BrowserLoadsRendersUploadsBatchesAndShowsProblems
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer_test.py
+                 --terrell $<TARGET_FILE:terrell> --out ${CMAKE_BINARY_DIR}/test-output/viewer)
+set_tests_properties(Viewer.BrowserLoadsRendersUploadsBatchesAndShowsProblems PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+
 # Measurement tools (not tests): the sphere interpolation-error table.
 add_executable(terrell_sphere_error tools/sphere_error.cpp)
 target_link_libraries(terrell_sphere_error PRIVATE terrell_physics)
