@@ -1,6 +1,7 @@
 # Tests: GL-free unit tests (tests/unit) and tests with a real headless context (tests/gl).
 find_package(GTest REQUIRED)
-include(GoogleTest)
+# One ctest test per GoogleTest suite (why: tests/cmake/gtest_suites.cmake).
+include(cmake/gtest_suites.cmake)
 
 # Where the third-party conformance scenes live: the TERRELL_SCENES_DIR environment variable
 # wins at run time; this is the default (a user's clone may lack it; those tests then skip).

@@ -7,4 +7,4 @@ target_link_libraries(terrell_e2e_tests PRIVATE terrell_testsupport terrell_api 
 target_compile_definitions(terrell_e2e_tests PRIVATE TERRELL_BINARY="$<TARGET_FILE:terrell>")
 add_dependencies(terrell_e2e_tests terrell)
 terrell_warnings(terrell_e2e_tests)
-gtest_discover_tests(terrell_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+terrell_gtest_suites(terrell_e2e_tests RUN_SERIAL)

@@ -7,4 +7,4 @@ add_executable(terrell_gl_tests gl_fixture.cpp test_scenes.cpp reference_frames.
 target_link_libraries(terrell_gl_tests PRIVATE terrell_service terrell_pipeline terrell_gl terrell_testsupport
                       GTest::gtest_main)
 terrell_warnings(terrell_gl_tests)
-gtest_discover_tests(terrell_gl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+terrell_gtest_suites(terrell_gl_tests)

@@ -21,14 +21,14 @@ target_link_libraries(terrell_unit_tests PRIVATE terrell_api terrell_pipeline te
                       terrell_image terrell_testsupport nlohmann_json::nlohmann_json
                       ZLIB::ZLIB GTest::gtest_main)
 terrell_warnings(terrell_unit_tests)
-gtest_discover_tests(terrell_unit_tests DISCOVERY_TIMEOUT 60)
+terrell_gtest_suites(terrell_unit_tests)
 
 # The batch manager and the batch CLI's shard logic, against a fake renderer (no GL).
 add_executable(terrell_batch_tests batch_test.cpp)
 target_link_libraries(terrell_batch_tests PRIVATE terrell_service terrell_testsupport
                       nlohmann_json::nlohmann_json GTest::gtest_main)
 terrell_warnings(terrell_batch_tests)
-gtest_discover_tests(terrell_batch_tests DISCOVERY_TIMEOUT 60)
+terrell_gtest_suites(terrell_batch_tests)
 
 # HTTP handlers without a server (fake renderer behind FrameRenderer).
 add_executable(terrell_service_tests app_test.cpp memory_budget_test.cpp scene_store_test.cpp options_test.cpp
@@ -36,4 +36,4 @@ add_executable(terrell_service_tests app_test.cpp memory_budget_test.cpp scene_s
 target_link_libraries(terrell_service_tests PRIVATE terrell_service terrell_testsupport GTest::gtest_main
                       nlohmann_json::nlohmann_json)
 terrell_warnings(terrell_service_tests)
-gtest_discover_tests(terrell_service_tests DISCOVERY_TIMEOUT 60)
+terrell_gtest_suites(terrell_service_tests)
