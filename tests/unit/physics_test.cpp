@@ -239,7 +239,8 @@ TEST(SphereMesh, TextureCoordinatesAreTheInverseMap) {
         const std::uint32_t v = mesh.indices[k];
         // T_mapping^-1 of the vertex, straight from the formula.
         const glm::dvec3 rest = aberrate_to_rest(glm::dvec3(mesh.positions[v]), beta);
-        const glm::dvec3 from_tex = face_direction(f, mesh.texcoords[v].x, mesh.texcoords[v].y);
+        const glm::dvec3 from_tex = face_direction(f, static_cast<double>(mesh.texcoords[v].x),
+                                                   static_cast<double>(mesh.texcoords[v].y));
         EXPECT_LT(angle_between(rest, from_tex), 2e-6) << face_name(f);
       }
     }

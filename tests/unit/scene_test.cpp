@@ -793,7 +793,7 @@ TEST(SceneLoader, MaterialsAndTextureTransform) {
 
 TEST(SceneLoader, DefaultMaterialValues) {
   Gltf g = triangle_gltf();
-  g.doc["materials"] = {json::object()};
+  g.doc["materials"] = json::array({json::object()});
   auto r = load(g);
   ASSERT_TRUE(r.has_value()) << r.error().message;
   const Material& m = r->materials[0];
