@@ -8,7 +8,8 @@ fails the step; the one 4xx step allows exactly its own refused request in the n
   2. move the beta slider to 0.9 and 0.99: the image changes and its bytes equal what
      POST /v1/render returns for the request the page shows; arrows and +/- keys turn and speed up;
   3. drop a .glb (made here: a coloured cube) on the drop zone: listed, selected and rendered;
-     the service then forgets it: the page uploads it again and renders;
+     the service then forgets it: the page uploads it again and renders; then a .gltf with
+     its .bin, dropped together;
   4. type beta 1.2: the API's 422 is shown as the problem's detail;
   5. start a 6-frame batch from the current view: its bar reaches 100 % and its strip fills;
   6. a phone-sized viewport: nothing wider than the screen.
@@ -53,8 +54,9 @@ except ImportError:
     missing("Selenium for /usr/bin/python3 is not installed")
 
 
-def cube_glb():
-    """A unit cube with a red base colour, as a .glb (24 vertices, 12 triangles)."""
+def cube_parts():
+    """A unit cube with a red base colour (24 vertices, 12 triangles): its glTF document (no
+    buffer URI yet) and its binary buffer."""
     faces = [((1, 0, 0), (0, 1, 0), (0, 0, 1)), ((-1, 0, 0), (0, 1, 0), (0, 0, -1)),
              ((0, 1, 0), (0, 0, 1), (1, 0, 0)), ((0, -1, 0), (0, 0, -1), (1, 0, 0)),
              ((0, 0, 1), (1, 0, 0), (0, 1, 0)), ((0, 0, -1), (-1, 0, 0), (0, 1, 0))]
@@ -89,6 +91,11 @@ def cube_glb():
             {"bufferView": 1, "componentType": 5126, "count": 24, "type": "VEC3"},
             {"bufferView": 2, "componentType": 5123, "count": len(idx), "type": "SCALAR"}],
     }
+    return doc, binary
+
+
+def cube_glb():
+    doc, binary = cube_parts()
     text = json.dumps(doc).encode()
     text += b" " * (-len(text) % 4)
     body = struct.pack("<II", len(text), 0x4E4F534A) + text
@@ -276,29 +283,56 @@ def step_slider(s):
     s.same_as_api()
 
 
-def step_drop(s):
-    glb = base64.b64encode(cube_glb()).decode()
-    s.render_after(lambda: s.js("""
-        const bytes = Uint8Array.from(atob(arguments[0]), c => c.charCodeAt(0));
+def drop_files(s, files):
+    """Drops {name: bytes} on the page's drop zone, as a drag from a file manager would."""
+    s.js("""
         const dt = new DataTransfer();
-        dt.items.add(new File([bytes], 'cube.glb', {type: 'model/gltf-binary'}));
+        for (const [name, b64] of Object.entries(arguments[0])) {
+          const bytes = Uint8Array.from(atob(b64), c => c.charCodeAt(0));
+          dt.items.add(new File([bytes], name));
+        }
         document.getElementById('drop').dispatchEvent(
           new DragEvent('drop', {dataTransfer: dt, bubbles: true, cancelable: true}));""",
-        glb), "the dropped scene's frame")
+         {name: base64.b64encode(data).decode() for name, data in files.items()})
+
+
+def dropped_scene(s):
+    """The scene id the shown request names, checked to be listed and selected."""
     req = s.shown_request()
     sid = req.get("scene", {}).get("id", "")
     assert sid.startswith("sha256:"), f"the request does not name the scene: {req}"
     listed = s.js("return [...document.getElementById('scene').options].map(o => o.value)")
     assert sid in listed, f"{sid} is not listed: {listed}"
     assert s.js("return document.getElementById('scene').value") == sid
+    return sid
+
+
+def step_drop(s):
+    s.render_after(lambda: drop_files(s, {"cube.glb": cube_glb()}), "the dropped scene's frame")
+    dropped_scene(s)
     s.state["scene"] = s.same_as_api()
     s.screenshot("dropped-glb")
+
+
+def step_drop_gltf(s):
+    # A .gltf and the buffer it names, dropped together: one multipart upload.
+    doc, binary = cube_parts()
+    doc["buffers"][0]["uri"] = "cube.bin"
+    doc["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = [0.1, 0.3, 0.9, 1]
+    files = {"cube.gltf": json.dumps(doc).encode(), "cube.bin": binary}
+    s.render_after(lambda: drop_files(s, files), "the dropped .gltf's frame")
+    sid = dropped_scene(s)
+    assert sid != s.state["scene_id"], "the .gltf scene has the .glb's id"
+    shown = s.same_as_api()
+    assert shown != s.state["scene"], "the blue .gltf cube looks like the red .glb one"
+    s.screenshot("dropped-gltf")
 
 
 def step_lost_scene(s):
     # The service forgets the scene (as an eviction would, or another replica): the
     # page's next frame gets a 404, uploads the files again and renders.
     sid = s.shown_request()["scene"]["id"]
+    s.state["scene_id"] = sid
     req = urllib.request.Request(s.server.base + "/v1/scenes/" + sid, method="DELETE")
     assert urllib.request.urlopen(req, timeout=30).status == 204
     s.render_after(lambda: s.set_slider_beta(0.5), "a frame of the forgotten scene")
@@ -394,6 +428,7 @@ def main():
         s.run("drop a .glb", step_drop)
         s.run("a lost scene is uploaded again", step_lost_scene,
               allowed=("/v1/render - Failed to load resource: the server responded with a status of 404",))
+        s.run("drop a .gltf with its .bin", step_drop_gltf)
         s.run("a 4xx shown as its detail", step_problem, allowed=("/v1/render - Failed to load resource: "
                                                              "the server responded with a status of 422",))
         s.run("a 6-frame batch", step_batch)
