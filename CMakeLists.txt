@@ -13,6 +13,7 @@ endif()
 option(TERRELL_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(TERRELL_WITH_OSMESA "Build the OSMesa context backend (Mesa removed OSMesa in 25.1)" ON)
 option(TERRELL_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(TERRELL_E2E_TESTS "Build the end-to-end tests (tests/e2e) with the other tests" ON)
 option(TERRELL_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; everything gets ASan+UBSan)" OFF)
 
 # A file's text as a C++ raw string literal R"<delim>(...)<delim>" into <out_var>, for files

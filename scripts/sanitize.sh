@@ -11,9 +11,12 @@ cd "$(dirname "$0")/.."
 ./scripts/sanitized-tree.sh
 # The program, the test executables and their ctest suite lists (not the benchmark or the
 # measurement tools), and the fuzz targets, which share the tree (scripts/fuzz.sh runs them).
-tests=(terrell_unit_tests terrell_batch_tests terrell_service_tests terrell_gl_tests terrell_e2e_tests)
+# The e2e tests drive the program from outside: the plain tree's run against the sanitized
+# program (tests/e2e/terrell_binary.h), so build/ has them (after scripts/test.sh, nothing to do).
+tests=(terrell_unit_tests terrell_batch_tests terrell_service_tests terrell_gl_tests)
 cmake --build build-asan --parallel "$(nproc)" --target terrell "${tests[@]}" \
   "${tests[@]/%/_suites}" fuzz_gltf fuzz_request fuzz_image
+./scripts/build.sh terrell_e2e_tests > /dev/null
 
 supp="$PWD/tests/sanitizers/lsan.supp"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1"
@@ -31,19 +34,23 @@ if [ -f "$dri" ]; then
   ASAN_OPTIONS="$ASAN_OPTIONS:verify_asan_link_order=0"
 fi
 
-# ctest runs one test per GoogleTest suite (tests/cmake/gtest_suites.cmake). Unit, service,
-# batch and GL suites, and the e2e suites that start no shared server (the CLI, HTTP semantics,
-# tokens); the GL tests scripts/sanitized-tree.sh names are left out.
-e2e_suites='^(ServerTest|CorpusServerTest|Shards|Reliability[A-Za-z]*|Attack[A-Za-z]*|ViewerRoutes|Viewer\..*)$'
-ctest --test-dir build-asan --output-on-failure --parallel "$(nproc)" --timeout 900 -E "$e2e_suites"
+# ctest runs one test per GoogleTest suite (tests/cmake/gtest_suites.cmake): the unit,
+# service, batch and GL suites, but the GL tests scripts/sanitized-tree.sh names.
+ctest --test-dir build-asan --output-on-failure --parallel "$(nproc)" --timeout 900 \
+  -E '^Viewer\.'
 
-# A subset of the server suites (a GoogleTest filter; "all": every e2e suite through ctest,
-# "none": no more). The server children inherit the sanitizer options; a report there makes the
-# server exit non-zero, which the fixture's terminate() check catches.
+# The e2e tests against the sanitized program: those that start no shared server (the CLI,
+# HTTP semantics, tokens) and a subset of the server suites (TERRELL_SANITIZE_E2E: a GoogleTest
+# filter of more; "all": every e2e test; "none": no more). The program inherits the sanitizer
+# options; a report makes it exit non-zero, which the tests' exit-code and terminate() checks
+# catch.
+export TERRELL_TEST_BINARY="$PWD/build-asan/service/terrell"
+clients='Cli.*:HttpSemantics.*:HttpKeepAlive.*:HttpKeepAliveAttack.*:Auth.*:AuthStart.*'
 e2e="${TERRELL_SANITIZE_E2E:-ServerTest.HealthReady*:ServerTest.EveryError*:ServerTest.BodyOver*:ServerTest.ScenesAre*:ReliabilityInput.*:ReliabilityClients.*:AttackParsing.*:AttackSignals.*:AttackConnections.PerClient*}"
-if [ "$e2e" = all ]; then
-  ctest --test-dir build-asan --output-on-failure --timeout 900 -R "$e2e_suites"
-elif [ "$e2e" != none ]; then
-  ./build-asan/tests/e2e/terrell_e2e_tests --gtest_filter="$e2e"
-fi
+case "$e2e" in
+  all) filter='*' ;;
+  none) filter="$clients" ;;
+  *) filter="$clients:$e2e" ;;
+esac
+./build/tests/e2e/terrell_e2e_tests --gtest_filter="$filter"
 echo "sanitize: ASan+UBSan suites passed"

@@ -17,6 +17,6 @@ pictures="$pictures:PipelineTest.AtlasLookupCoversWideAndTallFrames"
 pictures="$pictures:SkyReuseTest.SweepAndPanFramesAreAsCloseToTheReferenceAsFreshOnes"
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTERRELL_WERROR=ON \
   -DTERRELL_FUZZ=ON -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-  -DTERRELL_GTEST_EXCLUDE="$pictures" \
+  -DTERRELL_GTEST_EXCLUDE="$pictures" -DTERRELL_E2E_TESTS=OFF \
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" >/dev/null

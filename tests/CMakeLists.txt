@@ -18,7 +18,11 @@ terrell_warnings(terrell_testsupport)
 
 add_subdirectory(unit)
 add_subdirectory(gl)
-add_subdirectory(e2e)
+# The e2e tests drive the program from outside: the sanitized tree leaves them out and runs the
+# plain tree's against its sanitized program (scripts/sanitize.sh, tests/e2e/terrell_binary.h).
+if(TERRELL_E2E_TESTS)
+  add_subdirectory(e2e)
+endif()
 
 # The viewer page in headless Chromium (tests/browser/viewer_test.py): Debian's python3, which
 # has python3-selenium (a pyenv or venv python on PATH would not). 77 = skipped (no browser).

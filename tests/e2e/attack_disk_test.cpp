@@ -20,6 +20,7 @@
 
 #include "tests/e2e/e2e_support.h"
 #include "tests/e2e/server_probe.h"
+#include "tests/e2e/terrell_binary.h"
 #include "tests/support/http_client.h"
 #include "tests/support/test_support.h"
 
@@ -78,7 +79,7 @@ bool is_done(const json& j) { return j.is_object() && j.value("state", "") == "d
 
 TEST(AttackDisk, FiveHundredCreateDeleteCyclesLeaveTheDiskFlat) {
   const std::string data = fresh_dir("disk", "cycles");
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+  ServerProcess s(terrell_binary(), server_args(data, {"--workers", "1"}));
   TERRELL_NEED_SERVER(s);
   const int port = s.port();
   auto cycle = [&](int i) -> bool {
@@ -140,7 +141,7 @@ TEST(AttackDisk, StartUpWithAThousandFinishedBatchesIsFast) {
   double empty_start_s = 0.0;
   {
     const auto t0 = Clock::now();
-    ServerProcess first(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+    ServerProcess first(terrell_binary(), server_args(data, {"--workers", "1"}));
     empty_start_s = seconds_since(t0);
     TERRELL_NEED_SERVER(first);
     const auto created = http_request(first.port(), "POST", "/v1/batches", tiny_batch(), kJson);
@@ -166,8 +167,8 @@ TEST(AttackDisk, StartUpWithAThousandFinishedBatchesIsFast) {
   for (int attempt = 0; attempt < 3 && !(start_s < empty_start_s + 3.0); ++attempt) {
     server.reset();
     const auto t0 = Clock::now();
-    server = std::make_unique<ServerProcess>(TERRELL_BINARY, server_args(data, {"--workers", "1"}),
-                                             30000);
+    server = std::make_unique<ServerProcess>(terrell_binary(),
+                                             server_args(data, {"--workers", "1"}), 30000);
     start_s = std::min(start_s, seconds_since(t0));
     ASSERT_TRUE(server->ok()) << server->log();
   }
@@ -196,7 +197,8 @@ TEST(AttackDisk, StartUpWithAThousandFinishedBatchesIsFast) {
 TEST(AttackDisk, QuotaAndFreeSpaceReserveRefuseWith507) {
   const std::string data = fresh_dir("disk", "quota");
   {
-    ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1", "--max-disk-bytes", "1"}));
+    ServerProcess s(terrell_binary(),
+                    server_args(data, {"--workers", "1", "--max-disk-bytes", "1"}));
     TERRELL_NEED_SERVER(s);
     const json info = json::parse(http_request(s.port(), "GET", "/v1/info").body);
     EXPECT_EQ(info["limits"]["max_disk_bytes"], 1);
@@ -209,7 +211,7 @@ TEST(AttackDisk, QuotaAndFreeSpaceReserveRefuseWith507) {
     EXPECT_EQ(disk_use(data).batches, 0u);
     EXPECT_EQ(s.terminate(), 0) << s.log();
   }
-  ServerProcess s(TERRELL_BINARY,
+  ServerProcess s(terrell_binary(),
                   server_args(data, {"--workers", "1", "--min-free-bytes", "1125899906842624"}));
   TERRELL_NEED_SERVER(s);
   const auto r = http_request(s.port(), "POST", "/v1/batches", tiny_batch(), kJson);
@@ -237,7 +239,7 @@ TEST(AttackDisk, AFullDiskFailsTheBatchAtItsFrameAndLosesNothingFinished) {
   }
   const std::string wrapper = dir + "/on-tmpfs.sh";
   std::ofstream(wrapper) << "#!/bin/sh\nexec unshare -rm sh -c 'mount -t tmpfs -o size=1m tmpfs "
-                         << data << " && exec \"$0\" \"$@\"' " << TERRELL_BINARY << " \"$@\"\n";
+                         << data << " && exec \"$0\" \"$@\"' " << terrell_binary() << " \"$@\"\n";
   fs::permissions(wrapper, fs::perms::owner_all);
   ServerProcess s(wrapper, server_args(data, {"--workers", "1", "--min-free-bytes", "0"}));
   TERRELL_NEED_SERVER(s);
@@ -293,7 +295,7 @@ TEST(AttackDisk, AFullDiskFailsTheBatchAtItsFrameAndLosesNothingFinished) {
 
 TEST(AttackDisk, FinishedBatchExpiresAfterItsTtl) {
   const std::string data = fresh_dir("disk", "ttl");
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1", "--batch-ttl-s", "1"}));
+  ServerProcess s(terrell_binary(), server_args(data, {"--workers", "1", "--batch-ttl-s", "1"}));
   TERRELL_NEED_SERVER(s);
   const auto created = http_request(s.port(), "POST", "/v1/batches", tiny_batch(), kJson);
   ASSERT_EQ(created.status, 202) << created.body;

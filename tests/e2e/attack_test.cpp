@@ -21,6 +21,7 @@
 
 #include "tests/e2e/e2e_support.h"
 #include "tests/e2e/server_probe.h"
+#include "tests/e2e/terrell_binary.h"
 #include "tests/support/http_client.h"
 #include "tests/support/test_support.h"
 
@@ -76,7 +77,7 @@ Probe probe_while(int port, const std::atomic<bool>& busy) {
 // closed within the linger time, though the client goes on sending.
 TEST(AttackConnections, SlowHeadsAndRefusedBodiesDoNotStarveOthers) {
   const std::string data = fresh_dir("attack", "slow");
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+  ServerProcess s(terrell_binary(), server_args(data, {"--workers", "1"}));
   TERRELL_NEED_SERVER(s);
   const json warm = {{"image", {{"width", 64}, {"height", 64}}}};  // shaders compiled before
   ASSERT_EQ(http_request(s.port(), "POST", "/v1/render", warm.dump(), kJson).status, 200);
@@ -167,7 +168,7 @@ TEST(AttackConnections, SlowHeadsAndRefusedBodiesDoNotStarveOthers) {
 // once, other clients are not affected, and once the four end it is served again.
 TEST(AttackConnections, PerClientCapRefusesTheExtraRequest) {
   const std::string data = fresh_dir("attack", "cap");
-  ServerProcess s(TERRELL_BINARY,
+  ServerProcess s(terrell_binary(),
                   server_args(data, {"--workers", "1", "--max-requests-per-client", "4"}));
   TERRELL_NEED_SERVER(s);
   std::vector<int> held;
@@ -266,8 +267,8 @@ double seconds_until_idle(int port, double limit_s) {
 TEST(AttackWork, OverdrawRequestStopsAtItsDeadline) {
   const std::string data = fresh_dir("attack", "overdraw");
   const int timeout_ms = 3000;
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1", "--timeout-ms",
-                                                     std::to_string(timeout_ms)}));
+  ServerProcess s(terrell_binary(), server_args(data, {"--workers", "1", "--timeout-ms",
+                                                       std::to_string(timeout_ms)}));
   TERRELL_NEED_SERVER(s);
   const std::string body = overdraw_request(100000, 8, 64).dump();
   const auto t0 = Clock::now();
@@ -291,7 +292,7 @@ TEST(AttackWork, OverdrawRequestStopsAtItsDeadline) {
 TEST(AttackWork, SigtermDrainEndsWithinItsTimeout) {
   const std::string data = fresh_dir("attack", "drain");
   const int drain_ms = 2000;
-  ServerProcess s(TERRELL_BINARY,
+  ServerProcess s(terrell_binary(),
                   server_args(data, {"--workers", "1", "--timeout-ms", "60000",
                                      "--drain-timeout-ms", std::to_string(drain_ms)}));
   TERRELL_NEED_SERVER(s);
@@ -337,7 +338,7 @@ long hwm_kib(int pid) {
 TEST(AttackMemory, ConcurrentUploadsAndTextureBombsStayUnderTheBudget) {
   const std::string data = fresh_dir("attack", "memory");
   const long budget = 1L << 30;
-  ServerProcess s(TERRELL_BINARY,
+  ServerProcess s(terrell_binary(),
                   server_args(data, {"--workers", "1", "--memory-budget-bytes",
                                      std::to_string(budget), "--timeout-ms", "60000"}));
   TERRELL_NEED_SERVER(s);
@@ -411,8 +412,8 @@ TEST(AttackMemory, ConcurrentUploadsAndTextureBombsStayUnderTheBudget) {
 TEST(AttackMemory, DriverMemoryIsGivenBackOnceIdle) {
   const std::string data = fresh_dir("attack", "driver-memory");
   const long bound = 128L << 20;
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1", "--recycle-rss-bytes",
-                                                     std::to_string(bound)}));
+  ServerProcess s(terrell_binary(), server_args(data, {"--workers", "1", "--recycle-rss-bytes",
+                                                       std::to_string(bound)}));
   TERRELL_NEED_SERVER(s);
   const json probe = {{"observer", {{"velocity", {0, 0, -0.9}}}},
                       {"image", {{"width", 96}, {"height", 64}}}};
@@ -480,7 +481,7 @@ TEST(AttackMemory, DriverMemoryIsGivenBackOnceIdle) {
 
 TEST(AttackSignals, SighupIsLoggedAndIgnored) {
   const std::string data = fresh_dir("attack", "sighup");
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+  ServerProcess s(terrell_binary(), server_args(data, {"--workers", "1"}));
   TERRELL_NEED_SERVER(s);
   ASSERT_EQ(::kill(s.pid(), SIGHUP), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -493,7 +494,7 @@ TEST(AttackSignals, SighupIsLoggedAndIgnored) {
 // Framing and paths that a lenient server would misread: each is a 400 problem+json.
 TEST(AttackParsing, MalformedFramingAndPathsAre400) {
   const std::string data = fresh_dir("attack", "parsing");
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+  ServerProcess s(terrell_binary(), server_args(data, {"--workers", "1"}));
   TERRELL_NEED_SERVER(s);
   const std::string post =
       "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n";

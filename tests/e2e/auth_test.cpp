@@ -16,6 +16,7 @@
 
 #include "tests/e2e/e2e_support.h"
 #include "tests/e2e/server_probe.h"
+#include "tests/e2e/terrell_binary.h"
 #include "tests/support/http_client.h"
 
 namespace terrell::testing {
@@ -37,7 +38,7 @@ class Auth : public ::testing::Test {
     data_ = new std::string(fresh_dir("auth", "tokens"));
     tokens_ = new std::string(*data_ + "/tokens");
     std::ofstream(*tokens_) << "# e2e\n" << kFirst << "\n";
-    server_ = new ServerProcess(TERRELL_BINARY,
+    server_ = new ServerProcess(terrell_binary(),
                                 server_args(*data_ + "/data", {"--auth-tokens-file", *tokens_}));
   }
   static void TearDownTestSuite() {
@@ -139,13 +140,13 @@ TEST_F(Auth, SighupSwapsTheTokensAndABrokenFileKeepsThem) {
 TEST(AuthStart, ABadTokensFileStopsTheStartWithTheReason) {
   const std::string dir = fresh_dir("auth", "bad-file");
   std::ofstream(dir + "/tokens") << "short\n";
-  ServerProcess bad(TERRELL_BINARY,
+  ServerProcess bad(terrell_binary(),
                     server_args(dir + "/data", {"--auth-tokens-file", dir + "/tokens"}), 5000,
                     false);
   EXPECT_FALSE(bad.ok());
   EXPECT_NE(bad.log().find("line 1: a token must be at least 16 characters"), std::string::npos)
       << bad.log();
-  ServerProcess missing(TERRELL_BINARY,
+  ServerProcess missing(terrell_binary(),
                         server_args(dir + "/data", {"--auth-tokens-file", dir + "/nope"}), 5000,
                         false);
   EXPECT_FALSE(missing.ok());

@@ -13,6 +13,7 @@
 
 #include "renderer/image/image.h"
 #include "tests/e2e/e2e_support.h"
+#include "tests/e2e/terrell_binary.h"
 #include "tests/support/test_support.h"
 
 namespace terrell::testing {
@@ -28,7 +29,7 @@ struct CliRun {
 // `terrell ARGS` with a time limit (a hang fails instead of blocking the suite).
 CliRun terrell(const std::string& args, const std::string& dir) {
   const std::string err_path = dir + "/stderr.txt";
-  const std::string cmd = "timeout 120 " + std::string(TERRELL_BINARY) + " " + args + " 2> " +
+  const std::string cmd = "timeout 120 " + std::string(terrell_binary()) + " " + args + " 2> " +
                           err_path + " > " + dir + "/stdout.txt";
   const int status = std::system(cmd.c_str());
   CliRun r;

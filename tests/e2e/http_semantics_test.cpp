@@ -17,6 +17,7 @@
 
 #include "tests/e2e/e2e_support.h"
 #include "tests/e2e/server_probe.h"
+#include "tests/e2e/terrell_binary.h"
 #include "tests/support/http_client.h"
 
 namespace terrell::testing {
@@ -38,7 +39,7 @@ class HttpSemantics : public ::testing::Test {
   static void SetUpTestSuite() {
     data_ = new std::string(fresh_dir("http", "semantics"));
     server_ = new ServerProcess(
-        TERRELL_BINARY,
+        terrell_binary(),
         server_args(*data_, {"--max-requests-per-connection", std::to_string(kCap),
                              "--keep-alive-timeout-ms", std::to_string(kKeepAliveMs),
                              "--max-body-bytes", "1048576"}));
@@ -209,7 +210,7 @@ TEST_F(HttpSemantics, ABatchWithAFrameThatCannotRenderIsRefusedBefore202) {
 TEST(HttpKeepAliveAttack, IdleConnectionsHoldAtMostHalfTheThreads) {
   constexpr int kThreads = 16;
   const std::string data = fresh_dir("http", "idle");
-  ServerProcess server(TERRELL_BINARY,
+  ServerProcess server(terrell_binary(),
                        server_args(data, {"--http-threads", std::to_string(kThreads),
                                           "--keep-alive-timeout-ms", "20000"}));
   TERRELL_NEED_SERVER(server);
@@ -242,7 +243,7 @@ TEST(HttpKeepAliveAttack, IdleConnectionsHoldAtMostHalfTheThreads) {
 // answer after the first waited for the client's delayed ACK (about 40 ms), 23 answers a second.
 TEST(HttpKeepAlive, AnswersOnAKeptConnectionAreNotDelayed) {
   const std::string data = fresh_dir("http", "nodelay");
-  ServerProcess server(TERRELL_BINARY, server_args(data));
+  ServerProcess server(terrell_binary(), server_args(data));
   TERRELL_NEED_SERVER(server);
   RawConnection c(server.port());
   constexpr int kRequests = 90;  // under the default cap of 100 a connection

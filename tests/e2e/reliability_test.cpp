@@ -32,6 +32,7 @@
 #include "renderer/image/image.h"
 #include "tests/e2e/e2e_support.h"
 #include "tests/e2e/server_probe.h"
+#include "tests/e2e/terrell_binary.h"
 #include "tests/support/http_client.h"
 #include "tests/support/test_support.h"
 
@@ -67,7 +68,7 @@ class ReliabilityInput : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     data_ = new std::string(temp_dir("input"));
-    server_ = new ServerProcess(TERRELL_BINARY, server_args(*data_));
+    server_ = new ServerProcess(terrell_binary(), server_args(*data_));
   }
   static void TearDownTestSuite() {
     if (server_ != nullptr) {
@@ -431,8 +432,8 @@ TEST_F(ReliabilityInput, HugeDeclaredTextureIsRefusedBeforeDecoding) {
 
 TEST(ReliabilityClients, DisconnectsMidResponseFreeTheWorker) {
   const std::string data = temp_dir("clients");
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1", "--http-threads", "3",
-                                                     "--timeout-ms", "1000"}));
+  ServerProcess s(terrell_binary(), server_args(data, {"--workers", "1", "--http-threads", "3",
+                                                       "--timeout-ms", "1000"}));
   TERRELL_NEED_SERVER(s);
   // Clients that send a heavy render and vanish (reset) before the answer, and some that read
   // a few bytes of the answer and vanish: the one worker must come back every time.
@@ -477,8 +478,9 @@ TEST(ReliabilityClients, DisconnectsMidResponseFreeTheWorker) {
 TEST(ReliabilityClients, SlowBodyIsCutOffAtTheRequestTimeout) {
   const std::string data = temp_dir("slowbody");
   const int timeout_ms = 2000;
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1", "--http-threads", "1",
-                                                     "--timeout-ms", std::to_string(timeout_ms)}));
+  ServerProcess s(terrell_binary(),
+                  server_args(data, {"--workers", "1", "--http-threads", "1", "--timeout-ms",
+                                     std::to_string(timeout_ms)}));
   TERRELL_NEED_SERVER(s);
   const int fd = connect_raw(s.port());
   ASSERT_GE(fd, 0);
@@ -540,7 +542,7 @@ TEST(ReliabilityFaults, FatalSignalWritesABacktraceAndKeepsTheSignal) {
   GTEST_SKIP() << "under AddressSanitizer the service leaves SIGSEGV to ASan's own report";
 #endif
   const std::string cmd =
-      std::string("'") + TERRELL_BINARY + "' crash-report-test 2>&1; echo \"status=$?\"";
+      std::string("'") + terrell_binary() + "' crash-report-test 2>&1; echo \"status=$?\"";
   FILE* p = ::popen(cmd.c_str(), "r");
   ASSERT_NE(p, nullptr);
   std::string out;
@@ -554,7 +556,7 @@ TEST(ReliabilityFaults, FatalSignalWritesABacktraceAndKeepsTheSignal) {
 
 TEST(ReliabilityFaults, NoGlContextStartsNotReadyAndAnswers503) {
   const std::string data = temp_dir("nogl");
-  ServerProcess s(TERRELL_BINARY,
+  ServerProcess s(terrell_binary(),
                   server_args(data, {"--backend", "egl", "--egl-device", "99", "--workers", "1"}),
                   60000,
                   /*require_ready=*/false);
@@ -587,7 +589,7 @@ TEST(ReliabilityFaults, UnusableDataDirDisablesBatchesOnly) {
   const std::string dir = temp_dir("datafile");
   const std::string file = dir + "/not-a-folder";
   { std::ofstream(file) << "x"; }
-  ServerProcess s(TERRELL_BINARY, server_args(file, {"--workers", "1"}));
+  ServerProcess s(terrell_binary(), server_args(file, {"--workers", "1"}));
   TERRELL_NEED_SERVER(s);
   const json batch = {{"image", {{"width", 16}, {"height", 16}}},
                       {"frames", {{{"observer", {{"velocity", {0, 0, 0}}}}}}}};
@@ -628,7 +630,7 @@ TEST(ReliabilityFaults, SigkillMidBatchThenRestartGivesEveryFrameExactlyOnce) {
   std::string id;
   int done_at_kill = 0;
   {
-    ServerProcess first(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+    ServerProcess first(terrell_binary(), server_args(data, {"--workers", "1"}));
     TERRELL_NEED_SERVER(first);
     const auto created = http_request(first.port(), "POST", "/v1/batches", batch.dump(), kJson);
     ASSERT_EQ(created.status, 202) << created.body;
@@ -641,7 +643,7 @@ TEST(ReliabilityFaults, SigkillMidBatchThenRestartGivesEveryFrameExactlyOnce) {
     }
     first.kill_now();  // no drain, mid-frame
   }
-  ServerProcess second(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+  ServerProcess second(terrell_binary(), server_args(data, {"--workers", "1"}));
   ASSERT_TRUE(second.ok()) << second.log();
   json st;
   for (int i = 0; i < 6000; ++i) {
@@ -690,7 +692,7 @@ int env_int(const char* name, int fallback) {
 
 TEST(ReliabilityLoad, ThirtyTwoClientsMixingValidAndInvalidRequests) {
   const std::string data = temp_dir("load");
-  ServerProcess s(TERRELL_BINARY,
+  ServerProcess s(terrell_binary(),
                   server_args(data, {"--workers", "2", "--queue", "4", "--http-threads", "48"}));
   TERRELL_NEED_SERVER(s);
   const int seconds = env_int("TERRELL_LOAD_SECONDS", 15);
@@ -793,7 +795,7 @@ TEST(ReliabilityLoad, ThirtyTwoClientsMixingValidAndInvalidRequests) {
 TEST(ReliabilityLoad, SoakKeepsRssAndGlObjectsFlat) {
   const int renders = env_int("TERRELL_SOAK_RENDERS", 200);
   const std::string data = temp_dir("soak");
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "2"}));
+  ServerProcess s(terrell_binary(), server_args(data, {"--workers", "2"}));
   TERRELL_NEED_SERVER(s);
   // Mixed scenes and sizes: the box room, an inline triangle, and (when the corpus is there) a
   // GLB and a textured glTF sent as multipart.

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/e2e/e2e_support.h"
+#include "tests/e2e/terrell_binary.h"
 #include "tests/support/http_client.h"
 
 namespace terrell::testing {
@@ -52,7 +53,7 @@ class SharedServerSuite : public ::testing::Test {
   static void SetUpTestSuite() {
     data_ = std::make_unique<std::string>(
         fresh_dir("suite", ::testing::UnitTest::GetInstance()->current_test_suite()->name()));
-    server_ = std::make_unique<ServerProcess>(TERRELL_BINARY, Suite::server_arguments(*data_));
+    server_ = std::make_unique<ServerProcess>(terrell_binary(), Suite::server_arguments(*data_));
   }
   static void TearDownTestSuite() {
     server_.reset();

@@ -24,6 +24,7 @@
 #include "api/base64.h"
 #include "renderer/image/image.h"
 #include "tests/e2e/e2e_support.h"
+#include "tests/e2e/terrell_binary.h"
 #include "tests/support/http_client.h"
 #include "tests/support/test_support.h"
 
@@ -74,7 +75,7 @@ class ServerTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     data_ = new std::string(temp_dir("shared"));
-    server_ = new ServerProcess(TERRELL_BINARY, server_args(*data_));
+    server_ = new ServerProcess(terrell_binary(), server_args(*data_));
   }
   static void TearDownTestSuite() {
     delete server_;
@@ -171,7 +172,7 @@ class CorpusServerTest : public ServerTest {
 // Runs the CLI (`terrell render ARGS --out FILE`) and returns the file's bytes.
 std::string cli_render(const std::string& args, const std::string& out) {
   const std::string cmd =
-      std::string(TERRELL_BINARY) + " render " + args + " --out " + out + " > /dev/null 2>&1";
+      std::string(terrell_binary()) + " render " + args + " --out " + out + " > /dev/null 2>&1";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   auto bytes = read_file(out);
   EXPECT_TRUE(bytes.has_value()) << out;
@@ -434,7 +435,7 @@ TEST_F(ServerTest, EveryErrorIsProblemJson) {
 
 TEST_F(ServerTest, BodyOverTheLimitIs413) {
   const std::string data = temp_dir("small");
-  ServerProcess small(TERRELL_BINARY,
+  ServerProcess small(terrell_binary(),
                       server_args(data, {"--max-body-bytes", "2048", "--workers", "1"}));
   ASSERT_TRUE(small.ok()) << small.log();
   expect_problem(http_request(small.port(), "POST", "/v1/render", std::string(4096, ' '), kJson),
@@ -444,7 +445,7 @@ TEST_F(ServerTest, BodyOverTheLimitIs413) {
 
 TEST_F(ServerTest, OverloadAnswers503WithRetryAfter) {
   const std::string data = temp_dir("overload");
-  ServerProcess tiny(TERRELL_BINARY, server_args(data, {"--workers", "1", "--queue", "1"}));
+  ServerProcess tiny(terrell_binary(), server_args(data, {"--workers", "1", "--queue", "1"}));
   ASSERT_TRUE(tiny.ok()) << tiny.log();
   const json heavy = {{"image", {{"width", 1024}, {"height", 1024}}},
                       {"observer", {{"velocity", {0, 0, -0.9}}}}};
@@ -589,7 +590,7 @@ TEST_F(ServerTest, BatchInterruptedBySigtermResumesAfterRestart) {
   const std::string data = temp_dir("resume");
   std::string id;
   {
-    ServerProcess first(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+    ServerProcess first(terrell_binary(), server_args(data, {"--workers", "1"}));
     ASSERT_TRUE(first.ok()) << first.log();
     json big = path_batch(120);
     big["image"] = {{"width", 192}, {"height", 192}};
@@ -603,7 +604,7 @@ TEST_F(ServerTest, BatchInterruptedBySigtermResumesAfterRestart) {
     }
     EXPECT_EQ(first.terminate(), 0) << first.log();
   }
-  ServerProcess second(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+  ServerProcess second(terrell_binary(), server_args(data, {"--workers", "1"}));
   ASSERT_TRUE(second.ok()) << second.log();
   const json before = json::parse(http_request(second.port(), "GET", "/v1/batches/" + id).body);
   EXPECT_LT(before["frames_done"].get<int>(), 120)
@@ -621,7 +622,7 @@ TEST_F(ServerTest, BatchInterruptedBySigtermResumesAfterRestart) {
 
 TEST_F(ServerTest, SigtermDrainsARenderInFlight) {
   const std::string data = temp_dir("drain");
-  ServerProcess s(TERRELL_BINARY, server_args(data, {"--workers", "1"}));
+  ServerProcess s(terrell_binary(), server_args(data, {"--workers", "1"}));
   ASSERT_TRUE(s.ok()) << s.log();
   HttpResult r;
   std::thread client([&] {

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/e2e/terrell_binary.h"
 #include "tests/support/test_support.h"
 
 namespace terrell::testing {
@@ -27,7 +28,7 @@ std::map<std::string, std::vector<std::uint8_t>> frames_in(const std::string& di
 }
 
 int run(const std::string& args) {
-  const std::string cmd = std::string(TERRELL_BINARY) + " batch " + args + " > /dev/null 2>&1";
+  const std::string cmd = std::string(terrell_binary()) + " batch " + args + " > /dev/null 2>&1";
   return std::system(cmd.c_str());
 }
 
