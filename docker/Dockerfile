@@ -15,7 +15,7 @@ ARG TERRELL_MESA=backports
 FROM debian:bookworm AS build
 ARG TERRELL_MESA
 COPY scripts/setup.sh scripts/mesa-apt.sh /src/scripts/
-RUN TERRELL_MESA="$TERRELL_MESA" TERRELL_SETUP_BROWSER=0 /src/scripts/setup.sh \
+RUN TERRELL_MESA="$TERRELL_MESA" TERRELL_SETUP_TESTS=0 /src/scripts/setup.sh \
     && rm -rf /var/lib/apt/lists/*
 COPY . /src
 RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DTERRELL_BUILD_TESTS=OFF \

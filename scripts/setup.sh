@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs every build and run dependency of Terrell on Debian 12 (bookworm) with apt-get.
 # Idempotent: packages already present are left as they are. Needs root (or sudo).
-# TERRELL_SETUP_BROWSER=0: without the browser test's packages (see below).
+# TERRELL_SETUP_TESTS=0: without what only the tests need (see below).
 #
 # Mesa comes from bookworm-backports (25.0.7) unless TERRELL_MESA=bookworm asks for bookworm's
 # own 22.3.6, whose llvmpipe has a rare crash under concurrent load (docs/known-problems.md);
@@ -10,23 +10,26 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 packages=(
-  # toolchain (clang + its runtime only for the libFuzzer targets, scripts/fuzz.sh)
-  g++ cmake ninja-build pkg-config clang libclang-rt-14-dev
+  # toolchain
+  g++ cmake ninja-build pkg-config
   # headless OpenGL: EGL + Mesa llvmpipe, and OSMesa (optional backend, removed in Mesa 25.1)
   libegl-dev libgl-dev libopengl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libosmesa6-dev
   # libraries
   libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libopenimageio-dev
   libcivetweb-dev prometheus-cpp-dev libssl-dev libcli11-dev
-  # the README's curl example; tests (python3: the layering check, scripts/check_layers.py;
-  # python3-venv: schemathesis in a virtual environment, scripts/schemathesis.sh)
-  curl python3 python3-venv
-  libgtest-dev libgmock-dev zlib1g-dev
+  # the README's curl example
+  curl
 )
-# The viewer's browser test (tests/browser/viewer_test.py): headless Chromium, its driver and
-# Selenium for Debian's python3. TERRELL_SETUP_BROWSER=0 leaves them out (the image's build
-# stage, which runs no tests).
-if [ "${TERRELL_SETUP_BROWSER:-1}" != 0 ]; then
-  packages+=(chromium chromium-driver python3-selenium)
+# What the tests need (TERRELL_SETUP_TESTS=0 leaves it out: the image's build stage, which
+# builds no tests): GoogleTest, zlib (the PNG tests read row filters), clang and its runtime
+# (the sanitized tree and the libFuzzer targets), python3 (the layering check) with venv
+# (schemathesis), and the viewer's browser test: headless Chromium, its driver and Selenium for
+# Debian's python3 (TERRELL_SETUP_BROWSER=0 leaves those three out alone).
+if [ "${TERRELL_SETUP_TESTS:-1}" != 0 ]; then
+  packages+=(libgtest-dev libgmock-dev zlib1g-dev clang libclang-rt-14-dev python3 python3-venv)
+  if [ "${TERRELL_SETUP_BROWSER:-1}" != 0 ]; then
+    packages+=(chromium chromium-driver python3-selenium)
+  fi
 fi
 
 # Mesa's packages here, whose version must be the one the pins choose.
