@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "service/app.h"
+#include "tests/e2e/e2e_support.h"
 #include "tests/unit/service_fakes.h"
 
 namespace terrell::service {
@@ -112,6 +113,30 @@ TEST_F(AppTest, BatchesDisabledAnswer503) {
   const auto r = call("POST", "/v1/batches", R"({"frames": [{}]})");
   EXPECT_EQ(r.status, 503);
   EXPECT_NE(problem(r)["detail"].get<std::string>().find("not writable"), std::string::npos);
+}
+
+TEST_F(AppTest, BatchListWithoutBatchesIs503) {
+  EXPECT_EQ(call("GET", "/v1/batches").status, 503);
+  EXPECT_EQ(call("POST", "/v1/batches", R"({"frames": [{}]})").status, 503);
+}
+
+// However many scenes a caller stores, one list answer holds at most 100, most recently used
+// first.
+TEST_F(AppTest, SceneListHoldsAtMostAHundredMostRecentFirst) {
+  std::vector<std::string> ids;
+  for (int i = 0; i < 105; ++i) {
+    json g = testing::inline_triangle_gltf();
+    g["asset"]["generator"] = "scene " + std::to_string(i);
+    const auto r = call("POST", "/v1/scenes", json{{"gltf", g}}.dump());
+    ASSERT_EQ(r.status, 201) << r.body;
+    ids.push_back(json::parse(r.body)["id"]);
+  }
+  const auto r = call("GET", "/v1/scenes");
+  ASSERT_EQ(r.status, 200) << r.body;
+  const json list = json::parse(r.body)["scenes"];
+  ASSERT_EQ(list.size(), 100u);
+  for (std::size_t i = 0; i < list.size(); ++i) EXPECT_EQ(list[i]["id"], ids[104 - i]) << i;
+  EXPECT_EQ(list[0]["triangles"], 1);
 }
 
 TEST_F(AppTest, InfoReportsLimitsAndMetricsCountRoutes) {
