@@ -2,6 +2,7 @@
 #include "service/access_policy.h"
 
 #include "service/path_segments.h"
+#include "service/viewer_assets.h"
 
 namespace terrell::service {
 
@@ -12,7 +13,7 @@ const BearerTokens* tokens_for(const AccessPolicy& policy, const std::string& pa
   const std::string only = seg.size() == 1 ? seg[0] : std::string();
   if (only == "healthz" || only == "readyz") return nullptr;
   // The viewer's page and its script: the same bytes for everyone, no data of anyone's.
-  if (seg.empty() || seg[0] == "viewer") return nullptr;
+  if (is_viewer_path(seg)) return nullptr;
   if (only == "metrics") return policy.metrics;
   return policy.api;
 }

@@ -219,7 +219,7 @@ HttpResponse App::route(const HttpRequest& req, const std::string& who, std::str
     *name = route_name;
     return m == method;
   };
-  if (seg.empty() || seg[0] == "viewer") {
+  if (is_viewer_path(seg)) {
     if (const ViewerAsset* asset = viewer_asset(seg)) {
       if (!only("GET", seg.size() <= 1 ? "/viewer" : "/viewer/{asset}"))
         return method_not_allowed("GET");

@@ -23,7 +23,13 @@ struct ViewerAsset {
   std::string_view body;
 };
 
-// What the path's segments (path_segments.h) name: {} and {"viewer"} the page,
+// Whether the path's segments (path_segments.h) lie in the viewer's part of the URL space (/,
+// /viewer, /viewer/...): open without a token, whether or not a file is there.
+inline bool is_viewer_path(const std::vector<std::string>& segments) {
+  return segments.empty() || segments[0] == "viewer";
+}
+
+// What the path's segments name: {} and {"viewer"} the page,
 // {"viewer", "<file>"} a file; nullptr for anything else.
 const ViewerAsset* viewer_asset(const std::vector<std::string>& segments);
 
