@@ -14,14 +14,15 @@ Status FacePass::allocate_atlas(const FaceDraw& d, AtlasLookupPass& lookup) {
   const GLenum work_format = gl_format(d.plan.work_format);
   const int limit = d.plan.limit;
   const int w = std::max(1, atlas.width), h = std::max(1, atlas.height);
-  // Capacity in steps of 256 texels (clamped to the limit), so that a moving view does not
-  // reallocate every frame.
+  // The texture's size is the plan's rounded up to steps of 256 texels (clamped to the limit):
+  // a moving view reallocates only when it crosses a step, and the size is a function of this
+  // frame alone. (A texture kept from a larger frame would change the lookup's normalised
+  // texture coordinates, and with their rounding a pixel here and there by one step of 8 bits:
+  // the same request would not always give the same bytes.)
   auto capacity = [limit](int n) { return std::min(limit, (n + 255) / 256 * 256); };
-  const bool outgrown =
-      !atlas_texture_ || atlas_w_ < w || atlas_h_ < h || atlas_format_ != work_format;
-  const bool oversized =
-      static_cast<long long>(atlas_w_) * atlas_h_ > 4LL * capacity(w) * capacity(h);
-  if (outgrown || oversized) {
+  const bool reallocate = !atlas_texture_ || atlas_w_ != capacity(w) || atlas_h_ != capacity(h) ||
+                          atlas_format_ != work_format;
+  if (reallocate) {
     atlas_texture_ = gl::make_texture(g);
     atlas_w_ = capacity(w);
     atlas_h_ = capacity(h);
@@ -29,7 +30,7 @@ Status FacePass::allocate_atlas(const FaceDraw& d, AtlasLookupPass& lookup) {
     atlas_format_ = work_format;
   }
   // The per-pixel lookup's table follows the plan and the texture's size.
-  if (lookup_version_ != d.plan.atlas_version || outgrown || oversized) {
+  if (lookup_version_ != d.plan.atlas_version || reallocate) {
     lookup.set_tiles(g, atlas, atlas_w_, atlas_h_);
     lookup_version_ = d.plan.atlas_version;
   }

@@ -309,6 +309,42 @@ TEST_F(PipelineTest, SameRequestSameBytes) {
   EXPECT_EQ(a->bytes, b->bytes);
 }
 
+// ... and of nothing the worker rendered before: frames that need larger atlases, at speed and
+// wide, between two renders of a small scene leave its bytes as they were (a texture kept from
+// a larger frame would change the lookup's normalised coordinates and, with their rounding, a
+// pixel here and there by one step of 8 bits).
+TEST_F(PipelineTest, SameRequestSameBytesWhateverCameBefore) {
+  const scene::Scene room = scene::make_box_room();
+  const scene::Scene grid = make_material_grid(3);
+  auto gpu_room = pipeline::UploadedScene::upload(*ctx_, room);
+  auto gpu_grid = pipeline::UploadedScene::upload(*ctx_, grid);
+  ASSERT_TRUE(gpu_room && gpu_grid);
+  api::RenderRequest small;
+  small.render.sky_reuse = false;
+  small.image.width = small.image.height = 256;
+  auto first = service::render_to_image(*renderer_, *gpu_grid, small);
+  ASSERT_TRUE(first);
+  struct Between {
+    glm::dvec3 velocity;
+    int width, height;
+  };
+  for (const Between& b : {Between{{0, 0, -0.9}, 512, 512}, Between{{0, 0, -0.99}, 512, 512},
+                           Between{{0.5, 0, -0.5}, 700, 512}, Between{{0, 0.6, 0}, 300, 600}}) {
+    api::RenderRequest big;
+    big.render.sky_reuse = false;
+    big.observer.velocity = b.velocity;
+    big.image.width = b.width;
+    big.image.height = b.height;
+    auto between = service::render_to_image(*renderer_, *gpu_room, big);
+    auto again = service::render_to_image(*renderer_, *gpu_grid, small);
+    ASSERT_TRUE(between && again);
+    EXPECT_GT(between->face_size, first->face_size);
+    EXPECT_EQ(first->bytes, again->bytes)
+        << "after a " << b.width << "x" << b.height << " frame at beta " << glm::length(b.velocity)
+        << " (face " << between->face_size << " vs " << first->face_size << ")";
+  }
+}
+
 // The performance paths change where texels come from, not what they are: rendering only each
 // face's footprint (and skipping unseen faces), rendering straight into the face textures and
 // drawing the sphere from buffer objects must give the pixels of the paper's path (all six
