@@ -18,7 +18,7 @@ const char* openapi_yaml() { return kOpenApiYaml; }
 }  // namespace terrell::api
 ")
 
-add_library(terrell_api STATIC render_request.cpp problem.cpp base64.cpp
+add_library(terrell_api STATIC render_request.cpp resolve_motion.cpp problem.cpp base64.cpp
                                json_document.cpp json_reader.cpp render_request_json.cpp
                                batch_request_json.cpp multipart.cpp multipart_request.cpp
                                batch_path.cpp ${TERRELL_OPENAPI_CPP})

@@ -81,15 +81,13 @@ Status read_batch_body(Reader& rd, const json& root, const JsonLimits& limits, b
   // Shared settings; a listed frame's own "image"/"render" members override them.
   RenderRequest shared;
   if (!allow_scene) {
-    if (auto st = forbid_scene(rd, root, limits, &shared.background); !st) return st;
+    if (auto st = forbid_scene(rd, root, limits, &shared); !st) return st;
   }
   if (!root.is_object()) return rd.wrong("", "the batch body must be a JSON object");
   if (auto st = rd.members(root, "", {"scene", "image", "render", "frames", "path"}); !st)
     return st;
   if (allow_scene && root.contains("scene")) {
-    if (auto st =
-            read_scene(rd, root["scene"], "scene", limits, true, &out->scene, &shared.background);
-        !st) {
+    if (auto st = read_scene(rd, root["scene"], "scene", limits, true, &out->scene, &shared); !st) {
       return st;
     }
   }

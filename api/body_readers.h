@@ -18,15 +18,14 @@ Status read_image(Reader& rd, const json& j, const std::string& path, ImageReque
 Status read_render(Reader& rd, const json& j, const std::string& path, RenderOptions* r);
 
 // {"id"} (when allowed) | {"glb_base64"} | {"gltf"}: exactly one.
-// With `background` (render and batch bodies), "background" may sit beside the source, or
-// alone (the built-in scene with that background).
+// With `request` (render and batch bodies), "background" and "motions" may sit beside the
+// source, or alone (the built-in scene with them), and are read into it.
 Status read_scene(Reader& rd, const json& j, const std::string& path, const JsonLimits& limits,
-                  bool allow_id, SceneSpec* spec, BackgroundRequest* background = nullptr);
+                  bool allow_id, SceneSpec* spec, RenderRequest* request = nullptr);
 
-// A multipart request part's "scene" may hold only "background"; the scene itself comes as
-// parts with filenames.
-Status forbid_scene(Reader& rd, const json& root, const JsonLimits& limits,
-                    BackgroundRequest* background);
+// A multipart request part's "scene" may hold only "background" and "motions"; the scene itself
+// comes as parts with filenames.
+Status forbid_scene(Reader& rd, const json& root, const JsonLimits& limits, RenderRequest* request);
 
 // A render body; without allow_scene (a multipart request part) "scene" may hold only
 // "background" (forbid_scene).

@@ -52,6 +52,16 @@ Status validate(const RenderRequest& r, const Limits& limits) {
     if (!o.look_at) return bad("observer.up", "needs observer.look_at");
   }
   if (auto st = physics::validate_velocity(o.velocity, "observer.velocity"); !st) return st;
+  if (!std::isfinite(o.time)) return bad("observer.time", "must be finite");
+  if (r.motions.size() > kMaxMotions) {
+    return make_error(ErrorCode::limit_exceeded,
+                      "scene.motions may list at most " + std::to_string(kMaxMotions) + " nodes",
+                      "scene.motions");
+  }
+  for (std::size_t k = 0; k < r.motions.size(); ++k) {
+    const std::string field = "scene.motions[" + std::to_string(k) + "].velocity";
+    if (auto st = physics::validate_velocity(r.motions[k].velocity, field.c_str()); !st) return st;
+  }
 
   const ImageRequest& im = r.image;
   if (im.width < 1 || im.width > limits.max_image_dimension) {

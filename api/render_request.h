@@ -33,6 +33,7 @@ struct ObserverRequest {
   std::optional<glm::dvec3> look_at;      // world point (instead of orientation)
   std::optional<glm::dvec3> up;           // with look_at; default +Y
   glm::dvec3 velocity{0.0};               // beta in world axes, |beta| < 1
+  double time = 0.0;  // t_obs, the observer's world time (metres of light travel, c = 1)
 };
 
 struct ImageRequest {
@@ -76,11 +77,21 @@ struct BackgroundRequest {
   double star_brightness = 1.0;
 };
 
+// scene.motions[k]: node `node` (its name) or `node_index` (its index in the file) moves with
+// `velocity`, overriding its TERRELL_motion; velocity 0 stops it.
+struct MotionRequest {
+  std::string node;
+  int node_index = -1;
+  glm::dvec3 velocity{0.0};
+};
+inline constexpr std::size_t kMaxMotions = 256;
+
 struct RenderRequest {
   ObserverRequest observer;
   ImageRequest image;
   RenderOptions render;
   BackgroundRequest background;
+  std::vector<MotionRequest> motions;
 };
 
 struct Limits {
@@ -94,6 +105,13 @@ struct Limits {
 
 // Checks every field; the error names the field ("image.width", "observer.velocity").
 Status validate(const RenderRequest& request, const Limits& limits = {});
+
+// The request's moving bodies against the scene: per instance, the velocity of the moving node
+// it is under (the file's TERRELL_motion, overridden by scene.motions) and that node's origin;
+// the observer's time. Errors name the field: a node that does not exist or is not in the
+// chosen scene, a motion on a node under another moving node, a node named twice.
+Result<pipeline::SceneMotion> resolve_motion(const RenderRequest& request,
+                                             const scene::Scene& scene);
 
 // Fills what the request leaves open from the scene: the first scene camera's pose, else a
 // pose outside the bounds that frames the scene, looking at its centre. Given values win.

@@ -92,9 +92,16 @@ Status read_background(Reader& rd, const json& j, const std::string& path, const
 // The pieces of a request.
 
 Status read_observer(Reader& rd, const json& j, const std::string& path, ObserverRequest* o) {
-  if (auto st = rd.members(j, path, {"position", "orientation", "look_at", "up", "velocity"});
+  if (auto st =
+          rd.members(j, path, {"position", "orientation", "look_at", "up", "velocity", "time"});
       !st) {
     return st;
+  }
+  if (j.contains("time")) {
+    const std::string field = member_path(path, "time");
+    if (!j["time"].is_number()) return rd.wrong(field, "must be a number (the observer's time)");
+    o->time = j["time"].get<double>();
+    if (!std::isfinite(o->time)) return Reader::invalid(field, "must be a finite number");
   }
   if (j.contains("position")) {
     glm::dvec3 v(0.0);
@@ -276,18 +283,57 @@ Status read_render(Reader& rd, const json& j, const std::string& path, RenderOpt
   return {};
 }
 
+// scene.motions: [{"node": name or index, "velocity": [ux, uy, uz]}, ...].
+Status read_motions(Reader& rd, const json& j, const std::string& path,
+                    std::vector<MotionRequest>* out) {
+  if (!j.is_array()) return rd.wrong(path, "must be an array of {\"node\", \"velocity\"}");
+  if (j.size() > kMaxMotions) {
+    return make_error(ErrorCode::limit_exceeded,
+                      path + " has " + std::to_string(j.size()) + " entries; at most " +
+                          std::to_string(kMaxMotions) + " are allowed",
+                      path);
+  }
+  out->clear();
+  for (std::size_t k = 0; k < j.size(); ++k) {
+    const std::string item = path + "[" + std::to_string(k) + "]";
+    if (auto st = rd.members(j[k], item, {"node", "velocity"}); !st) return st;
+    if (!j[k].contains("node")) return rd.wrong(item + ".node", "is required");
+    if (!j[k].contains("velocity")) return rd.wrong(item + ".velocity", "is required");
+    MotionRequest m;
+    const json& node = j[k]["node"];
+    if (node.is_string()) {
+      m.node = node.get<std::string>();
+      if (m.node.empty()) return Reader::invalid(item + ".node", "must not be empty");
+    } else {
+      if (auto st = rd.integer(node, item + ".node", &m.node_index); !st) return st;
+      if (m.node_index < 0) return Reader::invalid(item + ".node", "must be >= 0");
+    }
+    if (auto st = rd.vector<3>(j[k]["velocity"], item + ".velocity", &m.velocity); !st) return st;
+    out->push_back(std::move(m));
+  }
+  return {};
+}
+
 Status read_scene(Reader& rd, const json& j, const std::string& path, const JsonLimits& limits,
-                  bool allow_id, SceneSpec* spec, BackgroundRequest* background) {
-  if (background != nullptr) {
-    if (auto st = rd.members(j, path, {"id", "glb_base64", "gltf", "background"}); !st) return st;
-    if (j.contains("background")) {
+                  bool allow_id, SceneSpec* spec, RenderRequest* request) {
+  if (request != nullptr) {
+    if (auto st = rd.members(j, path, {"id", "glb_base64", "gltf", "background", "motions"}); !st)
+      return st;
+    const bool background = j.contains("background"), motions = j.contains("motions");
+    if (background) {
       if (auto st = read_background(rd, j["background"], member_path(path, "background"), limits,
-                                    background);
+                                    &request->background);
           !st) {
         return st;
       }
-      if (j.size() == 1) return {};
     }
+    if (motions) {
+      if (auto st = read_motions(rd, j["motions"], member_path(path, "motions"), &request->motions);
+          !st) {
+        return st;
+      }
+    }
+    if (j.size() == (background ? 1u : 0u) + (motions ? 1u : 0u) && j.size() > 0) return {};
   } else if (allow_id) {
     if (auto st = rd.members(j, path, {"id", "glb_base64", "gltf"}); !st) return st;
   } else {
@@ -349,35 +395,41 @@ Status read_scene(Reader& rd, const json& j, const std::string& path, const Json
 }
 
 Status forbid_scene(Reader& rd, const json& root, const JsonLimits& limits,
-                    BackgroundRequest* background) {
+                    RenderRequest* request) {
   if (!root.is_object() || !root.contains("scene")) return {};
   const json& j = root["scene"];
   if (auto st = rd.object(j, "scene"); !st) return st;
   for (const auto& item : j.items()) {
-    if (item.key() != "background") {
+    if (item.key() != "background" && item.key() != "motions") {
       return rd.wrong("scene." + item.key(),
                       "is not allowed in a multipart request part: send the scene's files as "
-                      "parts with filenames (\"scene\" may hold only \"background\")");
+                      "parts with filenames (\"scene\" may hold only \"background\" and "
+                      "\"motions\")");
     }
   }
-  if (!j.contains("background")) {
+  if (j.empty()) {
     return rd.wrong("scene",
-                    "in a multipart request part may hold only \"background\"; send the scene's "
-                    "files as parts with filenames");
+                    "in a multipart request part may hold only \"background\" and \"motions\"; "
+                    "send the scene's files as parts with filenames");
   }
-  return read_background(rd, j["background"], "scene.background", limits, background);
+  if (j.contains("motions")) {
+    if (auto st = read_motions(rd, j["motions"], "scene.motions", &request->motions); !st) {
+      return st;
+    }
+  }
+  if (!j.contains("background")) return {};
+  return read_background(rd, j["background"], "scene.background", limits, &request->background);
 }
 
 Status read_render_body(Reader& rd, const json& root, const JsonLimits& limits, bool allow_scene,
                         RenderBody* out) {
   if (!allow_scene) {
-    if (auto st = forbid_scene(rd, root, limits, &out->request.background); !st) return st;
+    if (auto st = forbid_scene(rd, root, limits, &out->request); !st) return st;
   }
   if (!root.is_object()) return rd.wrong("", "the request body must be a JSON object");
   if (auto st = rd.members(root, "", {"scene", "observer", "image", "render"}); !st) return st;
   if (allow_scene && root.contains("scene")) {
-    if (auto st = read_scene(rd, root["scene"], "scene", limits, true, &out->scene,
-                             &out->request.background);
+    if (auto st = read_scene(rd, root["scene"], "scene", limits, true, &out->scene, &out->request);
         !st) {
       return st;
     }
@@ -453,6 +505,7 @@ ojson observer_json(const ObserverRequest& o) {
   if (o.look_at) j["look_at"] = vec_json(*o.look_at);
   if (o.up) j["up"] = vec_json(*o.up);
   j["velocity"] = vec_json(o.velocity);
+  j["time"] = o.time;
   return j;
 }
 
@@ -516,11 +569,24 @@ std::optional<ojson> background_json(const BackgroundRequest& bg) {
 
 ojson to_json_value(const RenderRequest& request) {
   ojson j = ojson::object();
+  ojson scene = ojson::object();
   if (auto background = background_json(request.background)) {
-    ojson scene = ojson::object();
     scene["background"] = std::move(*background);
-    j["scene"] = std::move(scene);
   }
+  if (!request.motions.empty()) {
+    ojson motions = ojson::array();
+    for (const MotionRequest& m : request.motions) {
+      ojson item = ojson::object();
+      if (m.node_index >= 0)
+        item["node"] = m.node_index;
+      else
+        item["node"] = m.node;
+      item["velocity"] = vec_json(m.velocity);
+      motions.push_back(std::move(item));
+    }
+    scene["motions"] = std::move(motions);
+  }
+  if (!scene.empty()) j["scene"] = std::move(scene);
   j["observer"] = observer_json(request.observer);
   j["image"] = image_json(request.image);
   j["render"] = render_json(request.render);

@@ -307,6 +307,26 @@ Result<api::BackgroundRequest> parse_background(const std::string& text) {
   return bad("unknown background '" + text + "'");
 }
 
+// --motion NODE=UX,UY,UZ: a node's name (or index, all digits) and its velocity.
+Result<api::MotionRequest> parse_motion(const std::string& text) {
+  const auto eq = text.rfind('=');
+  if (eq == std::string::npos || eq == 0) {
+    return make_error(ErrorCode::invalid_argument,
+                      "--motion: expected NODE=UX,UY,UZ (got '" + text + "')", "motion");
+  }
+  auto u = options::parse_numbers("motion", text.substr(eq + 1), 3);
+  if (!u) return u.error();
+  api::MotionRequest m;
+  const std::string node = text.substr(0, eq);
+  if (node.find_first_not_of("0123456789") == std::string::npos && node.size() < 10) {
+    m.node_index = std::stoi(node);
+  } else {
+    m.node = node;
+  }
+  m.velocity = glm::dvec3((*u)[0], (*u)[1], (*u)[2]);
+  return m;
+}
+
 // What `terrell render` was asked for: the request and what the CLI does around it.
 struct RenderArgs {
   api::RenderRequest req;
@@ -334,6 +354,16 @@ void declare_render_request(CLI::App& app, RenderArgs& a) {
   vec(app, "look-at", a.req.observer.look_at, "X,Y,Z", "point looked at (not with orientation)");
   vec(app, "up", a.req.observer.up, "X,Y,Z", "up direction with --look-at (default +Y)");
   vec(app, "velocity", a.velocity, "BX,BY,BZ", "observer velocity / c (default: see below)");
+  number(app, "time", a.req.observer.time, "T",
+         "observer's world time, metres of light travel (moving bodies)");
+  options::values(app, "motion", "NODE=UX,UY,UZ",
+                  "node NODE (name or index) moves with velocity u / c (repeatable)",
+                  [&a](const std::string& v) -> Status {
+                    auto m = parse_motion(v);
+                    if (!m) return m.error();
+                    a.req.motions.push_back(std::move(*m));
+                    return {};
+                  });
   integer(app, "width", image.width, -kAnyInt, kAnyInt, "image width (pixels)");
   integer(app, "height", image.height, -kAnyInt, kAnyInt, "image height (pixels)");
   number(app, "fov-y", image.fov_y, "DEG",
@@ -438,6 +468,8 @@ Status complete_request(const CLI::App& app, RenderArgs& a) {
     // Name the CLI option rather than the API field.
     static const std::map<std::string, std::string> kOption = {
         {"observer.velocity", "--velocity"},
+        {"observer.time", "--time"},
+        {"scene.motions", "--motion"},
         {"observer.position", "--position"},
         {"observer.orientation", "--orientation"},
         {"observer.look_at", "--look-at"},
@@ -458,8 +490,11 @@ Status complete_request(const CLI::App& app, RenderArgs& a) {
         {"scene.background.stars.count", "--background"},
         {"scene.background.stars.brightness", "--background"},
         {"scene.background.environment", "--background"}};
-    if (auto it = kOption.find(e.field); it != kOption.end())
+    if (auto it = kOption.find(e.field); it != kOption.end()) {
       e.message = it->second + ": " + e.message;
+    } else if (e.field.rfind("scene.motions", 0) == 0) {
+      e.message = "--motion: " + e.message;
+    }
     return e;
   }
   return {};

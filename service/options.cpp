@@ -74,6 +74,20 @@ CLI::Option* value(CLI::App& app, const std::string& name, const std::string& ty
   return opt->type_name(type)->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
 }
 
+CLI::Option* values(CLI::App& app, const std::string& name, const std::string& type,
+                    const std::string& description, Setter set) {
+  auto* opt = app.add_option(
+      "--" + name,
+      [set = std::move(set)](const CLI::results_t& results) {
+        for (const std::string& r : results) {
+          if (auto st = set(r); !st) throw SetterError(st.error());
+        }
+        return true;
+      },
+      description);
+  return opt->type_name(type)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+
 CLI::Option* flag(CLI::App& app, const std::string& name, bool& dst,
                   const std::string& description) {
   return app.add_flag("--" + name, dst, description)->disable_flag_override();

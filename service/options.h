@@ -40,6 +40,10 @@ inline constexpr long long kAnyInt = 1000000000;
 CLI::Option* value(CLI::App& app, const std::string& name, const std::string& type,
                    const std::string& description, Setter set);
 
+// --NAME VALUE, repeatable: `set` gets each text, in the order given.
+CLI::Option* values(CLI::App& app, const std::string& name, const std::string& type,
+                    const std::string& description, Setter set);
+
 // --NAME alone (no value; --NAME=true is allowed, any other value is an error).
 CLI::Option* flag(CLI::App& app, const std::string& name, bool& dst,
                   const std::string& description);

@@ -66,7 +66,10 @@ Result<RenderedFrame> render_frame(pipeline::Renderer& renderer,
   if (auto st = api::validate(request, limits); !st) return st.error();
   auto view = api::resolve_view(request, scene.scene());
   if (!view) return view.error();
+  auto motion = api::resolve_motion(request, scene.scene());
+  if (!motion) return motion.error();
   pipeline::RenderSettings settings;
+  settings.motion = std::move(*motion);
   settings.method = request.render.method;
   settings.face_size = request.render.face_size;
   settings.tessellation = request.render.tessellation;
@@ -114,7 +117,7 @@ Result<RenderedFrame> render_frame(pipeline::Renderer& renderer,
 }
 
 std::uint64_t sky_place(const std::string& scene_key, const api::RenderRequest& r) {
-  if (!r.render.sky_reuse) return 0;
+  if (!r.render.sky_reuse || !r.motions.empty()) return 0;
   char text[256];
   const glm::dvec3 p = r.observer.position.value_or(glm::dvec3(0.0));
   const glm::dvec3 c = r.background.kind == pipeline::Background::Kind::color ? r.background.color

@@ -70,6 +70,7 @@ Status FacePass::render_atlas(const FaceDraw& d, AtlasLookupPass& lookup, Frame*
   g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   g.Disable(GL_SCISSOR_TEST);
   SceneCamera cam;
+  cam.motion = &d.settings.motion;
   cam.eye = glm::vec3(d.view.position);
   const double near = static_cast<double>(d.depth.x), far = static_cast<double>(d.depth.y);
   const int gut = atlas.gutter;
@@ -191,6 +192,7 @@ Status FacePass::render_sky(const FaceDraw& d, const SkyLayout& layout, const Sk
   const double near = static_cast<double>(d.depth.x), far = static_cast<double>(d.depth.y);
   auto t0 = Clock::now();
   SceneCamera cam;
+  cam.motion = &d.settings.motion;
   cam.eye = glm::vec3(d.view.position);
   Status drawn;
   for (std::size_t k : tiles.render) {
@@ -339,6 +341,7 @@ Status FacePass::render_face(const FaceDraw& d, int f, Frame* frame) {
     return st;
   }
   SceneCamera cam;
+  cam.motion = &d.settings.motion;
   cam.projection = glm::perspective(glm::radians(90.0f), 1.0f, d.depth.x, d.depth.y);
   cam.eye = glm::vec3(d.view.position);
   cam.view = glm::mat4(physics::face_view_matrix(f, d.view.position));

@@ -83,6 +83,26 @@ struct View {
   physics::Projection projection = physics::Projection::perspective;
 };
 
+// Moving bodies (physics/motion.h): per instance of the scene (scene::Scene::instances), the
+// velocity of the body it belongs to and that body's origin at world time 0; the observer is
+// the event (time, View::position). Empty `instances`: every body at rest.
+struct BodyMotion {
+  glm::dvec3 velocity{0.0};  // u, world axes, c = 1; 0: at rest
+  glm::dvec3 origin{0.0};    // world, at time 0: the contraction is about it
+};
+struct SceneMotion {
+  double time = 0.0;  // t_obs, metres of light travel
+  std::vector<BodyMotion> instances;
+  // false (method plain): bodies drawn where they are at `time`, neither delayed nor contracted.
+  bool retarded = true;
+  bool any() const {
+    for (const BodyMotion& b : instances) {
+      if (b.velocity != glm::dvec3(0.0)) return true;
+    }
+    return false;
+  }
+};
+
 struct Effects {
   bool doppler = false;      // colour shift (physics/doppler_color.h)
   bool searchlight = false;  // radiance times D^4
@@ -140,6 +160,9 @@ struct RenderSettings {
   // a velocity sweep or a pan at one place renders few tiles per frame. Off by default (the
   // API's render.sky_reuse too): a frame that reuses depends on the frames before it.
   bool sky_reuse = false;
+  // Moving bodies drawn where the eye sees them (light-travel delay, contraction) with their own
+  // Doppler factor; a frame with any moving body renders its sky fresh (sky_reuse is ignored).
+  SceneMotion motion;
   // Colour of output pixels the sphere does not cover (there should be none; tests use a
   // sentinel to find holes). Linear RGBA.
   glm::vec4 uncovered_color{0.0f, 0.0f, 0.0f, 1.0f};

@@ -86,7 +86,7 @@ struct Renderer::State {
   int observer_cube_size = 0;
   // Doppler colour table, per speed and illuminant.
   struct DopplerKey {
-    double speed = -1.0, illuminant = 0.0;
+    double speed = -1.0, body_speed = 0.0, illuminant = 0.0;
     bool operator==(const DopplerKey&) const = default;
   };
   struct DopplerTexture {
@@ -183,14 +183,19 @@ Result<const std::vector<GpuMesh>*> Renderer::State::polygon_meshes(
 
 Status Renderer::State::prepare_doppler(const View& view, const RenderSettings& settings) {
   const double speed = glm::length(view.velocity);
-  const DopplerKey key{speed, settings.illuminant_k};
+  double body = 0.0;  // the fastest moving body's speed
+  for (const BodyMotion& b : settings.motion.instances)
+    body = std::max(body, glm::length(b.velocity));
+  const DopplerKey key{speed, body, settings.illuminant_k};
   if (doppler.holds(key)) return {};
   constexpr int kEntries = 256;
   const double g = physics::lorentz_gamma(speed);
-  // D over the whole sky: from gamma (1 - beta) behind to gamma (1 + beta) ahead, widened a
-  // little so the ends are inside the table.
-  const double d_min = std::min(0.9, g * (1.0 - speed) * 0.99);
-  const double d_max = std::max(1.1, g * (1.0 + speed) * 1.01);
+  // D over the whole sky: from gamma (1 - beta) behind to gamma (1 + beta) ahead, times a
+  // moving source's own factor, 1 / (gamma_u (1 +- u)) at most; widened a little so the ends
+  // are inside the table.
+  const double source = std::sqrt((1.0 + body) / (1.0 - body));
+  const double d_min = std::min(0.9, g * (1.0 - speed) * 0.99 / source);
+  const double d_max = std::max(1.1, g * (1.0 + speed) * 1.01 * source);
   DopplerTexture t;
   t.table = physics::make_doppler_table(physics::DopplerColorModel(settings.illuminant_k), d_min,
                                         d_max, kEntries);
@@ -224,6 +229,7 @@ SkyPassParams Renderer::State::sky_params(const FrameInputs& in) const {
   p.effect_beta = in.view.velocity;
   p.doppler = settings.effects.doppler;
   p.searchlight = settings.effects.searchlight;
+  p.source_factor = settings.motion.any() && settings.motion.retarded;
   p.exposure_scale = in.plan.float_out ? 1.0 : std::exp2(settings.exposure_ev);
   p.tonemap = in.plan.float_out ? Tonemap::none : settings.tonemap;
   if (settings.effects.doppler) {
@@ -249,6 +255,7 @@ Status Renderer::State::draw_scene_directly(const FrameInputs& in, const SkyCame
     return st;
   }
   SceneCamera cam;
+  cam.motion = &in.settings.motion;
   const glm::dmat4 world_from_camera =
       glm::translate(glm::dmat4(1.0), view.position) * glm::mat4_cast(c.orientation);
   cam.view = glm::mat4(glm::inverse(world_from_camera));
@@ -446,6 +453,15 @@ std::vector<float> doppler_channel(const physics::SkyView& sky_view, const glm::
 
 Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
                                const RenderSettings& settings, const StopToken& stop) {
+  // Moving bodies: the sky is rendered fresh (its tiles depend on the time); method plain shows
+  // them where they are at the observer's time.
+  if (settings.motion.any() &&
+      (settings.sky_reuse || (settings.method == Method::plain) == settings.motion.retarded)) {
+    RenderSettings adjusted = settings;
+    adjusted.sky_reuse = false;
+    adjusted.motion.retarded = settings.method != Method::plain;
+    return render(gpu, view, adjusted, stop);
+  }
   State& s = *s_;
   const gl::Api& gl = *s.gl;
   const auto t_start = Clock::now();
@@ -460,7 +476,9 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
     ~BudgetEnd() { s.budget.end(*s.gl); }
   } budget_end{s};
 
-  const PlanInputs inputs{s.max_texture_size, gpu.scene->bounds,
+  const scene::Bounds bounds =
+      settings.motion.any() ? seen_bounds(gpu, settings.motion, view.position) : gpu.scene->bounds;
+  const PlanInputs inputs{s.max_texture_size, bounds,
                           static_cast<long long>(gpu.scene->stats.triangles),
                           gpu.scene->background};
   auto plan = s.planner.plan(view, settings, inputs);
@@ -479,8 +497,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   auto polygon = s.polygon_meshes(gpu, settings);
   if (!polygon) return polygon.error();
   const FrameInputs in{
-      gpu,     view, settings, *plan, depth_range_for(gpu.scene->bounds, glm::vec3(view.position)),
-      *polygon};
+      gpu, view, settings, *plan, depth_range_for(bounds, glm::vec3(view.position)), *polygon};
 
   // Linear shading results are stored sRGB-encoded in 8-bit targets (or as half floats).
   gl.Enable(GL_FRAMEBUFFER_SRGB);

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -12,6 +13,7 @@
 #include <glm/gtc/type_ptr.hpp>
 
 #include "renderer/physics/frustum.h"
+#include "renderer/physics/motion.h"
 #include "renderer/pipeline/glsl.h"
 
 namespace terrell::pipeline {
@@ -25,6 +27,8 @@ constexpr int kTextureSlots = 5;  // base colour, metallic-roughness, normal, oc
 // which of glTF's features a material and primitive use. llvmpipe runs both sides of a branch
 // for every pixel, so one shader that branches on uniforms would pay for every feature.
 //   ABERRATE          method polygon: vertices drawn where the observer sees them
+//   MOVING            the instance moves (SceneCamera::motion): contracted, drawn at the
+//                     retarded position, alpha = the source's Doppler factor
 //   UNLIT             KHR_materials_unlit
 //   ALPHA_MODE        0 opaque, 1 mask, 2 blend
 //   HAS_NORMALS, HAS_TANGENTS, HAS_COLORS   vertex attributes present
@@ -43,6 +47,14 @@ uniform mat3 u_normal_matrix;
 uniform mat4 u_view_proj;
 uniform vec3 u_eye;
 uniform vec3 u_aberration_beta;  // method polygon: each vertex moved to where it is seen
+#if MOVING
+uniform vec3 u_body_velocity;  // u, c = 1
+uniform vec3 u_body_origin;    // the body's origin at time 0, world
+uniform vec3 u_body_present;   // where that origin is at the observer's time, from the eye
+uniform float u_body_squeeze;  // 1 - 1 / gamma_u (0: not contracted)
+uniform float u_body_delay;    // 1: seen at the retarded time; 0: where it is (method plain)
+out float v_source;
+#endif
 out vec3 v_world;
 out vec3 v_normal;
 out vec4 v_tangent;
@@ -51,6 +63,26 @@ out vec2 v_uv1;
 out vec4 v_color;
 void main() {
   vec4 world = u_model * vec4(a_position, 1.0);
+#if MOVING
+  {
+    // Contracted along u about the body's origin; then the light-travel time tau from the
+    // point's present place r (from the eye): tau^2 (1 - u^2) + 2 tau (r.u) - r^2 = 0, the
+    // root that keeps its digits for either sign of r.u (physics/motion.h); the point is seen
+    // where it was then. Shading uses the file's normals: the body's rest-frame shape, lit by
+    // the lights where they are.
+    float speed = length(u_body_velocity);
+    vec3 off = world.xyz - u_body_origin;
+    off -= u_body_squeeze * dot(off, u_body_velocity) / (speed * speed) * u_body_velocity;
+    vec3 r = u_body_present + off;
+    float ru = dot(r, u_body_velocity), r2 = dot(r, r);
+    float k = (1.0 - speed) * (1.0 + speed);
+    float s = sqrt(ru * ru + k * r2);
+    float tau = r2 == 0.0 ? 0.0 : (ru > 0.0 ? r2 / (ru + s) : (s - ru) / k) * u_body_delay;
+    vec3 seen = r - u_body_velocity * tau;
+    world = vec4(u_eye + seen, 1.0);
+    v_source = sqrt(k) / (1.0 + dot(u_body_velocity, seen) / max(length(seen), 1e-30));
+  }
+#endif
   v_world = world.xyz;
   v_normal = u_normal_matrix * a_normal;
   v_tangent = vec4(mat3(u_model) * a_tangent.xyz, a_tangent.w);
@@ -77,6 +109,9 @@ in vec4 v_tangent;
 in vec2 v_uv0;
 in vec2 v_uv1;
 in vec4 v_color;
+#if MOVING
+in float v_source;
+#endif
 out vec4 o_color;
 
 uniform vec3 u_eye;
@@ -205,6 +240,9 @@ void main() {
   LIGHTS
   o_color = vec4(color + emissive, alpha);
 #endif
+#if MOVING && ALPHA_MODE != 2
+  o_color.a = v_source;  // read by the effects (sky_pass.cpp)
+#endif
 }
 )";
 
@@ -215,6 +253,7 @@ struct ScenePass::Locations {
       emissive, normal_scale, occlusion_strength, alpha_cutoff, ambient;
   GLint tex[kTextureSlots], tex_xform[kTextureSlots];
   GLint light_pos, light_dir, light_color, light_range, light_cone;
+  GLint body_velocity, body_origin, body_present, body_squeeze, body_delay;
 };
 
 struct ScenePass::Variant {
@@ -243,7 +282,7 @@ namespace key {
 constexpr int kUnlit = 0, kAlpha = 1 /* 2 bits */, kNormals = 3, kTangents = 4, kColors = 5,
               kTex = 6 /* 5 bits */, kTexUv1 = 11 /* 5 bits */, kTexXform = 16 /* 5 bits */,
               kAberrate = 21, kLightCount = 22 /* 4 bits */, kLightTypes = 26 /* 2 bits each */,
-              kLightRanged = 42 /* 1 bit each */;
+              kLightRanged = 42 /* 1 bit each */, kMoving = 50;
 }  // namespace key
 
 std::string variant_defines(std::uint64_t k) {
@@ -253,6 +292,7 @@ std::string variant_defines(std::uint64_t k) {
     d += "#define " + name + " " + value + "\n";
   };
   def("ABERRATE", std::to_string(bit(key::kAberrate)));
+  def("MOVING", std::to_string(bit(key::kMoving)));
   def("UNLIT", std::to_string(bit(key::kUnlit)));
   def("ALPHA_MODE", std::to_string((k >> key::kAlpha) & 3u));
   def("HAS_NORMALS", std::to_string(bit(key::kNormals)));
@@ -328,6 +368,11 @@ Result<ScenePass::Variant*> ScenePass::variant(const gl::Api& gl, std::uint64_t 
   loc.light_color = u("u_light_color");
   loc.light_range = u("u_light_range");
   loc.light_cone = u("u_light_cone");
+  loc.body_velocity = u("u_body_velocity");
+  loc.body_origin = u("u_body_origin");
+  loc.body_present = u("u_body_present");
+  loc.body_squeeze = u("u_body_squeeze");
+  loc.body_delay = u("u_body_delay");
   gl.UseProgram(p);
   for (int i = 0; i < kTextureSlots; ++i) gl.Uniform1i(loc.tex[i], i);
   gl.UseProgram(0);
@@ -347,6 +392,41 @@ Result<ScenePass::Variant*> ScenePass::variant(const gl::Api& gl, std::uint64_t 
 std::size_t ScenePass::variant_count() const { return variants_ ? variants_->programs.size() : 0; }
 
 std::size_t ScenePass::variants_compiled() const { return variants_ ? variants_->compiled : 0; }
+
+scene::Bounds seen_bounds(const GpuScene& gpu, const SceneMotion& motion, const glm::dvec3& eye) {
+  const scene::Scene& s = *gpu.scene;
+  scene::Bounds out = s.bounds;
+  for (std::size_t k = 0; k < s.instances.size() && k < motion.instances.size(); ++k) {
+    const BodyMotion& b = motion.instances[k];
+    const scene::Instance& inst = s.instances[k];
+    if (b.velocity == glm::dvec3(0.0) || inst.mesh < 0 ||
+        static_cast<std::size_t>(inst.mesh) >= gpu.meshes.size()) {
+      continue;
+    }
+    for (const GpuPrimitive& p : gpu.meshes[static_cast<std::size_t>(inst.mesh)].primitives) {
+      // The primitive's box in the world at time 0, contracted about the body's origin (a
+      // linear map: the box of the mapped corners holds the mapped box).
+      physics::Box box{glm::dvec3(std::numeric_limits<double>::max()),
+                       glm::dvec3(std::numeric_limits<double>::lowest())};
+      for (int c = 0; c < 8; ++c) {
+        const glm::vec3 local((c & 1) ? p.bounds_max.x : p.bounds_min.x,
+                              (c & 2) ? p.bounds_max.y : p.bounds_min.y,
+                              (c & 4) ? p.bounds_max.z : p.bounds_min.z);
+        glm::dvec3 w(inst.world * glm::vec4(local, 1.0f));
+        if (motion.retarded) w = b.origin + physics::contract(w - b.origin, b.velocity);
+        box.min = glm::min(box.min, w);
+        box.max = glm::max(box.max, w);
+      }
+      const physics::Box seen = motion.retarded
+                                    ? physics::retarded_bounds(box, b.velocity, motion.time, eye)
+                                    : physics::Box{box.min + b.velocity * motion.time,
+                                                   box.max + b.velocity * motion.time};
+      out.extend(glm::vec3(seen.min));
+      out.extend(glm::vec3(seen.max));
+    }
+  }
+  return out;
+}
 
 glm::vec2 depth_range_for(const scene::Bounds& bounds, const glm::vec3& eye) {
   if (bounds.empty) return {0.01f, 100.0f};
@@ -451,12 +531,21 @@ struct DrawItem {
   const GpuPrimitive* prim;
   const scene::Material* material;
   float distance;
+  const BodyMotion* motion;  // null: at rest
 };
+
+// The motion of instance k, or null when it is at rest.
+const BodyMotion* motion_of(const SceneCamera& camera, std::size_t k) {
+  if (camera.motion == nullptr || k >= camera.motion->instances.size()) return nullptr;
+  const BodyMotion& b = camera.motion->instances[k];
+  return b.velocity == glm::dvec3(0.0) ? nullptr : &b;
+}
 
 // The items a camera sees: opaque and masked ones, and blended ones sorted back to front.
 // With `cull`, primitives whose box lies outside the camera's frustum are left out (a face or
 // atlas tile sees a sixth of the sky or less; llvmpipe would shade and bin all their
-// vertices); not when vertices are aberrated (method polygon): they move out of their boxes.
+// vertices); not when vertices are aberrated (method polygon) or belong to a moving body: they
+// move out of their boxes.
 void collect_items(const GpuScene& gpu, const std::vector<GpuMesh>& meshes,
                    const SceneCamera& camera, bool cull, std::vector<DrawItem>& opaque,
                    std::vector<DrawItem>& blended) {
@@ -464,10 +553,12 @@ void collect_items(const GpuScene& gpu, const std::vector<GpuMesh>& meshes,
   const scene::Scene& s = *gpu.scene;
   const auto planes =
       physics::frustum_planes(glm::dmat4(camera.projection) * glm::dmat4(camera.view));
-  for (const scene::Instance& inst : s.instances) {
+  for (std::size_t k = 0; k < s.instances.size(); ++k) {
+    const scene::Instance& inst = s.instances[k];
     if (inst.mesh < 0 || static_cast<std::size_t>(inst.mesh) >= meshes.size()) continue;
+    const BodyMotion* motion = motion_of(camera, k);
     for (const GpuPrimitive& p : meshes[static_cast<std::size_t>(inst.mesh)].primitives) {
-      if (cull &&
+      if (cull && motion == nullptr &&
           physics::box_outside_frustum(planes, glm::dmat4(inst.world), glm::dvec3(p.bounds_min),
                                        glm::dvec3(p.bounds_max))) {
         continue;
@@ -477,7 +568,8 @@ void collect_items(const GpuScene& gpu, const std::vector<GpuMesh>& meshes,
               ? &s.materials[static_cast<std::size_t>(p.material)]
               : &kDefaultMaterial;
       const float d = glm::length(glm::vec3(inst.world[3]) - camera.eye);
-      (m->alpha_mode == scene::AlphaMode::blend ? blended : opaque).push_back({&inst, &p, m, d});
+      (m->alpha_mode == scene::AlphaMode::blend ? blended : opaque)
+          .push_back({&inst, &p, m, d, motion});
     }
   }
   std::stable_sort(blended.begin(), blended.end(),
@@ -514,7 +606,8 @@ std::uint64_t variant_key(const GpuScene& gpu, const DrawItem& it, bool aberrate
                                                 : m.alpha_mode == scene::AlphaMode::mask ? 1
                                                                                          : 2)
                      << key::kAlpha) |
-                    (it.prim->has_colors ? 1ull << key::kColors : 0);
+                    (it.prim->has_colors ? 1ull << key::kColors : 0) |
+                    (it.motion != nullptr ? 1ull << key::kMoving : 0);
   const auto slots = texture_slots(m);
   for (int i = 0; i < kTextureSlots; ++i) {
     const bool lit_only = i == 1 || i == 2 || i == 3;  // unused by unlit materials
@@ -532,6 +625,25 @@ std::uint64_t variant_key(const GpuScene& gpu, const DrawItem& it, bool aberrate
 }
 
 }  // namespace
+
+// A moving body's uniforms; its present place from the eye in double, so that a large time
+// does not cost the float positions their digits.
+void ScenePass::set_body_uniforms(const gl::Api& gl, const Locations& L, const BodyMotion& b,
+                                  const SceneCamera& camera) {
+  const double speed = glm::length(b.velocity);
+  const glm::dvec3 present = b.origin + b.velocity * camera.motion->time - glm::dvec3(camera.eye);
+  gl.Uniform3f(L.body_velocity, static_cast<float>(b.velocity.x), static_cast<float>(b.velocity.y),
+               static_cast<float>(b.velocity.z));
+  gl.Uniform3f(L.body_origin, static_cast<float>(b.origin.x), static_cast<float>(b.origin.y),
+               static_cast<float>(b.origin.z));
+  gl.Uniform3f(L.body_present, static_cast<float>(present.x), static_cast<float>(present.y),
+               static_cast<float>(present.z));
+  const bool retarded = camera.motion->retarded;
+  gl.Uniform1f(
+      L.body_squeeze,
+      retarded ? static_cast<float>(1.0 - std::sqrt((1.0 - speed) * (1.0 + speed))) : 0.0f);
+  gl.Uniform1f(L.body_delay, retarded ? 1.0f : 0.0f);
+}
 
 Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera& camera,
                        const std::vector<GpuMesh>* meshes_override, FenceBudget* budget) const {
@@ -600,6 +712,7 @@ Status ScenePass::draw(const gl::Api& gl, const GpuScene& gpu, const SceneCamera
       gl.Uniform1f(L.normal_scale, m.normal_scale);
       gl.Uniform1f(L.occlusion_strength, m.occlusion_strength);
       gl.Uniform1f(L.alpha_cutoff, m.alpha_cutoff);
+      if (it.motion != nullptr) set_body_uniforms(gl, L, *it.motion, camera);
       const auto slots = texture_slots(m);
       for (int i = 0; i < kTextureSlots; ++i) {
         const GpuTexture* t = texture_of(gpu, *slots[i]);

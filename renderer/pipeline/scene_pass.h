@@ -13,6 +13,7 @@
 #include "renderer/core/result.h"
 #include "renderer/gl/objects.h"
 #include "renderer/pipeline/fence_budget.h"
+#include "renderer/pipeline/frame.h"
 #include "renderer/pipeline/gpu_scene.h"
 
 namespace terrell::pipeline {
@@ -35,6 +36,10 @@ struct SceneCamera {
   glm::vec3 aberration_beta{0.0f};
   // Scissor rectangle (x, y, width, height) in the bound framebuffer; width 0 = none.
   glm::ivec4 scissor{0, 0, 0, 0};
+  // Moving bodies (frame.h), the observer at (motion->time, eye): each vertex of a moving
+  // instance drawn at its retarded position, its texels' alpha the source's Doppler factor
+  // 1 / (gamma_u (1 + u . n)) (1 for everything at rest). Null or empty: all at rest.
+  const SceneMotion* motion = nullptr;
 };
 
 class ScenePass {
@@ -62,8 +67,15 @@ class ScenePass {
   struct Variant;
   struct Variants;
   Result<Variant*> variant(const gl::Api& gl, std::uint64_t key) const;
+  static void set_body_uniforms(const gl::Api& gl, const Locations& L, const BodyMotion& body,
+                                const SceneCamera& camera);
   std::shared_ptr<Variants> variants_;  // the pass's own: one context, one thread
 };
+
+// The scene's bounds with every moving body's box where the eye at `eye` sees it (the retarded
+// positions, or with motion.retarded false its place at motion.time); the scene's bounds when
+// nothing moves.
+scene::Bounds seen_bounds(const GpuScene& gpu, const SceneMotion& motion, const glm::dvec3& eye);
 
 // Near and far planes that hold the scene's bounds from `eye`.
 glm::vec2 depth_range_for(const scene::Bounds& bounds, const glm::vec3& eye);

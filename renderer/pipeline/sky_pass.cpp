@@ -27,6 +27,7 @@ uniform vec3 u_lookup_beta;
 uniform vec3 u_effect_beta;
 uniform bool u_doppler;
 uniform bool u_searchlight;
+uniform bool u_source_factor;
 uniform sampler2D u_table;
 uniform vec3 u_table_range;    // log D min, log D max, entries
 uniform float u_exposure;
@@ -90,6 +91,7 @@ void main() {
     float b = length(u_effect_beta);
     float g = inversesqrt(1.0 - b * b);
     float d = 1.0 / (g * (1.0 - dot(u_effect_beta, seen)));
+    if (u_source_factor) d *= c.a;
     if (u_doppler) {
       float s = clamp((log(d) - u_table_range.x) / max(u_table_range.y - u_table_range.x, 1e-9), 0.0, 1.0);
       float x = (s * (u_table_range.z - 1.0) + 0.5) / u_table_range.z;
@@ -109,7 +111,8 @@ void main() {
 
 struct SkyPass::Locations {
   GLint size, projection, camera, tan_half, fisheye_ppr, source, cube, image, lookup_beta,
-      effect_beta, doppler, searchlight, table, table_range, exposure, tonemap, outside;
+      effect_beta, doppler, searchlight, source_factor, table, table_range, exposure, tonemap,
+      outside;
 };
 
 Result<SkyPass> SkyPass::create(const gl::Api& gl) {
@@ -135,6 +138,7 @@ Result<SkyPass> SkyPass::create(const gl::Api& gl) {
   loc->effect_beta = u("u_effect_beta");
   loc->doppler = u("u_doppler");
   loc->searchlight = u("u_searchlight");
+  loc->source_factor = u("u_source_factor");
   loc->table = u("u_table");
   loc->table_range = u("u_table_range");
   loc->exposure = u("u_exposure");
@@ -177,6 +181,7 @@ void SkyPass::draw(const gl::Api& gl, const SkyPassParams& p) const {
   gl.Uniform3f(l.effect_beta, eb.x, eb.y, eb.z);
   gl.Uniform1i(l.doppler, p.doppler ? 1 : 0);
   gl.Uniform1i(l.searchlight, p.searchlight ? 1 : 0);
+  gl.Uniform1i(l.source_factor, p.source_factor ? 1 : 0);
   gl.ActiveTexture(GL_TEXTURE2);
   gl.BindTexture(GL_TEXTURE_2D, p.doppler_table);
   gl.Uniform1i(l.table, 2);

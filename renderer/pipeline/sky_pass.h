@@ -39,6 +39,9 @@ struct SkyPassParams {
   glm::dvec3 effect_beta{0.0};  // the observer's velocity, for D
   bool doppler = false;
   bool searchlight = false;
+  // Moving bodies: the source's alpha is the source's own Doppler factor (scene_pass.h), which
+  // multiplies the observer's.
+  bool source_factor = false;
   GLuint doppler_table = 0;  // GL_TEXTURE_2D, n x 3 RGB32F (rows: matrix columns)
   double log_d_min = 0.0, log_d_max = 0.0;
   int doppler_table_size = 0;

@@ -21,9 +21,9 @@ namespace terrell::scene::detail {
 namespace {
 
 // Extensions whose absence would change the result; all others in extensionsUsed are ignored.
-constexpr std::array<std::string_view, 4> kSupportedExtensions = {
+constexpr std::array<std::string_view, 5> kSupportedExtensions = {
     "KHR_lights_punctual", "KHR_materials_unlit", "KHR_texture_transform",
-    "KHR_materials_emissive_strength"};
+    "KHR_materials_emissive_strength", "TERRELL_motion"};
 
 constexpr std::uint64_t kMaxJsonUint = std::uint64_t{1} << 53;  // exact in a double
 constexpr std::int64_t kMaxIndex = std::numeric_limits<int>::max();

@@ -13,6 +13,7 @@
 #include <glm/gtc/quaternion.hpp>
 #include <nlohmann/json.hpp>
 
+#include "renderer/physics/relativity.h"
 #include "renderer/scene/gltf_errors.h"
 
 namespace terrell::scene::detail {
@@ -163,6 +164,33 @@ Result<std::vector<int>> node_parents(const tinygltf::Model& model, const LoadLi
   return parent;
 }
 
+// A node's TERRELL_motion extension: {"velocity": [ux, uy, uz]}, finite, |u| < kMaxSpeed.
+Status read_motion(const json& ext, const std::string& path, glm::dvec3* velocity) {
+  const std::string field = path + ".extensions.TERRELL_motion.velocity";
+  const json* v = ext.is_object() ? member(ext, "velocity") : nullptr;
+  if (v == nullptr || !v->is_array() || v->size() != 3 ||
+      !std::all_of(v->begin(), v->end(), [](const json& c) { return c.is_number(); })) {
+    return scene_error(field, "must be an array of 3 numbers (the velocity, c = 1)");
+  }
+  const glm::dvec3 u((*v)[0].get<double>(), (*v)[1].get<double>(), (*v)[2].get<double>());
+  const double speed = glm::length(u);
+  if (!std::isfinite(speed) || !(speed < physics::kMaxSpeed)) {
+    return scene_error(
+        field, "must be finite with |u| < 0.999999 (got |u| = " + std::to_string(speed) + ")");
+  }
+  *velocity = u;
+  return {};
+}
+
+// The moving node above `i` (itself excluded), or -1.
+int moving_ancestor(const std::vector<Node>& nodes, int i) {
+  for (int p = nodes[static_cast<std::size_t>(i)].parent; p >= 0;
+       p = nodes[static_cast<std::size_t>(p)].parent) {
+    if (nodes[static_cast<std::size_t>(p)].velocity != glm::dvec3(0.0)) return p;
+  }
+  return -1;
+}
+
 }  // namespace
 
 Status build_hierarchy(const tinygltf::Model& model, const json& doc, const LoadOptions& options,
@@ -181,6 +209,7 @@ Status build_hierarchy(const tinygltf::Model& model, const json& doc, const Load
 
   // Per-node references, all checked up front.
   std::vector<int> node_light(model.nodes.size(), -1);
+  scene.nodes.assign(model.nodes.size(), Node{});
   bool warned_skin = false;
   for (std::size_t i = 0; i < model.nodes.size(); ++i) {
     const tinygltf::Node& n = model.nodes[i];
@@ -208,6 +237,23 @@ Status build_hierarchy(const tinygltf::Model& model, const json& doc, const Load
                            "light does not exist (" + std::to_string(lights.size()) + " lights)");
       }
       node_light[i] = l->get<int>();
+    }
+    Node& node = scene.nodes[i];
+    node.name = n.name;
+    node.parent = (*parents)[i];
+    if (const json* m = nodes_json ? extension(&(*nodes_json)[i], "TERRELL_motion") : nullptr) {
+      TERRELL_TRY(read_motion(*m, path, &node.velocity));
+    }
+  }
+  for (std::size_t i = 0; i < scene.nodes.size(); ++i) {
+    const int above = scene.nodes[i].velocity != glm::dvec3(0.0)
+                          ? moving_ancestor(scene.nodes, static_cast<int>(i))
+                          : -1;
+    if (above >= 0) {
+      return scene_error(at("nodes", i) + ".extensions.TERRELL_motion",
+                         "node " + std::to_string(i) + " moves, and so does its ancestor node " +
+                             std::to_string(above) +
+                             ": a body moves as one (children move with it)");
     }
   }
 
@@ -267,6 +313,8 @@ Status build_hierarchy(const tinygltf::Model& model, const json& doc, const Load
     auto composed = world_matrix(item.parent_world, n, ni);
     if (!composed) return composed.error();
     const glm::mat4 world = *composed;
+    scene.nodes[ni].in_scene = true;
+    scene.nodes[ni].origin = glm::vec3(world[3]);
     if (n.mesh >= 0 && !scene.meshes[static_cast<std::size_t>(n.mesh)].primitives.empty()) {
       scene.instances.push_back({n.mesh, world, item.node});
     }

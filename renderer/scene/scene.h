@@ -1,6 +1,7 @@
 // Terrell scene: a glTF 2.0 scene flattened to plain data, ready for upload.
 // No GL, no tinygltf in this header. Units: metres; world space = glTF scene space
-// (right-handed, +Y up), all objects at rest in the scene frame S_obj.
+// (right-handed, +Y up). Objects are at rest in the scene frame S_obj unless a node moves
+// (Node::velocity, the TERRELL_motion extension): then its pose is where it is at time 0.
 #pragma once
 
 #include <cstdint>
@@ -137,6 +138,15 @@ struct Camera {
   int node = -1;
 };
 
+// A glTF node of the file (every node, in file order): what a request's scene.motions names.
+struct Node {
+  std::string name;
+  int parent = -1;           // index into Scene::nodes; -1: a root
+  bool in_scene = false;     // reached from the chosen scene's roots
+  glm::vec3 origin{0.0f};    // world position of its origin at time 0 (when in_scene)
+  glm::dvec3 velocity{0.0};  // TERRELL_motion: moves with this velocity (c = 1), children with it
+};
+
 struct Bounds {
   glm::vec3 min{0.0f};
   glm::vec3 max{0.0f};
@@ -175,6 +185,7 @@ struct Scene {
   std::vector<Instance> instances;
   std::vector<Light> lights;    // empty: the renderer uses its documented default rig
   std::vector<Camera> cameras;  // in node order of the chosen scene
+  std::vector<Node> nodes;      // every node of the file, in file order
   glm::vec3 background{0.0f};   // linear RGB of the sky where nothing is drawn
   glm::vec3 ambient{0.0f};      // linear RGB irradiance added everywhere (default rig sets it)
   Bounds bounds;                // world-space bounds of all instances

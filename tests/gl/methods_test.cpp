@@ -20,6 +20,7 @@
 #include "renderer/scene/box_room.h"
 #include "service/render_job.h"
 #include "tests/gl/gl_fixture.h"
+#include "tests/gl/sky_measures.h"
 #include "tests/gl/test_scenes.h"
 
 namespace terrell::testing {
@@ -56,25 +57,6 @@ TEST_F(MethodsTest, EveryMethodAtBetaZeroEqualsAPlainRender) {
   }
 }
 
-// The unit vector c and angular radius rho of the circle on the sky through `points` (least
-// squares plane n . c = cos rho: c is the covariance's eigenvector of smallest eigenvalue).
-void fit_sky_circle(const std::vector<glm::dvec3>& points, glm::dvec3* centre, double* rho) {
-  glm::dvec3 mean(0.0);
-  for (const auto& p : points) mean += p;
-  mean /= static_cast<double>(points.size());
-  glm::dmat3 cov(0.0);
-  for (const auto& p : points) cov += glm::outerProduct(p - mean, p - mean);
-  cov += glm::dmat3(1e-18);
-  const glm::dmat3 inv = glm::inverse(cov);
-  glm::dvec3 c = glm::normalize(mean);
-  for (int i = 0; i < 100; ++i) c = glm::normalize(inv * c);  // inverse power iteration
-  if (glm::dot(c, mean) < 0.0) c = -c;
-  double sum = 0.0;
-  for (const auto& p : points) sum += physics::angle_between(p, c);
-  *centre = c;
-  *rho = sum / static_cast<double>(points.size());
-}
-
 TEST_F(MethodsTest, SphereOutlineStaysCircularInAnEquirectPanorama) {
   // A disk facing the eye subtends the same circle on the sky as a sphere's outline. Placed 70
   // degrees from the motion, 25 degrees in radius: aberration moves and shrinks it a lot.
@@ -98,31 +80,8 @@ TEST_F(MethodsTest, SphereOutlineStaysCircularInAnEquirectPanorama) {
   sky.projection = physics::Projection::equirect;
   sky.width = v.width;
   sky.height = v.height;
-  // Sub-pixel edge points: where the coverage crosses 1/2 between neighbouring pixel centres,
-  // along rows and columns.
   const image::ImageF& img = frame->linear;
-  auto value = [&](int x, int y) {
-    return static_cast<double>(img.pixels[(static_cast<std::size_t>(y) * img.width + x) * 4 + 1]);
-  };
-  std::vector<glm::dvec3> edge;
-  for (int y = 0; y < img.height; ++y) {
-    for (int x = 0; x + 1 < img.width; ++x) {
-      const double a = value(x, y), b = value(x + 1, y);
-      if ((a - 0.5) * (b - 0.5) < 0.0) {
-        const double t = (0.5 - a) / (b - a);
-        edge.push_back(*physics::sky_pixel_to_direction(sky, {x + 0.5 + t, y + 0.5}));
-      }
-    }
-  }
-  for (int x = 0; x < img.width; ++x) {
-    for (int y = 0; y + 1 < img.height; ++y) {
-      const double a = value(x, y), b = value(x, y + 1);
-      if ((a - 0.5) * (b - 0.5) < 0.0) {
-        const double t = (0.5 - a) / (b - a);
-        edge.push_back(*physics::sky_pixel_to_direction(sky, {x + 0.5, y + 0.5 + t}));
-      }
-    }
-  }
+  const std::vector<glm::dvec3> edge = sky_edge_points(img, sky);
   if (edge.size() <= 200u) {
     image::Image8 look;
     look.width = img.width;
@@ -135,17 +94,10 @@ TEST_F(MethodsTest, SphereOutlineStaysCircularInAnEquirectPanorama) {
   }
   ASSERT_GT(edge.size(), 200u) << "the disk's outline was not found (" << edge.size()
                                << " edge points)";
-  glm::dvec3 c;
-  double rho = 0.0;
-  fit_sky_circle(edge, &c, &rho);
-  double sum2 = 0.0, worst = 0.0;
-  for (const auto& p : edge) {
-    const double r = physics::angle_between(p, c) - rho;
-    sum2 += r * r;
-    worst = std::max(worst, std::abs(r));
-  }
+  const SkyCircle fit = fit_sky_circle(edge);
+  const glm::dvec3 c = fit.centre;
+  const double rho = fit.rho, rms = fit.rms, worst = fit.worst;
   const double pixel = 2.0 * 3.14159265358979323846 / v.width;  // one pixel's angle, radians
-  const double rms = std::sqrt(sum2 / static_cast<double>(edge.size()));
   // Where the formula puts the circle: the ends of the diameter in the plane of the motion
   // and the rest centre map to the ends of the seen diameter.
   const glm::dvec3 axis = glm::normalize(glm::cross(rest_centre, glm::normalize(beta)));

@@ -23,6 +23,7 @@
 #include "service/render_job.h"
 #include "tests/gl/gl_fixture.h"
 #include "tests/gl/reference_frames.h"
+#include "tests/gl/sky_measures.h"
 #include "tests/gl/test_scenes.h"
 
 namespace terrell::testing {
@@ -86,45 +87,10 @@ TEST_F(PipelineTest, BetaZeroEqualsAPlainRender) {
 glm::dvec2 predicted_centroid(const physics::PerspectiveView& view, const glm::dvec3& beta,
                               const glm::dvec3& n_rest, double alpha, const glm::dvec2& around,
                               int radius) {
-  glm::dvec2 sum(0.0);
-  double weight = 0.0;
   const double cos_alpha = std::cos(alpha);
-  for (int y = static_cast<int>(around.y) - radius; y <= static_cast<int>(around.y) + radius; ++y) {
-    for (int x = static_cast<int>(around.x) - radius; x <= static_cast<int>(around.x) + radius;
-         ++x) {
-      for (int sy = 0; sy < 8; ++sy) {
-        for (int sx = 0; sx < 8; ++sx) {
-          const glm::dvec2 p(x + (sx + 0.5) / 8.0, y + (sy + 0.5) / 8.0);
-          const glm::dvec3 rest =
-              physics::aberrate_to_rest(physics::pixel_to_direction(view, p), beta);
-          if (glm::dot(rest, n_rest) >= cos_alpha) {
-            sum += p;
-            weight += 1.0;
-          }
-        }
-      }
-    }
-  }
-  return weight > 0 ? sum / weight : glm::dvec2(-1.0);
-}
-
-// Linear-intensity-weighted centroid of the frame in a square window.
-glm::dvec2 measured_centroid(const image::Image8& img, const glm::dvec2& around, int radius,
-                             double* mass) {
-  glm::dvec2 sum(0.0);
-  double w = 0.0;
-  for (int y = static_cast<int>(around.y) - radius; y <= static_cast<int>(around.y) + radius; ++y) {
-    for (int x = static_cast<int>(around.x) - radius; x <= static_cast<int>(around.x) + radius;
-         ++x) {
-      if (x < 0 || y < 0 || x >= img.width || y >= img.height) continue;
-      const double v =
-          static_cast<double>(image::srgb_to_linear(img.row(y)[x * img.channels + 1] / 255.0f));
-      sum += v * glm::dvec2(x + 0.5, y + 0.5);
-      w += v;
-    }
-  }
-  *mass = w;
-  return w > 0 ? sum / w : glm::dvec2(-1.0);
+  return coverage_centroid(view, around, radius, [&](const glm::dvec3& seen) {
+    return glm::dot(physics::aberrate_to_rest(seen, beta), n_rest) >= cos_alpha;
+  });
 }
 
 struct MarkerCase {

@@ -1,6 +1,8 @@
 // Terrell GL tests: generated scenes (see test_scenes.h).
 #include "tests/gl/test_scenes.h"
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include <cmath>
 
 namespace terrell::testing {
@@ -51,6 +53,50 @@ scene::Scene make_marker_scene(const std::vector<glm::dvec3>& dirs,
   }
   s.meshes.push_back(std::move(mesh));
   s.instances.push_back(scene::Instance{0, glm::mat4(1.0f), -1});
+  finish(s);
+  return s;
+}
+
+scene::Scene make_spheres(const std::vector<glm::dvec3>& centres, double radius,
+                          const glm::vec3& color, int segments) {
+  scene::Scene s;
+  s.name = "spheres";
+  s.materials.push_back(unlit(color));
+  scene::Primitive p;
+  p.material = 0;
+  const int rings = segments / 2;
+  constexpr double kPi = 3.14159265358979323846;
+  for (int i = 0; i <= rings; ++i) {
+    const double theta = kPi * i / rings;
+    for (int k = 0; k <= segments; ++k) {
+      const double phi = 2.0 * kPi * k / segments;
+      const glm::dvec3 n(std::sin(theta) * std::cos(phi), std::cos(theta),
+                         -std::sin(theta) * std::sin(phi));
+      p.positions.emplace_back(radius * n);
+      p.normals.emplace_back(n);
+    }
+  }
+  const auto at = [segments](int i, int k) {
+    return static_cast<std::uint32_t>(i * (segments + 1) + k);
+  };
+  for (int i = 0; i < rings; ++i) {
+    for (int k = 0; k < segments; ++k) {
+      p.indices.insert(p.indices.end(), {at(i, k), at(i + 1, k), at(i + 1, k + 1), at(i, k),
+                                         at(i + 1, k + 1), at(i, k + 1)});
+    }
+  }
+  scene::Mesh mesh;
+  mesh.primitives.push_back(std::move(p));
+  s.meshes.push_back(std::move(mesh));
+  for (std::size_t i = 0; i < centres.size(); ++i) {
+    s.instances.push_back(scene::Instance{0, glm::translate(glm::mat4(1.0f), glm::vec3(centres[i])),
+                                          static_cast<int>(i)});
+    scene::Node node;
+    node.name = "sphere" + std::to_string(i);
+    node.in_scene = true;
+    node.origin = glm::vec3(centres[i]);
+    s.nodes.push_back(node);
+  }
   finish(s);
   return s;
 }

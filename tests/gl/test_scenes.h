@@ -15,6 +15,11 @@ namespace terrell::testing {
 scene::Scene make_marker_scene(const std::vector<glm::dvec3>& dirs,
                                const std::vector<double>& half_angles, double distance = 50.0);
 
+// Unlit spheres of `color` (linear RGB), one per centre, each its own instance (so that each
+// can move on its own), `segments` around and segments / 2 from pole to pole.
+scene::Scene make_spheres(const std::vector<glm::dvec3>& centres, double radius,
+                          const glm::vec3& color = glm::vec3(1.0f), int segments = 96);
+
 // An unlit, uniformly coloured cube of half-size `half` around the origin, seen from inside.
 scene::Scene make_sky_box(const glm::vec3& linear_color, float half = 20.0f);
 

@@ -6,6 +6,7 @@ add_executable(terrell_unit_tests
   direction_cap_test.cpp
   frustum_test.cpp
   doppler_color_test.cpp
+  motion_test.cpp
   projection_test.cpp
   subdivide_test.cpp
   scene_test.cpp

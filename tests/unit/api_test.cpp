@@ -930,5 +930,115 @@ TEST(RenderRequestJson, ToJsonReadsBackToAnEqualRequest) {
   EXPECT_EQ(defaults->request.background.kind, Kind::scene);
 }
 
+// ---------------------------------------------------------------------------------------------
+// Moving bodies: scene.motions and observer.time, read, checked and resolved against a scene.
+
+scene::Scene two_bodies() {
+  // Node 0 "car" (a root) with child 1 "wheel"; node 2 "post" (a root), node 3 not in the scene.
+  scene::Scene s;
+  s.nodes = {{"car", -1, true, {0, 0, -5}, {0, 0, 0}},
+             {"wheel", 0, true, {1, 0, -5}, {0, 0, 0}},
+             {"post", -1, true, {3, 0, -5}, {0, 0, 0}},
+             {"elsewhere", -1, false, {0, 0, 0}, {0, 0, 0}}};
+  s.instances = {{0, glm::mat4(1.0f), 0}, {0, glm::mat4(1.0f), 1}, {0, glm::mat4(1.0f), 2}};
+  return s;
+}
+
+TEST(MotionRequest, ReadsWritesAndResolves) {
+  bool malformed = false;
+  auto body = parse_render_json(
+      R"({"scene": {"motions": [{"node": "car", "velocity": [0.6, 0, 0]}, {"node": 2, "velocity": [0, 0, 0.9]}]},
+          "observer": {"time": 12.5}})",
+      {}, &malformed);
+  ASSERT_TRUE(body) << body.error().message;
+  const RenderRequest& r = body->request;
+  ASSERT_EQ(r.motions.size(), 2u);
+  EXPECT_EQ(r.motions[0].node, "car");
+  EXPECT_EQ(r.motions[1].node_index, 2);
+  EXPECT_EQ(r.observer.time, 12.5);
+  EXPECT_TRUE(validate(r));
+  // Written and read back.
+  auto again = parse_render_json(to_json(r), {}, &malformed);
+  ASSERT_TRUE(again) << again.error().message;
+  EXPECT_EQ(again->request.motions.size(), 2u);
+  EXPECT_EQ(again->request.motions[1].velocity, glm::dvec3(0, 0, 0.9));
+  EXPECT_EQ(again->request.observer.time, 12.5);
+  // Children move with their body, at its origin; the rest stays.
+  auto m = resolve_motion(r, two_bodies());
+  ASSERT_TRUE(m) << m.error().message;
+  EXPECT_EQ(m->time, 12.5);
+  ASSERT_EQ(m->instances.size(), 3u);
+  EXPECT_EQ(m->instances[0].velocity, glm::dvec3(0.6, 0, 0));
+  EXPECT_EQ(m->instances[1].velocity, glm::dvec3(0.6, 0, 0));
+  EXPECT_EQ(m->instances[1].origin, glm::dvec3(0, 0, -5));
+  EXPECT_EQ(m->instances[2].velocity, glm::dvec3(0, 0, 0.9));
+  // Nothing moving: no per-instance motions at all.
+  auto still = resolve_motion(RenderRequest{}, two_bodies());
+  ASSERT_TRUE(still);
+  EXPECT_FALSE(still->any());
+  EXPECT_TRUE(still->instances.empty());
+}
+
+TEST(MotionRequest, EveryBadMotionNamesItsField) {
+  struct Case {
+    const char* body;
+    const char* field;
+    bool malformed;
+  };
+  for (const Case& c : {
+           Case{R"({"scene": {"motions": [{"node": "car", "velocity": [1, 0, 0]}]}})",
+                "scene.motions[0].velocity", false},
+           Case{R"({"scene": {"motions": [{"node": "car", "velocity": [0.6, 0]}]}})",
+                "scene.motions[0].velocity", true},
+           Case{R"({"scene": {"motions": [{"node": "car"}]}})", "scene.motions[0].velocity", true},
+           Case{R"({"scene": {"motions": [{"node": true, "velocity": [0, 0, 0]}]}})",
+                "scene.motions[0].node", true},
+           Case{R"({"scene": {"motions": [{"node": -1, "velocity": [0, 0, 0]}]}})",
+                "scene.motions[0].node", false},
+           Case{R"({"scene": {"motions": {"node": 0}}})", "scene.motions", true},
+           Case{R"({"observer": {"time": "now"}})", "observer.time", true},
+       }) {
+    bool malformed = false;
+    auto r = parse_render_json(c.body, {}, &malformed);
+    Status st = r ? validate(r->request) : Status(r.error());
+    ASSERT_FALSE(st) << c.body;
+    EXPECT_EQ(st.error().field, c.field) << c.body << ": " << st.error().message;
+    EXPECT_EQ(malformed, c.malformed) << c.body;
+  }
+  // JSON holds no infinity or NaN (1e400 is a parse error); a request made otherwise (the CLI's
+  // --time) is checked all the same.
+  RenderRequest timeless;
+  timeless.observer.time = std::nan("");
+  ASSERT_FALSE(validate(timeless));
+  EXPECT_EQ(validate(timeless).error().field, "observer.time");
+  EXPECT_EQ(problem_from_error(validate(timeless).error()).status, 422);
+  // Against the scene: a node that does not exist, is not in the scene, is named twice or
+  // moves under a moving node.
+  struct SceneCase {
+    std::vector<MotionRequest> motions;
+    const char* field;
+    const char* says;
+  };
+  for (const SceneCase& c : {
+           SceneCase{{{"bus", -1, {0.5, 0, 0}}}, "scene.motions[0].node", "no node"},
+           SceneCase{{{"", 9, {0.5, 0, 0}}}, "scene.motions[0].node", "does not exist"},
+           SceneCase{{{"elsewhere", -1, {0.5, 0, 0}}}, "scene.motions[0].node", "not in the scene"},
+           SceneCase{{{"car", -1, {0.5, 0, 0}}, {"", 0, {0.1, 0, 0}}},
+                     "scene.motions[1].node",
+                     "as scene.motions[0]"},
+           SceneCase{{{"car", -1, {0.5, 0, 0}}, {"wheel", -1, {0, 0.1, 0}}},
+                     "scene.motions[1].node",
+                     "moves too"},
+       }) {
+    RenderRequest r;
+    r.motions = c.motions;
+    auto m = resolve_motion(r, two_bodies());
+    ASSERT_FALSE(m) << c.field;
+    EXPECT_EQ(m.error().field, c.field) << m.error().message;
+    EXPECT_NE(m.error().message.find(c.says), std::string::npos) << m.error().message;
+    EXPECT_EQ(problem_from_error(m.error()).status, 422);
+  }
+}
+
 }  // namespace
 }  // namespace terrell::api

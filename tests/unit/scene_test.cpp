@@ -1565,5 +1565,54 @@ TEST(SceneLoader, ReferencedFilesAreWhatTheUrisName) {
   EXPECT_FALSE(referenced_files("scene.gltf", to_bytes("[1, 2]")).has_value());
 }
 
+// ---------------------------------------------------------------------------------------------
+// Moving nodes (TERRELL_motion)
+// ---------------------------------------------------------------------------------------------
+
+// A parent node with a triangle and a child with another; `motion` on the nodes it names.
+Gltf moving_gltf(const json& parent_ext, const json& child_ext) {
+  Gltf g;
+  const int pos = g.positions(kTriangle);
+  const int mesh = g.mesh({{"attributes", {{"POSITION", pos}}}});
+  json child = {{"name", "wheel"}, {"mesh", mesh}, {"translation", {1, 0, 0}}};
+  if (!child_ext.is_null()) child["extensions"] = {{"TERRELL_motion", child_ext}};
+  const int c = g.node(child);
+  json parent = {{"name", "car"}, {"mesh", mesh}, {"translation", {0, 2, -5}}, {"children", {c}}};
+  if (!parent_ext.is_null()) parent["extensions"] = {{"TERRELL_motion", parent_ext}};
+  g.scene({g.node(parent)});
+  g.doc["extensionsUsed"] = {"TERRELL_motion"};
+  g.doc["extensionsRequired"] = {"TERRELL_motion"};
+  return g;
+}
+
+TEST(SceneLoader, MotionExtensionGivesNodesTheirVelocity) {
+  Gltf g = moving_gltf({{"velocity", {0.5, 0, 0}}}, nullptr);
+  auto s = load(g);
+  ASSERT_TRUE(s) << s.error().message;
+  ASSERT_EQ(s->nodes.size(), 2u);
+  const Node& car = s->nodes[1];
+  EXPECT_EQ(car.name, "car");
+  EXPECT_EQ(car.velocity, glm::dvec3(0.5, 0, 0));
+  EXPECT_TRUE(car.in_scene);
+  expect_vec3(car.origin, {0, 2, -5});
+  const Node& wheel = s->nodes[0];
+  EXPECT_EQ(wheel.parent, 1);
+  EXPECT_EQ(wheel.velocity, glm::dvec3(0.0));
+  expect_vec3(wheel.origin, {1, 2, -5});
+}
+
+TEST(SceneLoader, MotionExtensionErrorsNameTheField) {
+  for (const json& bad : {json{{"velocity", {1.0, 0, 0}}}, json{{"velocity", {0.1, 0}}},
+                          json{{"velocity", "fast"}}, json{{"speed", 0.5}}, json(3)}) {
+    Gltf g = moving_gltf(bad, nullptr);
+    auto s = load(g);
+    expect_error(s, ErrorCode::invalid_scene, {"nodes[1].extensions.TERRELL_motion.velocity"});
+  }
+  // A body moves as one: a moving node under a moving node is refused.
+  Gltf g = moving_gltf({{"velocity", {0.5, 0, 0}}}, {{"velocity", {0, 0.5, 0}}});
+  auto s = load(g);
+  expect_error(s, ErrorCode::invalid_scene, {"nodes[0].extensions.TERRELL_motion", "ancestor"});
+}
+
 }  // namespace
 }  // namespace terrell::scene
