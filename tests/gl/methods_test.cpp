@@ -118,15 +118,6 @@ TEST_F(MethodsTest, SphereOutlineStaysCircularInAnEquirectPanorama) {
   EXPECT_LT(want_rho, 0.6 * alpha) << "the test should see a strongly aberrated disk";
 }
 
-glm::dvec2 uv_of_rgb(const float* rgb) {
-  return physics::cie1960_uv(physics::xyz_from_linear_srgb(glm::dvec3(
-      static_cast<double>(rgb[0]), static_cast<double>(rgb[1]), static_cast<double>(rgb[2]))));
-}
-
-glm::dvec2 uv_of_blackbody(double t) {
-  return physics::cie1960_uv(physics::xyz_of([&](double l) { return physics::planck(l, t); }));
-}
-
 TEST_F(MethodsTest, DopplerShiftedWhiteFollowsThePlanckianLocus) {
   for (double t : {6500.0, 4000.0}) {
     const physics::DopplerColorModel model(t);

@@ -12,6 +12,8 @@
 #include <glm/gtc/quaternion.hpp>
 
 #include "renderer/physics/camera.h"
+#include "renderer/physics/doppler_color.h"
+#include "renderer/physics/motion.h"
 #include "renderer/physics/projection.h"
 #include "renderer/physics/relativity.h"
 #include "renderer/pipeline/gpu_scene.h"
@@ -175,6 +177,201 @@ TEST_F(GlTest, MovingSphereOutlineIsTheLorentzTransformedCircle) {
   EXPECT_GT(physics::angle_between(want_centre, glm::normalize(seen_at)) +
                 std::abs(want_rho - std::asin(r / glm::length(seen_at))),
             4.0 * pixel);
+}
+
+// A moving emissive blackbody: an unlit sphere whose colour is the illuminant's, B(T), is seen
+// with the colour of B(D T), D = gamma_b (1 + b.n) / (gamma_u (1 + u.n)) for the direction n a
+// pixel's backward ray takes in the world frame (the ray must hit the sphere, here and at the
+// pixel's neighbours, so that no edge is measured).
+TEST_F(GlTest, MovingBlackbodyIsSeenAtTheShiftedTemperature) {
+  const double t = 4000.0;
+  const physics::DopplerColorModel model(t);
+  const glm::dvec3 c0(0.0, 0.0, -6.0);
+  const double r = 1.5;
+  const scene::Scene s = make_spheres({c0}, r, glm::vec3(model.illuminant_rgb()));
+  auto gpu = pipeline::upload_scene(gl(), s);
+  ASSERT_TRUE(gpu);
+  struct Case {
+    glm::dvec3 u, beta;
+    const char* name;
+  };
+  for (const Case& c :
+       {Case{{0, 0, 0.6}, {0, 0, 0}, "approaching 0.6"},
+        Case{{0, 0, -0.5}, {0, 0, 0}, "receding 0.5"}, Case{{0.8, 0, 0}, {0, 0, 0}, "across 0.8"},
+        Case{{0.5, 0, 0}, {0, 0, -0.5}, "across 0.5, observer 0.5 ahead"}}) {
+    for (Method m : {Method::sphere, Method::exact}) {
+      // At t_obs = 6 the eye sees the light the centre sent from c0 at time 0.
+      const double t_obs = 6.0;
+      pipeline::View v;
+      v.width = v.height = 65;
+      v.fov_y = glm::radians(60.0);
+      v.velocity = c.beta;
+      pipeline::RenderSettings settings;
+      settings.method = m;
+      settings.linear_float = true;
+      settings.effects.doppler = true;
+      settings.illuminant_k = t;
+      settings.motion.time = t_obs;
+      settings.motion.instances = {{c.u, c0}};
+      auto frame = renderer_->render(*gpu, v, settings);
+      ASSERT_TRUE(frame) << frame.error().message;
+      const physics::PerspectiveView pv{v.orientation, v.fov_y, v.width, v.height};
+      auto hit = [&](const glm::dvec2& p, glm::dvec3* n) {
+        *n = physics::aberrate_to_rest(physics::pixel_to_direction(pv, p), c.beta);
+        return ray_hits(*n, glm::dvec3(0.0), t_obs, settings.motion.instances[0].origin, c.u, r);
+      };
+      double worst = 0.0, d_lo = 1e9, d_hi = 0.0;
+      int measured = 0;
+      for (int y = 2; y < v.height - 2; y += 2) {
+        for (int x = 2; x < v.width - 2; x += 2) {
+          glm::dvec3 n, unused;
+          const glm::dvec2 p(x + 0.5, y + 0.5);
+          if (!hit(p, &n) || !hit(p + glm::dvec2(2, 0), &unused) ||
+              !hit(p - glm::dvec2(2, 0), &unused) || !hit(p + glm::dvec2(0, 2), &unused) ||
+              !hit(p - glm::dvec2(0, 2), &unused)) {
+            continue;
+          }
+          const double d = physics::doppler_moving(n, c.beta, c.u);
+          const float* rgb =
+              frame->linear.pixels.data() + (static_cast<std::size_t>(y) * v.width + x) * 4;
+          const double duv = glm::length(uv_of_rgb(rgb) - uv_of_blackbody(d * t));
+          worst = std::max(worst, duv);
+          d_lo = std::min(d_lo, d);
+          d_hi = std::max(d_hi, d);
+          ++measured;
+          EXPECT_LT(duv, 0.002) << pipeline::to_string(m) << " " << c.name << " pixel (" << x
+                                << ", " << y << ") D " << d;
+        }
+      }
+      ASSERT_GT(measured, 20) << c.name << ": the sphere should fill much of the frame";
+      std::printf("[ moving blackbody ] %s %s: %d pixels, D %.3f..%.3f, worst uv distance %.5f\n",
+                  pipeline::to_string(m), c.name, measured, d_lo, d_hi, worst);
+    }
+  }
+}
+
+// Terrell (1959): a distant cube moving across the view is seen turned, not squashed: its face
+// toward the eye Lorentz-contracted to a / gamma = a cos(theta) and its trailing face, hidden at
+// rest, a u = a sin(theta) wide, theta = arcsin u. Measured across the middle rows of the frame
+// (each face its own colour) against the edges' retarded places (physics/motion.h, tested
+// against bisection) and against the rotation formula.
+TEST_F(GlTest, MovingCubeShowsItsTrailingFaceTurnedByArcsinU) {
+  const double half = 0.5, distance = 40.0;
+  const glm::dvec3 c0(0.0, 0.0, -distance);
+  const scene::Scene cube =
+      make_face_coloured_cube(c0, half,
+                              {glm::vec3(0, 0, 1), glm::vec3(0, 1, 0), glm::vec3(0.2f),
+                               glm::vec3(0.2f), glm::vec3(1, 0, 0), glm::vec3(0.2f)});
+  auto gpu = pipeline::upload_scene(gl(), cube);
+  ASSERT_TRUE(gpu);
+  pipeline::View v;
+  v.width = v.height = 512;
+  v.fov_y = glm::radians(2.5);
+  physics::SkyView sky;
+  sky.width = v.width;
+  sky.height = v.height;
+  sky.fov_y = v.fov_y;
+  for (double speed : {0.5, 0.9}) {
+    const glm::dvec3 u(speed, 0.0, 0.0);
+    pipeline::RenderSettings settings;
+    settings.method = Method::polygon;
+    settings.linear_float = true;
+    settings.motion.time = distance;  // the centre seen where it was at time 0, straight ahead
+    settings.motion.instances = {{u, c0}};
+    auto frame = renderer_->render(*gpu, v, settings);
+    ASSERT_TRUE(frame) << frame.error().message;
+    // Widths in pixels: summed red (the face toward the eye) and green (the trailing face) over
+    // the middle rows.
+    double red = 0.0, green = 0.0;
+    const int rows = 64;
+    for (int y = v.height / 2 - rows / 2; y < v.height / 2 + rows / 2; ++y) {
+      for (int x = 0; x < v.width; ++x) {
+        const float* p =
+            frame->linear.pixels.data() + (static_cast<std::size_t>(y) * v.width + x) * 4;
+        red += static_cast<double>(p[0]);
+        green += static_cast<double>(p[1]);
+      }
+    }
+    red /= rows;
+    green /= rows;
+    // The vertical edges' retarded places, at the height of the eye.
+    auto edge_x = [&](double ox, double oz) {
+      const glm::dvec3 x0 = c0 + physics::contract(glm::dvec3(ox, 0.0, oz), u);
+      const glm::dvec3 seen = physics::retarded_point(x0, u, distance, glm::dvec3(0.0)).position;
+      return physics::sky_direction_to_pixel(sky, glm::normalize(seen))->x;
+    };
+    const double want_red = std::abs(edge_x(half, half) - edge_x(-half, half));
+    const double want_green = std::abs(edge_x(-half, half) - edge_x(-half, -half));
+    const double pixel = v.fov_y / v.height;              // radians a pixel, near the axis
+    const double side = 2.0 * half / (distance * pixel);  // the cube's edge at rest, in pixels
+    const double theta = std::asin(speed);
+    std::printf(
+        "[ Terrell rotation u %.1f ] front %.1f px (edges %.1f, a cos(theta) %.1f), trailing "
+        "%.1f px (edges %.1f, a sin(theta) %.1f)\n",
+        speed, red, want_red, side * std::cos(theta), green, want_green, side * std::sin(theta));
+    EXPECT_NEAR(red, want_red, 1.5);
+    EXPECT_NEAR(green, want_green, 1.5);
+    EXPECT_NEAR(red / side, std::cos(theta), 0.03);
+    EXPECT_NEAR(green / side, std::sin(theta), 0.03);
+  }
+}
+
+// Only relative motion matters: one sphere seen (a) by an observer moving with -u past it at
+// rest and (b) by an observer at rest with the sphere moving with u. The two observers' events
+// are related by the Lorentz transformation: (a)'s event (t_a, x_a) in the sphere's frame is,
+// in the world of (b), the event t_b = gamma (t_a + u.x_a'), x_b = boost of x_a. Directions are
+// then measured in each observer's own frame, which the boost takes into each other: the same
+// picture.
+TEST_F(GlTest, MovingObserverAndMovingBodyGiveTheSamePicture) {
+  const glm::dvec3 u(0.8, 0.0, 0.0);
+  const double g = physics::lorentz_gamma(0.8);
+  const glm::dvec3 c0(2.0, 0.0, -5.0);  // off the line across the motion: t' and x' differ
+  const scene::Scene s = make_spheres({c0}, 1.5, glm::vec3(1.0f));
+  auto gpu = pipeline::upload_scene(gl(), s);
+  ASSERT_TRUE(gpu);
+  pipeline::View va;
+  va.width = va.height = 256;
+  va.fov_y = glm::radians(70.0);
+  // The camera turns to where the moving observer sees the sphere's centre.
+  const glm::dvec3 seen = physics::aberrate_to_observer(glm::normalize(c0), -u);
+  va.orientation = glm::angleAxis(std::atan2(-seen.x, -seen.z), glm::dvec3(0.0, 1.0, 0.0));
+  // (a): the sphere at rest at c0; the observer moving with -u, at the origin at time 0.
+  va.velocity = -u;
+  pipeline::RenderSettings sa;
+  sa.method = Method::exact;
+  sa.linear_float = true;
+  auto a = renderer_->render(*gpu, va, sa);
+  // (b): the same event in the frame where that observer is at rest (boost by -u): the origin at
+  // time 0 again; the sphere moves with u and its centre, at c0 at (a)'s time 0 everywhere, is
+  // at x' = c0 + (gamma - 1)(c0.u_hat)u_hat at t' = gamma (u.c0) in (b)'s frame, so at time 0
+  // it was at x' - u t'.
+  const glm::dvec3 u_hat = glm::normalize(u);
+  const glm::dvec3 xb = c0 + (g - 1.0) * glm::dot(c0, u_hat) * u_hat;
+  const double tb = g * glm::dot(u, c0);
+  // The body's pose places its origin where it is at time 0: the same sphere, placed there.
+  const glm::dvec3 origin_b = xb - u * tb;
+  const scene::Scene moving = make_spheres({origin_b}, 1.5, glm::vec3(1.0f));
+  auto gpu_b = pipeline::upload_scene(gl(), moving);
+  ASSERT_TRUE(gpu_b);
+  pipeline::View vb = va;
+  vb.velocity = glm::dvec3(0.0);
+  pipeline::RenderSettings sb = sa;
+  sb.motion.time = 0.0;
+  sb.motion.instances = {{u, origin_b}};
+  auto b = renderer_->render(*gpu_b, vb, sb);
+  ASSERT_TRUE(a && b) << (a ? b.error().message : a.error().message);
+  double sum2 = 0.0, worst = 0.0, lit = 0.0;
+  for (std::size_t i = 1; i < a->linear.pixels.size(); i += 4) {
+    const double d = static_cast<double>(a->linear.pixels[i] - b->linear.pixels[i]);
+    sum2 += d * d;
+    worst = std::max(worst, std::abs(d));
+    lit += static_cast<double>(a->linear.pixels[i]);
+  }
+  const double pixels = static_cast<double>(a->linear.pixels.size() / 4);
+  std::printf("[ equivalence ] rms %.5f, largest %.3f, covered %.0f of %.0f pixels\n",
+              std::sqrt(sum2 / pixels), worst, lit, pixels);
+  EXPECT_GT(lit, 0.05 * pixels) << "the sphere should be in view";
+  EXPECT_LT(std::sqrt(sum2 / pixels), 0.02);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "renderer/physics/doppler_color.h"
 #include "renderer/physics/relativity.h"
 
 namespace terrell::testing {
@@ -97,6 +98,15 @@ glm::dvec2 coverage_centroid(const physics::PerspectiveView& view, const glm::dv
     }
   }
   return weight > 0 ? sum / weight : glm::dvec2(-1.0);
+}
+
+glm::dvec2 uv_of_rgb(const float* rgb) {
+  return physics::cie1960_uv(physics::xyz_from_linear_srgb(glm::dvec3(
+      static_cast<double>(rgb[0]), static_cast<double>(rgb[1]), static_cast<double>(rgb[2]))));
+}
+
+glm::dvec2 uv_of_blackbody(double t) {
+  return physics::cie1960_uv(physics::xyz_of([&](double l) { return physics::planck(l, t); }));
 }
 
 }  // namespace terrell::testing

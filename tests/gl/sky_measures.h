@@ -36,4 +36,9 @@ SkyCircle fit_sky_circle(const std::vector<glm::dvec3>& points);
 glm::dvec2 coverage_centroid(const physics::PerspectiveView& view, const glm::dvec2& around,
                              int radius, const std::function<bool(const glm::dvec3&)>& covered);
 
+// CIE 1960 (u, v) of a linear sRGB pixel, and of a blackbody at t kelvin (the renderer's own
+// colour matching functions: where its Doppler colour model puts the Planckian locus).
+glm::dvec2 uv_of_rgb(const float* rgb);
+glm::dvec2 uv_of_blackbody(double t);
+
 }  // namespace terrell::testing

@@ -101,6 +101,38 @@ scene::Scene make_spheres(const std::vector<glm::dvec3>& centres, double radius,
   return s;
 }
 
+scene::Scene make_face_coloured_cube(const glm::dvec3& centre, double half,
+                                     const std::array<glm::vec3, 6>& faces) {
+  scene::Scene s;
+  s.name = "face-coloured cube";
+  scene::Mesh mesh;
+  for (int f = 0; f < 6; ++f) {
+    s.materials.push_back(unlit(faces[static_cast<std::size_t>(f)]));
+    const int axis = f / 2;
+    const float sign = f % 2 == 0 ? 1.0f : -1.0f;
+    scene::Primitive p;
+    p.material = f;
+    for (int k = 0; k < 4; ++k) {
+      glm::vec3 v(0.0f);
+      v[axis] = sign * static_cast<float>(half);
+      v[(axis + 1) % 3] = static_cast<float>(half) * ((k == 1 || k == 2) ? 1.0f : -1.0f);
+      v[(axis + 2) % 3] = static_cast<float>(half) * (k >= 2 ? 1.0f : -1.0f);
+      p.positions.push_back(v);
+    }
+    p.indices = {0, 1, 2, 0, 2, 3};
+    mesh.primitives.push_back(std::move(p));
+  }
+  s.meshes.push_back(std::move(mesh));
+  s.instances.push_back(scene::Instance{0, glm::translate(glm::mat4(1.0f), glm::vec3(centre)), 0});
+  scene::Node node;
+  node.name = "cube";
+  node.in_scene = true;
+  node.origin = glm::vec3(centre);
+  s.nodes.push_back(node);
+  finish(s);
+  return s;
+}
+
 scene::Scene make_sky_box(const glm::vec3& linear_color, float half) {
   scene::Scene s;
   s.name = "sky-box";

@@ -1,6 +1,7 @@
 // Terrell GL tests: scenes the tests generate themselves (no files).
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -19,6 +20,11 @@ scene::Scene make_marker_scene(const std::vector<glm::dvec3>& dirs,
 // can move on its own), `segments` around and segments / 2 from pole to pole.
 scene::Scene make_spheres(const std::vector<glm::dvec3>& centres, double radius,
                           const glm::vec3& color = glm::vec3(1.0f), int segments = 96);
+
+// An axis-aligned cube of half-size `half` centred on `centre`, seen from outside, each face its
+// own unlit colour: faces[0..5] for +X, -X, +Y, -Y, +Z, -Z. One instance, node 0 "cube".
+scene::Scene make_face_coloured_cube(const glm::dvec3& centre, double half,
+                                     const std::array<glm::vec3, 6>& faces);
 
 // An unlit, uniformly coloured cube of half-size `half` around the origin, seen from inside.
 scene::Scene make_sky_box(const glm::vec3& linear_color, float half = 20.0f);
