@@ -892,6 +892,38 @@ components:
           $ref: '#/components/schemas/Vec3'
           description: Beta = v / c in world axes; |beta| must be below 0.999999 (exclusive).
           default: [0, 0, 0]
+        time:
+          type: number
+          description: >-
+            The observer's world time t_obs, in metres of light travel (c = 1). Moving nodes
+            (scene.motions, TERRELL_motion) are seen where the light reaching the eye at this
+            time left them; a scene at rest looks the same at every time.
+          default: 0
+
+    Motion:
+      description: >-
+        Node `node` (its name, which exactly one node must have, or its index in the file's
+        nodes) moves with constant `velocity`, overriding the file's TERRELL_motion; [0, 0, 0]
+        stops it. Its children move with it; its glTF pose places it at world time 0, in its own
+        rest frame (Lorentz-contracted along the velocity in the world frame). A node under
+        another moving node is refused (422), as are unknown nodes and nodes named twice.
+      type: object
+      additionalProperties: false
+      required: [node, velocity]
+      properties:
+        node:
+          oneOf:
+            - {type: string, minLength: 1}
+            - {type: integer, minimum: 0}
+        velocity:
+          $ref: '#/components/schemas/Vec3'
+          description: u = v / c in world axes; |u| must be below 0.999999 (exclusive).
+
+    Motions:
+      type: array
+      maxItems: 256
+      items:
+        $ref: '#/components/schemas/Motion'
 
     Image:
       description: The output image.
@@ -1101,7 +1133,8 @@ components:
     Scene:
       description: >-
         Where the scene comes from; exactly one of id, glb_base64 and gltf, optionally with
-        `background` (which alone keeps the built-in box room). Absent: the built-in box room.
+        `background` and `motions` (which alone keep the built-in box room, whose nodes are
+        named like its meshes: "box-red", "wall-far", ...). Absent: the built-in box room.
         The decoded glb_base64 or serialized gltf may be at most the configured scene byte limit
         (256 MiB by default; 413 beyond).
       oneOf:
@@ -1113,6 +1146,8 @@ components:
               $ref: '#/components/schemas/SceneId'
             background:
               $ref: '#/components/schemas/Background'
+            motions:
+              $ref: '#/components/schemas/Motions'
         - type: object
           additionalProperties: false
           required: [glb_base64]
@@ -1125,6 +1160,8 @@ components:
               description: A .glb in standard base64; '=' padding optional, no whitespace.
             background:
               $ref: '#/components/schemas/Background'
+            motions:
+              $ref: '#/components/schemas/Motions'
         - type: object
           additionalProperties: false
           required: [gltf]
@@ -1135,12 +1172,16 @@ components:
                 A glTF 2.0 JSON document; its buffers and images must use data: URIs.
             background:
               $ref: '#/components/schemas/Background'
+            motions:
+              $ref: '#/components/schemas/Motions'
         - type: object
           additionalProperties: false
-          required: [background]
+          minProperties: 1
           properties:
             background:
               $ref: '#/components/schemas/Background'
+            motions:
+              $ref: '#/components/schemas/Motions'
 
     SceneUpload:
       description: POST /v1/scenes as JSON; like Scene but without `id`.
@@ -1206,11 +1247,13 @@ components:
         scene:
           type: object
           additionalProperties: false
-          required: [background]
-          description: Only `background` (the scene itself comes as parts).
+          minProperties: 1
+          description: Only `background` and `motions` (the scene itself comes as parts).
           properties:
             background:
               $ref: '#/components/schemas/Background'
+            motions:
+              $ref: '#/components/schemas/Motions'
         observer:
           $ref: '#/components/schemas/Observer'
         image:

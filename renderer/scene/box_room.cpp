@@ -288,6 +288,7 @@ Scene make_box_room() {
       {1.0f, 0.0f, 0.0f}, {-1.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f},
       {0.0f, 0.0f, 1.0f}, {0.0f, 0.0f, -1.0f},
   };
+  std::vector<glm::vec3> origins(scene.meshes.size(), room_center);  // the walls'
   for (const BoxSpec& b : boxes) {
     scene.materials.push_back(make_material(b.name, b.color, kTileTexture, 0.7f));
     Primitive p;
@@ -298,15 +299,22 @@ Scene make_box_room() {
       append_face(p, axis_face(center, half, n, /*inward=*/false, kBoxCell));
     }
     add_mesh(scene, b.name, std::move(p));
+    origins.push_back(center);
   }
 
-  // One identity instance per mesh, numbered like nodes.
+  // One identity instance per mesh, and a node for each, named like its mesh ("box-red"), its
+  // origin the box's centre (a request's scene.motions can move it).
   for (std::size_t i = 0; i < scene.meshes.size(); ++i) {
     Instance inst;
     inst.mesh = static_cast<int>(i);
     inst.world = glm::mat4(1.0f);
     inst.node = static_cast<int>(i);
     scene.instances.push_back(inst);
+    Node node;
+    node.name = scene.meshes[i].name;
+    node.in_scene = true;
+    node.origin = origins[i];
+    scene.nodes.push_back(node);
   }
 
   // Point lights just below the ceiling, white, 30 cd each, infinite range.
