@@ -897,7 +897,10 @@ components:
           description: >-
             The observer's world time t_obs, in metres of light travel (c = 1). Moving nodes
             (scene.motions, TERRELL_motion) are seen where the light reaching the eye at this
-            time left them; a scene at rest looks the same at every time.
+            time left them; a scene at rest looks the same at every time. At most 1e9 m
+            (3.3 s) either way.
+          minimum: -1000000000
+          maximum: 1000000000
           default: 0
 
     Motion:

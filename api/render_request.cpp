@@ -52,7 +52,9 @@ Status validate(const RenderRequest& r, const Limits& limits) {
     if (!o.look_at) return bad("observer.up", "needs observer.look_at");
   }
   if (auto st = physics::validate_velocity(o.velocity, "observer.velocity"); !st) return st;
-  if (!std::isfinite(o.time)) return bad("observer.time", "must be finite");
+  if (!(std::abs(o.time) <= kMaxTime)) {
+    return bad("observer.time", "must be finite, within +-1e9 m of light travel (3.3 s)");
+  }
   if (r.motions.size() > kMaxMotions) {
     return make_error(ErrorCode::limit_exceeded,
                       "scene.motions may list at most " + std::to_string(kMaxMotions) + " nodes",

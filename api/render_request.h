@@ -35,6 +35,8 @@ struct ObserverRequest {
   glm::dvec3 velocity{0.0};               // beta in world axes, |beta| < 1
   double time = 0.0;  // t_obs, the observer's world time (metres of light travel, c = 1)
 };
+// |observer.time| at most: positions stay within float's reach of metres.
+inline constexpr double kMaxTime = 1e9;
 
 struct ImageRequest {
   int width = 512;

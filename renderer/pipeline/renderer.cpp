@@ -476,8 +476,18 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
     ~BudgetEnd() { s.budget.end(*s.gl); }
   } budget_end{s};
 
+  // With moving bodies the plan sees where they are seen; the depth range reaches them but keeps
+  // the static scene's near plane (or less, for a body nearer than that), so that a body far
+  // away does not clip what is near.
+  double nearest_body = 0.0;
+  const bool moving = settings.motion.any();
   const scene::Bounds bounds =
-      settings.motion.any() ? seen_bounds(gpu, settings.motion, view.position) : gpu.scene->bounds;
+      moving ? seen_bounds(gpu, settings.motion, view.position, &nearest_body) : gpu.scene->bounds;
+  glm::vec2 depth = depth_range_for(gpu.scene->bounds, glm::vec3(view.position));
+  if (moving) {
+    depth.y = std::max(depth.y, depth_range_for(bounds, glm::vec3(view.position)).y);
+    depth.x = std::min(depth.x, std::max(1e-5f, 0.5f * static_cast<float>(nearest_body)));
+  }
   const PlanInputs inputs{s.max_texture_size, bounds,
                           static_cast<long long>(gpu.scene->stats.triangles),
                           gpu.scene->background};
@@ -496,8 +506,7 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   }
   auto polygon = s.polygon_meshes(gpu, settings);
   if (!polygon) return polygon.error();
-  const FrameInputs in{
-      gpu, view, settings, *plan, depth_range_for(bounds, glm::vec3(view.position)), *polygon};
+  const FrameInputs in{gpu, view, settings, *plan, depth, *polygon};
 
   // Linear shading results are stored sRGB-encoded in 8-bit targets (or as half floats).
   gl.Enable(GL_FRAMEBUFFER_SRGB);

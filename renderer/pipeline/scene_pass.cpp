@@ -393,9 +393,11 @@ std::size_t ScenePass::variant_count() const { return variants_ ? variants_->pro
 
 std::size_t ScenePass::variants_compiled() const { return variants_ ? variants_->compiled : 0; }
 
-scene::Bounds seen_bounds(const GpuScene& gpu, const SceneMotion& motion, const glm::dvec3& eye) {
+scene::Bounds seen_bounds(const GpuScene& gpu, const SceneMotion& motion, const glm::dvec3& eye,
+                          double* nearest) {
   const scene::Scene& s = *gpu.scene;
   scene::Bounds out = s.bounds;
+  if (nearest != nullptr) *nearest = std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < s.instances.size() && k < motion.instances.size(); ++k) {
     const BodyMotion& b = motion.instances[k];
     const scene::Instance& inst = s.instances[k];
@@ -423,6 +425,10 @@ scene::Bounds seen_bounds(const GpuScene& gpu, const SceneMotion& motion, const 
                                                    box.max + b.velocity * motion.time};
       out.extend(glm::vec3(seen.min));
       out.extend(glm::vec3(seen.max));
+      if (nearest != nullptr) {
+        const glm::dvec3 gap = glm::max(glm::max(seen.min - eye, eye - seen.max), glm::dvec3(0.0));
+        *nearest = std::min(*nearest, glm::length(gap));
+      }
     }
   }
   return out;

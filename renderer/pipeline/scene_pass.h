@@ -74,8 +74,9 @@ class ScenePass {
 
 // The scene's bounds with every moving body's box where the eye at `eye` sees it (the retarded
 // positions, or with motion.retarded false its place at motion.time); the scene's bounds when
-// nothing moves.
-scene::Bounds seen_bounds(const GpuScene& gpu, const SceneMotion& motion, const glm::dvec3& eye);
+// nothing moves. *nearest (when given): the distance from `eye` to the nearest moving box.
+scene::Bounds seen_bounds(const GpuScene& gpu, const SceneMotion& motion, const glm::dvec3& eye,
+                          double* nearest = nullptr);
 
 // Near and far planes that hold the scene's bounds from `eye`.
 glm::vec2 depth_range_for(const scene::Bounds& bounds, const glm::vec3& eye);

@@ -433,6 +433,36 @@ TEST_F(ServerTest, EveryErrorIsProblemJson) {
       422);
 }
 
+// The box room's red box flying across at u = 0.9, seen 11 m of light travel after it left its
+// place: a different picture from the room at rest, the same bytes for the same request, and a
+// problem naming the field for a node the scene lacks or a speed of light.
+TEST_F(ServerTest, MovingBodiesThroughHttp) {
+  const std::string moving =
+      R"({"scene": {"motions": [{"node": "box-red", "velocity": [0.9, 0, 0]}]},
+          "observer": {"velocity": [0, 0, 0], "time": 11}, "image": {"width": 128, "height": 128}})";
+  const std::string still =
+      R"({"observer": {"velocity": [0, 0, 0], "time": 11}, "image": {"width": 128, "height": 128}})";
+  const auto a = http_request(port(), "POST", "/v1/render", moving, kJson);
+  const auto b = http_request(port(), "POST", "/v1/render", moving, kJson);
+  const auto c = http_request(port(), "POST", "/v1/render", still, kJson);
+  ASSERT_EQ(a.status, 200) << a.body;
+  ASSERT_EQ(c.status, 200) << c.body;
+  EXPECT_EQ(a.body, b.body) << "the same request, the same bytes";
+  EXPECT_NE(a.body, c.body) << "the moving box should change the picture";
+  expect_problem(
+      http_request(port(), "POST", "/v1/render",
+                   R"({"scene": {"motions": [{"node": "box-purple", "velocity": [0.5, 0, 0]}]}})",
+                   kJson),
+      422, "scene.motions[0].node");
+  expect_problem(
+      http_request(port(), "POST", "/v1/render",
+                   R"({"scene": {"motions": [{"node": 0, "velocity": [0, 0, 1]}]}})", kJson),
+      422, "scene.motions[0].velocity");
+  expect_problem(
+      http_request(port(), "POST", "/v1/render", R"({"observer": {"time": "now"}})", kJson), 400,
+      "observer.time");
+}
+
 TEST_F(ServerTest, BodyOverTheLimitIs413) {
   const std::string data = temp_dir("small");
   ServerProcess small(terrell_binary(),

@@ -1012,6 +1012,8 @@ TEST(MotionRequest, EveryBadMotionNamesItsField) {
   ASSERT_FALSE(validate(timeless));
   EXPECT_EQ(validate(timeless).error().field, "observer.time");
   EXPECT_EQ(problem_from_error(validate(timeless).error()).status, 422);
+  timeless.observer.time = 2e9;  // beyond what float positions hold to metres
+  EXPECT_EQ(validate(timeless).error().field, "observer.time");
   // Against the scene: a node that does not exist, is not in the scene, is named twice or
   // moves under a moving node.
   struct SceneCase {
