@@ -17,6 +17,8 @@ packages=(
   # libraries
   libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libopenimageio-dev
   libcivetweb-dev prometheus-cpp-dev libssl-dev libcli11-dev
+  # data: the CIE 1931 colour-matching tables (built into the Doppler colour model)
+  colord-data
   # the README's curl example
   curl
 )

@@ -15,23 +15,9 @@ double planck(double lambda_nm, double temperature_k) {
 
 namespace {
 
-// One lobe of the Wyman-Sloan-Shirley fit: a Gaussian with different widths either side.
-double lobe(double l, double mu, double s1, double s2) {
-  const double t = (l - mu) / (l < mu ? s1 : s2);
-  return std::exp(-0.5 * t * t);
-}
-
 double logistic(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 
 }  // namespace
-
-glm::dvec3 cie_xyz_bar(double l) {
-  const double x = 1.056 * lobe(l, 599.8, 37.9, 31.0) + 0.362 * lobe(l, 442.0, 16.0, 26.7) -
-                   0.065 * lobe(l, 501.1, 20.4, 26.2);
-  const double y = 0.821 * lobe(l, 568.8, 46.9, 40.5) + 0.286 * lobe(l, 530.9, 16.3, 31.1);
-  const double z = 1.217 * lobe(l, 437.0, 11.8, 36.0) + 0.681 * lobe(l, 459.0, 26.0, 13.8);
-  return {x, y, z};
-}
 
 glm::dvec3 linear_srgb_from_xyz(const glm::dvec3& v) {
   return {3.2404542 * v.x - 1.5371385 * v.y - 0.4985314 * v.z,

@@ -14,21 +14,20 @@
 //   - a white surface under the illuminant (c = rgb of B(T)) has L = B(T), and since
 //     D^5 B(lambda D, T) = B(lambda, D T) it is seen with exactly the colour of B(D T);
 //   - it is linear in the input RGB for a fixed D (tabulated over log D for shaders).
-// Colour matching functions: the multi-lobe Gaussian fit of Wyman, Sloan and Shirley (JCGT
-// 2013) to CIE 1931; integration 360-830 nm in 1 nm steps.
+// Colour matching functions: the CIE 1931 2-degree tables (cie1931.h, 5 nm, linear between);
+// integration 360-830 nm in 1 nm steps.
 #pragma once
 
 #include <vector>
 
 #include <glm/glm.hpp>
 
+#include "renderer/physics/cie1931.h"
+
 namespace terrell::physics {
 
 // Planck's law: spectral radiance per wavelength, W sr^-1 m^-3 (lambda in nanometres, T in K).
 double planck(double lambda_nm, double temperature_k);
-
-// CIE 1931 colour matching functions (x-bar, y-bar, z-bar) at lambda (nm), analytic fit.
-glm::dvec3 cie_xyz_bar(double lambda_nm);
 
 // XYZ <-> linear sRGB (D65).
 glm::dvec3 linear_srgb_from_xyz(const glm::dvec3& xyz);

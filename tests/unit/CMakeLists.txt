@@ -21,6 +21,8 @@ add_executable(terrell_unit_tests
 target_link_libraries(terrell_unit_tests PRIVATE terrell_api terrell_pipeline terrell_physics terrell_scene
                       terrell_image terrell_testsupport nlohmann_json::nlohmann_json
                       ZLIB::ZLIB GTest::gtest_main)
+target_compile_definitions(terrell_unit_tests PRIVATE
+                           TERRELL_CIE1931_CMF="${TERRELL_CIE1931_CMF}")
 terrell_warnings(terrell_unit_tests)
 terrell_gtest_suites(terrell_unit_tests)
 
