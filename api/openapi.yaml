@@ -1056,8 +1056,10 @@ components:
           maximum: 4
           default: 0
           description: >-
-            Method polygon only: each triangle split into 4^n by midpoint subdivision before its
-            vertices are aberrated (smaller triangles bend closer to the true image).
+            Method polygon: each triangle split into 4^n by midpoint subdivision before its
+            vertices are aberrated (smaller triangles bend closer to the true image). Other
+            methods, with scene.motions: the triangles of moving bodies split so, before their
+            vertices are moved to their retarded places. Otherwise refused (422).
         sky_reuse:
           type: boolean
           default: false

@@ -123,8 +123,11 @@ Status validate(const RenderRequest& r, const Limits& limits) {
                "must be in " + pipeline::range_text(0, pipeline::kMaxPolygonSubdivision) +
                    " (got " + std::to_string(r.render.polygon_subdivision) + ")");
   }
-  if (r.render.polygon_subdivision > 0 && r.render.method != pipeline::Method::polygon) {
-    return bad("render.polygon_subdivision", "needs render.method \"polygon\"");
+  if (r.render.polygon_subdivision > 0 && r.render.method != pipeline::Method::polygon &&
+      r.motions.empty()) {
+    return bad("render.polygon_subdivision",
+               "needs render.method \"polygon\", or scene.motions (other methods split the "
+               "triangles of moving bodies)");
   }
   if (r.render.method == pipeline::Method::plain &&
       (r.render.effects.doppler || r.render.effects.searchlight)) {

@@ -71,6 +71,7 @@ Status FacePass::render_atlas(const FaceDraw& d, AtlasLookupPass& lookup, Frame*
   g.Disable(GL_SCISSOR_TEST);
   SceneCamera cam;
   cam.motion = &d.settings.motion;
+  cam.moving_meshes = d.moving_meshes;
   cam.eye = glm::vec3(d.view.position);
   const double near = static_cast<double>(d.depth.x), far = static_cast<double>(d.depth.y);
   const int gut = atlas.gutter;
@@ -193,6 +194,7 @@ Status FacePass::render_sky(const FaceDraw& d, const SkyLayout& layout, const Sk
   auto t0 = Clock::now();
   SceneCamera cam;
   cam.motion = &d.settings.motion;
+  cam.moving_meshes = d.moving_meshes;
   cam.eye = glm::vec3(d.view.position);
   Status drawn;
   for (std::size_t k : tiles.render) {
@@ -342,6 +344,7 @@ Status FacePass::render_face(const FaceDraw& d, int f, Frame* frame) {
   }
   SceneCamera cam;
   cam.motion = &d.settings.motion;
+  cam.moving_meshes = d.moving_meshes;
   cam.projection = glm::perspective(glm::radians(90.0f), 1.0f, d.depth.x, d.depth.y);
   cam.eye = glm::vec3(d.view.position);
   cam.view = glm::mat4(physics::face_view_matrix(f, d.view.position));

@@ -39,6 +39,7 @@ struct FaceDraw {
   FenceBudget& budget;
   BackgroundPass& background;
   const SkyPass& sky;
+  const std::vector<GpuMesh>* moving_meshes = nullptr;  // SceneCamera::moving_meshes
 };
 
 class FacePass {

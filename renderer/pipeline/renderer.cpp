@@ -43,6 +43,9 @@ struct FrameInputs {
   const FramePlan& plan;
   glm::vec2 depth;                             // near, far
   const std::vector<GpuMesh>* polygon_meshes;  // method polygon, subdivided; else null
+  // Other methods with moving bodies and polygon_subdivision: their meshes subdivided (the
+  // others empty), else null.
+  const std::vector<GpuMesh>* moving_meshes;
 };
 
 // Reads the bound read framebuffer's RGBA pixels of `type` into `image`, top row first (GL's
@@ -98,6 +101,7 @@ struct Renderer::State {
   struct SubdividedKey {
     std::uint64_t scene = 0;
     int levels = 0;
+    std::vector<bool> meshes;  // which meshes are split (empty: all)
     bool operator==(const SubdividedKey&) const = default;
   };
   Memo<SubdividedKey, std::vector<GpuMesh>> subdivided;
@@ -163,15 +167,33 @@ Result<Renderer> Renderer::create(const context::Context& context) {
 
 // Method polygon with subdivision: the scene's meshes split into 4^n and uploaded, kept for the
 // next frame of the same upload and level. Null: the scene's own meshes.
+// Method polygon: every mesh split into 4^n. Other methods: the meshes of moving instances alone
+// (straight edges between retarded vertices bend less when short), the others left empty.
 Result<const std::vector<GpuMesh>*> Renderer::State::polygon_meshes(
     const GpuScene& gpu, const RenderSettings& settings) {
-  if (settings.method != Method::polygon || settings.polygon_subdivision == 0) {
+  const bool moving = settings.motion.any() && settings.motion.retarded;
+  if (settings.polygon_subdivision == 0 || (settings.method != Method::polygon && !moving)) {
     return static_cast<const std::vector<GpuMesh>*>(nullptr);
   }
-  const SubdividedKey key{gpu.id, settings.polygon_subdivision};
+  SubdividedKey key{gpu.id, settings.polygon_subdivision, {}};
+  if (settings.method != Method::polygon) {
+    key.meshes.assign(gpu.scene->meshes.size(), false);
+    const auto& instances = gpu.scene->instances;
+    for (std::size_t k = 0; k < instances.size() && k < settings.motion.instances.size(); ++k) {
+      const int m = instances[k].mesh;
+      if (settings.motion.instances[k].velocity != glm::dvec3(0.0) && m >= 0 &&
+          static_cast<std::size_t>(m) < key.meshes.size()) {
+        key.meshes[static_cast<std::size_t>(m)] = true;
+      }
+    }
+  }
   if (!subdivided.holds(key)) {
     subdivided.clear();
-    auto split = scene::subdivide_meshes(gpu.scene->meshes, settings.polygon_subdivision);
+    std::vector<scene::Mesh> source = gpu.scene->meshes;
+    for (std::size_t m = 0; m < key.meshes.size(); ++m) {
+      if (!key.meshes[m]) source[m].primitives.clear();
+    }
+    auto split = scene::subdivide_meshes(source, settings.polygon_subdivision);
     if (!split) return split.error();
     std::size_t bytes = 0;
     auto uploaded = upload_meshes(*gl, *split, &bytes);
@@ -506,13 +528,20 @@ Result<Frame> Renderer::render(const GpuScene& gpu, const View& view,
   }
   auto polygon = s.polygon_meshes(gpu, settings);
   if (!polygon) return polygon.error();
-  const FrameInputs in{gpu, view, settings, *plan, depth, *polygon};
+  const bool all_split = settings.method == Method::polygon;
+  const FrameInputs in{gpu,
+                       view,
+                       settings,
+                       *plan,
+                       depth,
+                       all_split ? *polygon : nullptr,
+                       all_split ? nullptr : *polygon};
 
   // Linear shading results are stored sRGB-encoded in 8-bit targets (or as half floats).
   gl.Enable(GL_FRAMEBUFFER_SRGB);
   // 1, 2. The rest-frame faces, each reaching its texture.
-  const FaceDraw faces{gl,       gpu,          view,     settings,     *plan,
-                       in.depth, s.scene_pass, s.budget, s.background, s.sky_pass};
+  const FaceDraw faces{gl,           gpu,      view,         settings,   *plan,           in.depth,
+                       s.scene_pass, s.budget, s.background, s.sky_pass, in.moving_meshes};
   if (plan->sky) {
     if (auto st = s.faces.render_sky(faces, s.sky_cache.layout(), *sky, s.atlas_pass, &frame);
         !st) {

@@ -563,7 +563,10 @@ void collect_items(const GpuScene& gpu, const std::vector<GpuMesh>& meshes,
     const scene::Instance& inst = s.instances[k];
     if (inst.mesh < 0 || static_cast<std::size_t>(inst.mesh) >= meshes.size()) continue;
     const BodyMotion* motion = motion_of(camera, k);
-    for (const GpuPrimitive& p : meshes[static_cast<std::size_t>(inst.mesh)].primitives) {
+    const std::vector<GpuMesh>& source =
+        motion != nullptr && camera.moving_meshes != nullptr ? *camera.moving_meshes : meshes;
+    if (static_cast<std::size_t>(inst.mesh) >= source.size()) continue;
+    for (const GpuPrimitive& p : source[static_cast<std::size_t>(inst.mesh)].primitives) {
       if (cull && motion == nullptr &&
           physics::box_outside_frustum(planes, glm::dmat4(inst.world), glm::dvec3(p.bounds_min),
                                        glm::dvec3(p.bounds_max))) {

@@ -40,6 +40,8 @@ struct SceneCamera {
   // instance drawn at its retarded position, its texels' alpha the source's Doppler factor
   // 1 / (gamma_u (1 + u . n)) (1 for everything at rest). Null or empty: all at rest.
   const SceneMotion* motion = nullptr;
+  // When given, moving instances draw these meshes (same indices: subdivided copies) instead.
+  const std::vector<GpuMesh>* moving_meshes = nullptr;
 };
 
 class ScenePass {

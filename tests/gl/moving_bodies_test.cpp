@@ -3,6 +3,7 @@
 // moving, contracted sphere (where the picture must show it), and a Lorentz transformation into
 // the sphere's rest frame (the Penrose-Terrell circle: where and how large the outline is).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -314,6 +315,140 @@ TEST_F(GlTest, MovingCubeShowsItsTrailingFaceTurnedByArcsinU) {
     EXPECT_NEAR(red / side, std::cos(theta), 0.03);
     EXPECT_NEAR(green / side, std::sin(theta), 0.03);
   }
+}
+
+// The face of a moving cube (half-size h, centre c0 at time 0, velocity u) a backward light ray
+// from the eye at (x_obs, t_obs) along world direction n meets first, or -1: the ray, a straight
+// null line, taken into the cube's rest frame by the Lorentz transformation, against the cube's
+// six slabs there. Faces as make_face_coloured_cube numbers them (+X, -X, +Y, -Y, +Z, -Z).
+int ray_traced_face(const glm::dvec3& n, const glm::dvec3& x_obs, double t_obs,
+                    const glm::dvec3& c0, const glm::dvec3& u, double h) {
+  const double g = physics::lorentz_gamma(glm::length(u));
+  const glm::dvec3 u_hat = glm::length(u) > 0.0 ? glm::normalize(u) : glm::dvec3(1, 0, 0);
+  // The event at distance s: t = t_obs - s, x = x_obs + n s, from the centre's event at t = 0.
+  auto rest = [&](double t, const glm::dvec3& x) {
+    return x + (g - 1.0) * glm::dot(x, u_hat) * u_hat - g * u * t;
+  };
+  const glm::dvec3 a = rest(t_obs, x_obs - c0), b = rest(t_obs - 1.0, x_obs - c0 + n) - a;
+  double enter = 0.0, leave = 1e30;
+  int face = -1;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(b[i]) < 1e-300) {
+      if (std::abs(a[i]) > h) return -1;
+      continue;
+    }
+    double s0 = (-h - a[i]) / b[i], s1 = (h - a[i]) / b[i];
+    int f = 2 * i + 1;  // entering through -h
+    if (s0 > s1) {
+      std::swap(s0, s1);
+      f = 2 * i;  // through +h
+    }
+    if (s0 > enter) {
+      enter = s0;
+      face = f;
+    }
+    leave = std::min(leave, s1);
+  }
+  return enter <= leave ? face : -1;
+}
+
+// Straight edges between retarded vertices stand for curved images. A cube 1 m across passing
+// 2.5 m in front of the eye at u = 0.9, each face its colour, against the ray-traced reference
+// (pixel centres): the pixels whose face differs, for each subdivision of the moving triangles.
+TEST_F(GlTest, MovingCubeEdgesAgainstARayTracedReference) {
+  const double half = 0.5;
+  const glm::dvec3 c0(0.0, 0.0, -2.5), u(0.9, 0.0, 0.0);
+  const std::array<glm::vec3, 6> colours = {glm::vec3(1, 0, 0), glm::vec3(0, 1, 0),
+                                            glm::vec3(0, 0, 1), glm::vec3(1, 1, 0),
+                                            glm::vec3(1, 0, 1), glm::vec3(0, 1, 1)};
+  const scene::Scene cube = make_face_coloured_cube(c0, half, colours);
+  auto gpu = pipeline::upload_scene(gl(), cube);
+  ASSERT_TRUE(gpu);
+  pipeline::View v;
+  v.width = v.height = 256;
+  v.fov_y = glm::radians(90.0);
+  // Seen 0.4 m below its path and turned a little, so that three faces show.
+  v.position = glm::dvec3(0.0, -0.4, 0.0);
+  const double t_obs = glm::length(c0 - v.position);
+  const physics::PerspectiveView pv{v.orientation, v.fov_y, v.width, v.height};
+  // The reference: the face each pixel centre's backward ray meets (-1: none).
+  auto reference = [&](const glm::dvec3& vel) {
+    std::vector<int> faces(static_cast<std::size_t>(v.width * v.height));
+    for (int y = 0; y < v.height; ++y) {
+      for (int x = 0; x < v.width; ++x) {
+        const glm::dvec3 n = physics::pixel_to_direction(pv, {x + 0.5, y + 0.5});
+        faces[static_cast<std::size_t>(y * v.width + x)] =
+            ray_traced_face(n, v.position, t_obs, c0, vel, half);
+      }
+    }
+    return faces;
+  };
+  // Pixels whose face (the nearest of the six colours and black) differs from the reference's:
+  // all of them, and those more than a pixel from any edge of the reference (all 8 neighbours
+  // show the same face): edges misplaced by more than the sampling can explain.
+  struct Differ {
+    int all = 0, inner = 0, covered = 0;
+  };
+  auto differ = [&](const glm::dvec3& vel, int levels) {
+    const std::vector<int> want = reference(vel);
+    pipeline::RenderSettings s;
+    s.method = Method::exact;
+    s.linear_float = true;
+    s.face_texels_per_pixel = 2.0;
+    s.polygon_subdivision = levels;
+    if (vel != glm::dvec3(0.0)) {
+      s.motion.time = t_obs;
+      s.motion.instances = {{vel, c0}};
+    }
+    Differ d;
+    auto frame = renderer_->render(*gpu, v, s);
+    if (!frame) return Differ{-1, -1, 0};
+    auto at = [&](int x, int y) { return want[static_cast<std::size_t>(y * v.width + x)]; };
+    for (int y = 1; y + 1 < v.height; ++y) {
+      for (int x = 1; x + 1 < v.width; ++x) {
+        d.covered += at(x, y) >= 0 ? 1 : 0;
+        const float* p =
+            frame->linear.pixels.data() + (static_cast<std::size_t>(y) * v.width + x) * 4;
+        int got = -1;
+        double best = static_cast<double>(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+        for (int f = 0; f < 6; ++f) {
+          const glm::vec3 e = glm::vec3(p[0], p[1], p[2]) - colours[static_cast<std::size_t>(f)];
+          if (static_cast<double>(glm::dot(e, e)) < best) {
+            best = static_cast<double>(glm::dot(e, e));
+            got = f;
+          }
+        }
+        if (got == at(x, y)) continue;
+        ++d.all;
+        bool inner = true;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) inner = inner && at(x + dx, y + dy) == at(x, y);
+        }
+        d.inner += inner ? 1 : 0;
+      }
+    }
+    return d;
+  };
+  const Differ still = differ(glm::dvec3(0.0), 0);
+  std::printf("[ moving cube edges ] at rest: %d of %d covered pixels differ, %d off an edge\n",
+              still.all, still.covered, still.inner);
+  std::vector<Differ> moving;
+  for (int levels = 0; levels <= 3; ++levels) {
+    moving.push_back(differ(u, levels));
+    std::printf(
+        "[ moving cube edges ] u 0.9, subdivision %d (%d triangles a face): %d of %d "
+        "covered pixels differ from the ray-traced reference, %d more than a pixel from "
+        "its edges\n",
+        levels, 2 << (2 * levels), moving.back().all, moving.back().covered, moving.back().inner);
+  }
+  ASSERT_GT(moving[0].covered, 2000) << "the cube should fill part of the frame";
+  EXPECT_EQ(still.inner, 0);
+  // Unsplit, edges bend away from where they are seen by more than a pixel; split, every
+  // difference is an edge pixel's sampling.
+  EXPECT_GT(moving[0].inner, 0);
+  EXPECT_EQ(moving[2].inner, 0);
+  EXPECT_EQ(moving[3].inner, 0);
+  EXPECT_LT(moving[3].all, moving[0].all / 2);
 }
 
 // Only relative motion matters: one sphere seen (a) by an observer moving with -u past it at
