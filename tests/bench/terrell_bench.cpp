@@ -48,7 +48,7 @@ using namespace terrell;
 using bench::median;
 
 const char* const kSections[] = {"table1",  "methods",   "ablation", "footprint",
-                                 "scaling", "sequences", "http"};
+                                 "scaling", "sequences", "http",     "moving"};
 
 struct Options {
   int frames = 9;
@@ -387,7 +387,8 @@ bool load_corpus(const std::string& dir, const std::string& name, scene::Scene& 
 int usage() {
   std::cerr
       << "usage: terrell_bench [--quick] [--frames N] [--warmup N] [--csv FILE] [--scenes DIR]"
-         " [--only table1|methods|ablation|footprint|scaling|sequences|http[,...]] [--sphere-only]"
+         " [--only table1|methods|ablation|footprint|scaling|sequences|http|moving[,...]] "
+         "[--sphere-only]"
          " [--markdown FILE] [--baseline OLD_BENCH] [--baseline-env FILE] [--rounds N (at least "
          "3)] [--terrell BIN]\n"
          "  --markdown FILE with --only: the sections that ran replace theirs in FILE, the\n"
@@ -780,6 +781,91 @@ bool run_sequences(Suite& s, Output& out) {
   return true;
 }
 
+// What moving bodies cost: the box room with its boxes moving (scene::Node names "box-...") at
+// u = 0.9 across the view, seen at t = 11 m, against the room at rest, frames alternating in one
+// process.
+bool run_moving(Suite& s, Output& out) {
+  const int rounds = s.o.quick ? 2 : 3;
+  const int frames = std::max(3, s.o.frames);
+  out.heading("Moving bodies: what they cost",
+              "The box room at 512², eye at its camera looking along −Z; its red box, or all five "
+              "boxes, moving at u = 0.9 along +X (seen at t = 11 m: light-travel delay and "
+              "contraction per vertex, their own Doppler factor in alpha) against the room at "
+              "rest. Per frame: the render call's wall time to readback, median over " +
+                  std::to_string(frames) + " frames a configuration, then over " +
+                  plural(rounds, "round") + " alternating the configurations in one process.");
+  out.header(
+      "| observer β | configuration | scene triangles | frame ms | vs at rest |\n"
+      "|---:|---|---:|---:|---:|\n");
+  const scene::Scene& room = s.room.scene();
+  struct MovingConfig {
+    std::string name;
+    pipeline::SceneMotion motion;
+    int subdivision = 0;
+  };
+  auto moving = [&](bool all) {
+    pipeline::SceneMotion m;
+    m.time = 11.0;
+    m.instances.resize(room.instances.size());
+    for (std::size_t k = 0; k < room.instances.size(); ++k) {
+      const int n = room.instances[k].node;
+      const scene::Node& node = room.nodes[static_cast<std::size_t>(n)];
+      if (node.name == "box-red" || (all && node.name.rfind("box-", 0) == 0)) {
+        m.instances[k] = {glm::dvec3(0.9, 0.0, 0.0), glm::dvec3(node.origin)};
+      }
+    }
+    return m;
+  };
+  const std::vector<MovingConfig> configs = {
+      {"at rest", {}, 0},
+      {"red box at u = 0.9", moving(false), 0},
+      {"five boxes at u = 0.9", moving(true), 0},
+      {"five boxes, render.polygon_subdivision 2", moving(true), 2}};
+  for (double beta : {0.0, 0.9}) {
+    pipeline::View v = Bench::view_for("box_room", s.room, 512, beta, "forward");
+    std::vector<std::vector<double>> ms(configs.size());
+    for (int r = -1; r < rounds; ++r) {  // round -1 warms up
+      for (std::size_t c = 0; c < configs.size(); ++c) {
+        pipeline::RenderSettings settings;
+        settings.motion = configs[c].motion;
+        settings.polygon_subdivision = configs[c].subdivision;
+        std::vector<double> times;
+        for (int f = 0; f < frames; ++f) {
+          auto frame = s.renderer.render(s.room.gpu(), v, settings);
+          if (!frame) {
+            std::cerr << "terrell_bench: moving: " << frame.error().message << "\n";
+            return false;
+          }
+          times.push_back(frame->timings.total);
+        }
+        if (r >= 0) ms[c].push_back(median(times));
+      }
+    }
+    const double rest = median(ms[0]);
+    for (std::size_t c = 0; c < configs.size(); ++c) {
+      const long long tris = static_cast<long long>(room.stats.triangles);
+      long long drawn = tris;
+      if (configs[c].subdivision > 0) {
+        long long moving_tris = 0;
+        for (std::size_t k = 0; k < room.instances.size(); ++k) {
+          if (configs[c].motion.instances.empty() ||
+              configs[c].motion.instances[k].velocity == glm::dvec3(0.0)) {
+            continue;
+          }
+          for (const auto& p :
+               room.meshes[static_cast<std::size_t>(room.instances[k].mesh)].primitives) {
+            moving_tris += static_cast<long long>(p.indices.size() / 3);
+          }
+        }
+        drawn = tris + moving_tris * ((1LL << (2 * configs[c].subdivision)) - 1);
+      }
+      out.row("| %.1f | %s | %lld | %.1f | %.2f× |\n", beta, configs[c].name.c_str(), drawn,
+              median(ms[c]), median(ms[c]) / rest);
+    }
+  }
+  return true;
+}
+
 // The service's throughput through HTTP (http_bench.h); false when it cannot be measured.
 bool run_http(Suite& s, Output& out) {
   const int rounds = 3;
@@ -828,6 +914,7 @@ bool run_round(Suite& s, Output& out) {
   if (s.want("scaling") && !run_scaling(s)) return false;
   if (s.want("sequences") && !run_sequences(s, out)) return false;
   if (s.want("http") && !run_http(s, out)) return false;
+  if (s.want("moving") && !run_moving(s, out)) return false;
   print_ratios(s, out);
   return true;
 }
