@@ -23,10 +23,20 @@ namespace terrell::api {
 namespace {
 
 // One keyframe of a path: position, orientation | look_at (+ up), velocity.
-Status read_keyframe(Reader& rd, const json& j, const std::string& path, Keyframe* key) {
-  if (auto st = rd.members(j, path, {"position", "orientation", "look_at", "up", "velocity"});
+Status read_keyframe(Reader& rd, const json& j, const std::string& path, Keyframe* key,
+                     bool* timed) {
+  if (auto st =
+          rd.members(j, path, {"position", "orientation", "look_at", "up", "velocity", "time"});
       !st) {
     return st;
+  }
+  *timed = j.contains("time");
+  if (*timed) {
+    const std::string field = member_path(path, "time");
+    if (auto st = rd.number(j["time"], field, &key->time); !st) return st;
+    if (!(std::abs(key->time) <= kMaxTime)) {
+      return Reader::invalid(field, "must be within +-1e9 m of light travel");
+    }
   }
   if (!j.contains("position")) return rd.wrong(member_path(path, "position"), "is required");
   if (auto st = rd.vector<3>(j["position"], member_path(path, "position"), &key->position); !st) {
@@ -143,7 +153,7 @@ Status read_batch_body(Reader& rd, const json& root, const JsonLimits& limits, b
   }
 
   const json& p = root["path"];
-  if (auto st = rd.members(p, "path", {"keyframes", "frames"}); !st) return st;
+  if (auto st = rd.members(p, "path", {"keyframes", "frames", "spacing"}); !st) return st;
   if (!p.contains("keyframes")) return rd.wrong("path.keyframes", "is required");
   if (!p.contains("frames")) return rd.wrong("path.frames", "is required");
   int count = 0;
@@ -169,18 +179,44 @@ Status read_batch_body(Reader& rd, const json& root, const JsonLimits& limits, b
                       "path.keyframes");
   }
   std::vector<Keyframe> keys(keyframes.size());
+  std::size_t timed_keys = 0;
   for (std::size_t i = 0; i < keyframes.size(); ++i) {
-    if (auto st = read_keyframe(rd, keyframes[i], index_path("path.keyframes", i), &keys[i]); !st) {
-      return st;
+    const std::string field = index_path("path.keyframes", i);
+    bool timed = false;
+    if (auto st = read_keyframe(rd, keyframes[i], field, &keys[i], &timed); !st) return st;
+    timed_keys += timed ? 1 : 0;
+    if (timed_keys != (timed ? i + 1 : 0)) {
+      return Reader::invalid(member_path(field, "time"),
+                             "every keyframe needs a time, or none does");
+    }
+    if (timed && i > 0 && !(keys[i].time > keys[i - 1].time)) {
+      return Reader::invalid(member_path(field, "time"),
+                             "must be later than the keyframe before it");
     }
   }
-  const std::vector<Keyframe> samples = sample_path(keys, count);
+  const bool timed = timed_keys > 0;
+  PathSpacing spacing = PathSpacing::time;
+  if (p.contains("spacing")) {
+    std::string text;
+    if (auto st = rd.string(p["spacing"], "path.spacing", &text); !st) return st;
+    if (text == "proper_time") {
+      spacing = PathSpacing::proper_time;
+    } else if (text != "time") {
+      return Reader::invalid("path.spacing", "must be \"time\" or \"proper_time\"");
+    }
+    if (spacing == PathSpacing::proper_time && !timed) {
+      return Reader::invalid("path.spacing", "\"proper_time\" needs keyframes with times");
+    }
+  }
+  const std::vector<Keyframe> samples = sample_path(keys, count, timed, spacing);
   out->frames.reserve(samples.size());
   for (const Keyframe& k : samples) {
     RenderRequest r = shared;
     r.observer.position = k.position;
     r.observer.orientation = physics::quat_to_xyzw(k.orientation);
     r.observer.velocity = k.velocity;
+    r.observer.time = k.time;
+    if (timed) r.observer.proper_time = k.proper_time;
     out->frames.push_back(std::move(r));
   }
   return {};

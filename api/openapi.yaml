@@ -1280,8 +1280,10 @@ components:
 
     Keyframe:
       description: >-
-        A camera path keyframe. Keyframes are equally spaced in time. Give exactly one of
-        orientation and look_at.
+        A camera path keyframe. Give exactly one of orientation and look_at. Without `time`
+        keyframes are equally spaced and every frame is at time 0; with it (every keyframe or
+        none, strictly increasing) frames are spaced in world time and report the observer's
+        proper time.
       type: object
       additionalProperties: false
       required: [position]
@@ -1301,13 +1303,22 @@ components:
         velocity:
           $ref: '#/components/schemas/Vec3'
           default: [0, 0, 0]
+        time:
+          type: number
+          minimum: -1000000000
+          maximum: 1000000000
+          description: >-
+            World time of this keyframe (observer.time: metres of light travel), for moving
+            bodies. Frames interpolate it linearly.
 
     Path:
       description: >-
         A camera path sampled into `frames` evenly spaced frames: the first at the first
         keyframe, the last at the last. Position is interpolated linearly, orientation by
         shortest-path slerp and velocity linearly in rapidity (atanh(|beta|) along beta's
-        direction), so |beta| stays below 1.
+        direction), so |beta| stays below 1. With timed keyframes each frame's record (its
+        .json file, the archive's timings.json) carries `time` and `proper_time`, the
+        observer's proper time since the first keyframe (the integral of dt / gamma).
       type: object
       additionalProperties: false
       required: [keyframes, frames]
@@ -1322,6 +1333,13 @@ components:
           minimum: 1
           maximum: 10000
           description: Number of frames (at most the configured limit, 10000 by default).
+        spacing:
+          type: string
+          enum: [time, proper_time]
+          default: time
+          description: >-
+            How frames are spaced along a timed path: evenly in world time, or evenly in the
+            observer's proper time (needs keyframes with `time`).
 
     BatchRequest:
       description: >-

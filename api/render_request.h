@@ -34,6 +34,9 @@ struct ObserverRequest {
   std::optional<glm::dvec3> up;           // with look_at; default +Y
   glm::dvec3 velocity{0.0};               // beta in world axes, |beta| < 1
   double time = 0.0;  // t_obs, the observer's world time (metres of light travel, c = 1)
+  // A frame of a timed batch path: the observer's proper time since the path's first keyframe
+  // (reported with the frame; rendering does not use it, and to_json does not write it).
+  std::optional<double> proper_time;
 };
 // |observer.time| at most: positions stay within float's reach of metres.
 inline constexpr double kMaxTime = 1e9;

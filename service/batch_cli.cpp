@@ -132,14 +132,21 @@ struct FrameTimings {
 };
 
 // The shard's timings file: every frame of this shard that has them (a restarted shard keeps
-// those of the frames it rendered before), plus totals.
-Status write_timings(const fs::path& path, const Shard& shard, std::size_t frames_total,
+// those of the frames it rendered before) with the observer's world time (and a timed path's
+// proper time), plus totals.
+Status write_timings(const fs::path& path, const Shard& shard, const api::BatchBody& body,
                      const std::map<std::size_t, FrameTimings>& timings) {
+  const std::size_t frames_total = body.frames.size();
   ojson frames = ojson::array();
   pipeline::StageTimings sum;
   for (const auto& [n, t] : timings) {
     ojson f;
     f["frame"] = n;
+    if (n < frames_total) {
+      const api::ObserverRequest& observer = body.frames[n].observer;
+      f["time"] = observer.time;
+      if (observer.proper_time) f["proper_time"] = *observer.proper_time;
+    }
     f["wall_ms"] = t.wall_ms;
     f["timings"] = api::timings_to_json(t.timings);
     frames.push_back(std::move(f));
@@ -235,7 +242,7 @@ int render_shard(const Options& o, const api::BatchBody& body, const scene::Scen
     // The timings file is rewritten at most once a second (and at the end): cheap on long runs.
     const bool last = i + 1 == todo.size();
     if (last || std::chrono::steady_clock::now() - last_write > std::chrono::seconds(1)) {
-      if (auto st = write_timings(timings_path, o.shard, body.frames.size(), timings); !st) {
+      if (auto st = write_timings(timings_path, o.shard, body, timings); !st) {
         progress.finish();
         return fail(kExitIo, "--out: " + st.error().message);
       }
@@ -321,7 +328,7 @@ int run_batch_cli(int argc, char** argv, int first_arg) {
             << shard_frames << " of " << body->frames.size() << " frames, "
             << shard_frames - todo.size() << " already in " << o.out << "\n";
   if (todo.empty()) {
-    if (auto st = write_timings(timings_path, o.shard, body->frames.size(), timings); !st) {
+    if (auto st = write_timings(timings_path, o.shard, *body, timings); !st) {
       return fail(kExitIo, "--out: " + st.error().message);
     }
     return 0;

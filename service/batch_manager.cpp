@@ -322,6 +322,8 @@ Result<std::vector<BodyPart>> BatchManager::archive(const std::string& id) {
     ojson entry;
     entry["frame"] = n;
     entry["file"] = name;
+    entry["time"] = record.time;
+    if (record.proper_time) entry["proper_time"] = *record.proper_time;
     entry["queue_ms"] = record.queue_ms;
     entry["timings"] = api::timings_to_json(record.timings);
     list.push_back(std::move(entry));

@@ -160,6 +160,8 @@ void BatchRunner::process(const std::shared_ptr<Batch>& b) {
     f.timings = r.output.timings;
     f.tiles = r.output.tiles;
     f.queue_ms = r.queue_ms;
+    f.time = b->requests[n].observer.time;
+    f.proper_time = b->requests[n].observer.proper_time;
     ++b->frames_done;
     b->totals += f.timings;
     b->tile_totals += f.tiles;

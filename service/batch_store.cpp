@@ -96,6 +96,8 @@ Result<std::shared_ptr<Batch>> BatchStore::load(const std::string& id, bool clea
         f.timings = api::timings_from_json(j.at("timings"));
         if (j.contains("tiles")) f.tiles = api::tiles_from_json(j.at("tiles"));
         f.queue_ms = j.value("queue_ms", 0.0);
+        f.time = j.value("time", 0.0);
+        if (j.contains("proper_time")) f.proper_time = j.at("proper_time").get<double>();
       } catch (const std::exception&) {
         // Timings are informative; a damaged file leaves them at zero.
       }
@@ -356,12 +358,15 @@ void BatchStore::mark_failed(const std::shared_ptr<Batch>& b, const std::string&
 
 Status BatchStore::store_frame(Batch& b, std::size_t n, const RenderResult& r) {
   const std::string where = "batch " + b.id + ", frame " + std::to_string(n) + ": ";
+  const api::ObserverRequest& observer = b.requests[n].observer;
   ojson j = {{"frame", n},
+             {"time", observer.time},
              {"queue_ms", r.queue_ms},
              {"face_size", r.output.face_size},
              {"tessellation", r.output.tessellation},
              {"tiles", api::tiles_to_json(r.output.tiles)},
              {"timings", api::timings_to_json(r.output.timings)}};
+  if (observer.proper_time) j["proper_time"] = *observer.proper_time;
   const std::string text = j.dump();
   const std::uint64_t need = text.size() + r.output.bytes.size();
   {

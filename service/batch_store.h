@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -32,6 +33,8 @@ struct FrameRecord {
   pipeline::StageTimings timings;
   pipeline::TileCounts tiles;
   double queue_ms = 0.0;
+  double time = 0.0;                  // the observer's world time
+  std::optional<double> proper_time;  // a timed path's frame: the observer's proper time
 };
 
 // One batch in memory. Everything but state_mu and the immutable fields (id, dir,

@@ -930,6 +930,50 @@ TEST(RenderRequestJson, ToJsonReadsBackToAnEqualRequest) {
   EXPECT_EQ(defaults->request.background.kind, Kind::scene);
 }
 
+// A timed path: keyframes with world times; frames carry their time and proper time, and can be
+// spaced evenly in proper time; every mistake names its field.
+TEST(BatchJson, TimedPathFramesCarryTimeAndProperTime) {
+  const std::string keys =
+      R"("keyframes": [{"position": [0, 0, 0], "orientation": [0, 0, 0, 1], "velocity": [0.6, 0, 0], "time": 0},
+                       {"position": [6, 0, 0], "orientation": [0, 0, 0, 1], "velocity": [0.6, 0, 0], "time": 10}])";
+  bool malformed = false;
+  auto b = parse_batch_json(R"({"path": {)" + keys + R"(, "frames": 3}})", {}, &malformed);
+  ASSERT_TRUE(b) << b.error().message;
+  ASSERT_EQ(b->frames.size(), 3u);
+  EXPECT_NEAR(b->frames[1].observer.time, 5.0, 1e-12);
+  ASSERT_TRUE(b->frames[1].observer.proper_time.has_value());
+  EXPECT_NEAR(*b->frames[1].observer.proper_time, 4.0, 1e-12);  // 5 / gamma(0.6)
+  auto even = parse_batch_json(
+      R"({"path": {)" + keys + R"(, "frames": 3, "spacing": "proper_time"}})", {}, &malformed);
+  ASSERT_TRUE(even) << even.error().message;
+  EXPECT_NEAR(even->frames[1].observer.time, 5.0, 1e-9);
+  struct Case {
+    std::string body;
+    const char* field;
+  };
+  const std::string untimed =
+      R"("keyframes": [{"position": [0, 0, 0], "orientation": [0, 0, 0, 1]}, {"position": [1, 0, 0], "orientation": [0, 0, 0, 1]}])";
+  for (
+      const Case& c : {
+          Case{
+              R"({"path": {"keyframes": [{"position": [0, 0, 0], "orientation": [0, 0, 0, 1], "time": 1},
+                                           {"position": [1, 0, 0], "orientation": [0, 0, 0, 1]}], "frames": 2}})",
+              "path.keyframes[1].time"},
+          Case{
+              R"({"path": {"keyframes": [{"position": [0, 0, 0], "orientation": [0, 0, 0, 1], "time": 1},
+                                           {"position": [1, 0, 0], "orientation": [0, 0, 0, 1], "time": 1}], "frames": 2}})",
+              "path.keyframes[1].time"},
+          Case{R"({"path": {)" + untimed + R"(, "frames": 2, "spacing": "proper_time"}})",
+               "path.spacing"},
+          Case{R"({"path": {)" + keys + R"(, "frames": 2, "spacing": "wall"}})", "path.spacing"},
+      }) {
+    auto r = parse_batch_json(c.body, {}, &malformed);
+    ASSERT_FALSE(r) << c.body;
+    EXPECT_EQ(r.error().field, c.field) << r.error().message;
+    EXPECT_FALSE(malformed) << c.body;
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Moving bodies: scene.motions and observer.time, read, checked and resolved against a scene.
 

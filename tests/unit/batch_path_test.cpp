@@ -156,5 +156,53 @@ TEST(SamplePath, VelocityByRapidity) {
   EXPECT_NEAR(out[1].velocity.x, std::tanh(std::atanh(0.99) / 2.0), 1e-15);
 }
 
+// A timed path at constant speed: frames evenly spaced in world time, proper time t / gamma.
+TEST(SamplePath, TimedAtConstantSpeed) {
+  Keyframe a, b;
+  a.velocity = b.velocity = {0.6, 0.0, 0.0};
+  a.time = 2.0;
+  b.time = 12.0;
+  b.position = {6.0, 0.0, 0.0};
+  const auto out = sample_path({a, b}, 6, true);
+  ASSERT_EQ(out.size(), 6u);
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    EXPECT_NEAR(out[k].time, 2.0 + 2.0 * static_cast<double>(k), 1e-12);
+    EXPECT_NEAR(out[k].proper_time, 2.0 * static_cast<double>(k) * 0.8, 1e-12);
+  }
+  // Untimed, every time (and proper time) is 0, as before times existed.
+  for (const Keyframe& k : sample_path({a, b}, 4)) {
+    EXPECT_EQ(k.time, 0.0);
+    EXPECT_EQ(k.proper_time, 0.0);
+  }
+}
+
+// Speeding up from rest to 0.9 with the rapidity linear in time, eta = a t: gamma = cosh(a t),
+// so tau = integral of dt / cosh(a t) = (2 / a) atan(tanh(a t / 2)).
+TEST(SamplePath, ProperTimeOfAnAcceleration) {
+  Keyframe a, b;
+  b.velocity = {0.0, 0.0, -0.9};
+  b.time = 10.0;
+  const double rate = std::atanh(0.9) / 10.0;
+  const auto out = sample_path({a, b}, 11, true);
+  for (const Keyframe& k : out) {
+    const double want = 2.0 / rate * std::atan(std::tanh(rate * k.time / 2.0));
+    EXPECT_NEAR(k.proper_time, want, 1e-9) << "t = " << k.time;
+  }
+  EXPECT_LT(out.back().proper_time, 10.0);
+  // Spaced evenly in proper time: equal steps of tau, the ends at the keyframes.
+  const auto even = sample_path({a, b}, 11, true, PathSpacing::proper_time);
+  const double total = even.back().proper_time;
+  EXPECT_NEAR(total, out.back().proper_time, 1e-12);
+  EXPECT_EQ(even.back().time, 10.0);
+  for (std::size_t k = 0; k < even.size(); ++k) {
+    EXPECT_NEAR(even[k].proper_time, total * static_cast<double>(k) / 10.0, 1e-6) << k;
+    // The world time of that proper time, from the closed form's inverse.
+    const double t = 2.0 / rate * std::atanh(std::tan(rate * even[k].proper_time / 2.0));
+    EXPECT_NEAR(even[k].time, t, 1e-4) << k;
+  }
+  // Later frames run slower in tau: the world-time steps grow.
+  EXPECT_GT(even[10].time - even[9].time, even[1].time - even[0].time);
+}
+
 }  // namespace
 }  // namespace terrell::api

@@ -397,6 +397,10 @@ TEST(BatchManager, ArchiveHoldsEveryFinishedFrameOnce) {
   double total = 0.0;
   for (std::size_t n = 0; n < 6; ++n) {
     EXPECT_EQ(j["frames"][n]["frame"].get<std::size_t>(), n);
+    // Listed frames: the observer's world time (0 here), no proper time (that is a timed
+    // path's).
+    EXPECT_EQ(j["frames"][n]["time"].get<double>(), 0.0);
+    EXPECT_FALSE(j["frames"][n].contains("proper_time"));
     EXPECT_DOUBLE_EQ(j["frames"][n]["timings"]["total"].get<double>(),
                      timings_for(static_cast<int>(n)).total);
     total += timings_for(static_cast<int>(n)).total;
