@@ -81,6 +81,13 @@ std::string make_spec(const std::string& id, const api::BatchBody& body,
                 {"created_at_ns", now_ns()}, {"frames_total", body.frames.size()},
                 {"scene", scene_json},       {"frames", frames}};
   if (!owner.empty()) spec["owner"] = owner;
+  // A timed path's proper times: reported with the frames, not part of a render request.
+  if (!body.frames.empty() && body.frames.front().observer.proper_time) {
+    ojson taus = ojson::array();
+    for (const api::RenderRequest& r : body.frames)
+      taus.push_back(r.observer.proper_time.value_or(0.0));
+    spec["proper_times"] = std::move(taus);
+  }
   return spec.dump();
 }
 
@@ -115,6 +122,15 @@ BatchSpec read_spec(const std::string& text, const std::string& id) {
   out.requests.reserve(frames.size());
   for (std::size_t n = 0; n < frames.size(); ++n) {
     out.requests.push_back(frame_from_json(version == 1 ? frame_from_v1(frames[n]) : frames[n], n));
+  }
+  if (spec.contains("proper_times")) {
+    const json& taus = spec.at("proper_times");
+    if (!taus.is_array() || taus.size() != frames.size()) {
+      throw std::runtime_error("proper_times does not match the frames");
+    }
+    for (std::size_t n = 0; n < frames.size(); ++n) {
+      out.requests[n].observer.proper_time = taus[n].get<double>();
+    }
   }
   return out;
 }

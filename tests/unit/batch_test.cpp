@@ -450,6 +450,12 @@ TEST(BatchManager, RestartFinishesWithoutRenderingAnyFrameTwice) {
   body.frames[9].background.star_brightness = 0.3;
   body.frames[8].background.kind = pipeline::Background::Kind::color;
   body.frames[8].background.color = glm::dvec3(0.25, 0.5, 1.0 / 3.0);
+  // A timed path's world and proper times, and moving bodies.
+  for (std::size_t n = 0; n < body.frames.size(); ++n) {
+    body.frames[n].observer.time = 1.5 * static_cast<double>(n) + 0.1;
+    body.frames[n].observer.proper_time = 1.2 * static_cast<double>(n);
+  }
+  body.frames[9].motions = {{"box-red", -1, {0.9, 0.0, 0.0}}, {"", 3, {0.0, 0.0, -0.5}}};
   const auto sky = std::make_shared<const std::vector<std::uint8_t>>(
       std::vector<std::uint8_t>{0x89, 'P', 'N', 'G', 0, 1, 2, 255});
   for (int n : {10, 11}) {
@@ -511,6 +517,14 @@ TEST(BatchManager, RestartFinishesWithoutRenderingAnyFrameTwice) {
     EXPECT_EQ(r.observer.look_at, want.observer.look_at);
     EXPECT_EQ(r.observer.up, want.observer.up);
     EXPECT_EQ(r.observer.velocity, want.observer.velocity);
+    EXPECT_EQ(r.observer.time, want.observer.time);
+    EXPECT_EQ(r.observer.proper_time, want.observer.proper_time);
+    ASSERT_EQ(r.motions.size(), want.motions.size());
+    for (std::size_t k = 0; k < r.motions.size(); ++k) {
+      EXPECT_EQ(r.motions[k].node, want.motions[k].node);
+      EXPECT_EQ(r.motions[k].node_index, want.motions[k].node_index);
+      EXPECT_EQ(r.motions[k].velocity, want.motions[k].velocity);
+    }
     EXPECT_EQ(r.image.width, want.image.width);
     EXPECT_EQ(r.image.height, want.image.height);
     EXPECT_EQ(r.image.fov_y, want.image.fov_y);
