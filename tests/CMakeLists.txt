@@ -16,6 +16,11 @@ target_compile_definitions(terrell_testsupport PUBLIC
   TERRELL_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
 terrell_warnings(terrell_testsupport)
 
+# The test executables' own code builds at -O1 (about a third faster to compile than -O2; the
+# libraries they test keep the tree's flags). A subdirectory takes the flags as they are here;
+# the measurement tools below keep -O2.
+set(terrell_tree_flags "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
+string(REPLACE "-O2" "-O1" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
 add_subdirectory(unit)
 add_subdirectory(gl)
 # The e2e tests drive the program from outside: the sanitized tree leaves them out and runs the
@@ -23,6 +28,7 @@ add_subdirectory(gl)
 if(TERRELL_E2E_TESTS)
   add_subdirectory(e2e)
 endif()
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "${terrell_tree_flags}")
 
 # The viewer page in headless Chromium (tests/browser/viewer_test.py): Debian's python3, which
 # has python3-selenium (a pyenv or venv python on PATH would not). 77 = skipped (no browser).

@@ -530,7 +530,7 @@ image::Image8 to_srgb8(const image::ImageF& f) {
   out.width = f.width;
   out.height = f.height;
   out.channels = 4;
-  out.pixels.resize(f.pixels.size());
+  out.pixels.assign(f.pixels.size(), std::uint8_t{0});
   for (std::size_t i = 0; i < f.pixels.size(); ++i) {
     const float v = i % 4 == 3 ? f.pixels[i] : image::linear_to_srgb(f.pixels[i]);
     out.pixels[i] = static_cast<std::uint8_t>(std::lround(255.0f * std::clamp(v, 0.0f, 1.0f)));
