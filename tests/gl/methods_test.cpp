@@ -100,13 +100,9 @@ TEST_F(MethodsTest, SphereOutlineStaysCircularInAnEquirectPanorama) {
   const double pixel = 2.0 * 3.14159265358979323846 / v.width;  // one pixel's angle, radians
   // Where the formula puts the circle: the ends of the diameter in the plane of the motion
   // and the rest centre map to the ends of the seen diameter.
-  const glm::dvec3 axis = glm::normalize(glm::cross(rest_centre, glm::normalize(beta)));
-  const glm::dvec3 p0 =
-      physics::aberrate_to_observer(glm::angleAxis(alpha, axis) * rest_centre, beta);
-  const glm::dvec3 p1 =
-      physics::aberrate_to_observer(glm::angleAxis(-alpha, axis) * rest_centre, beta);
-  const glm::dvec3 want_centre = glm::normalize(p0 + p1);
-  const double want_rho = 0.5 * physics::angle_between(p0, p1);
+  const SkyCircle want = aberrated_circle(rest_centre, alpha, beta);
+  const glm::dvec3 want_centre = want.centre;
+  const double want_rho = want.rho;
   std::printf(
       "[ equirect circle ] %zu edge points; residual rms %.4f px, max %.4f px; radius %.3f "
       "deg (formula %.3f), centre off by %.4f px\n",

@@ -158,13 +158,9 @@ TEST_F(GlTest, MovingSphereOutlineIsTheLorentzTransformedCircle) {
   const glm::dvec3 x_rest = x + (g - 1.0) * glm::dot(x, u_hat) * u_hat - g * u * t_obs;
   const glm::dvec3 centre_rest = glm::normalize(-x_rest);
   const double rho_rest = std::asin(r / glm::length(x_rest));
-  const glm::dvec3 axis = glm::normalize(glm::cross(centre_rest, u_hat));
-  const glm::dvec3 p0 =
-      physics::aberrate_to_observer(glm::angleAxis(rho_rest, axis) * centre_rest, -u);
-  const glm::dvec3 p1 =
-      physics::aberrate_to_observer(glm::angleAxis(-rho_rest, axis) * centre_rest, -u);
-  const glm::dvec3 want_centre = glm::normalize(p0 + p1);
-  const double want_rho = 0.5 * physics::angle_between(p0, p1);
+  const SkyCircle want = aberrated_circle(centre_rest, rho_rest, -u);
+  const glm::dvec3 want_centre = want.centre;
+  const double want_rho = want.rho;
   std::printf(
       "[ Penrose-Terrell circle ] %zu edge points; residual rms %.4f px, max %.4f px; radius "
       "%.3f deg (formula %.3f; at rest there %.3f), centre off by %.4f px\n",

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <glm/gtc/quaternion.hpp>
+
 #include "renderer/physics/doppler_color.h"
 #include "renderer/physics/relativity.h"
 
@@ -98,6 +100,16 @@ glm::dvec2 coverage_centroid(const physics::PerspectiveView& view, const glm::dv
     }
   }
   return weight > 0 ? sum / weight : glm::dvec2(-1.0);
+}
+
+SkyCircle aberrated_circle(const glm::dvec3& centre, double rho, const glm::dvec3& beta) {
+  const glm::dvec3 axis = glm::normalize(glm::cross(centre, glm::normalize(beta)));
+  const glm::dvec3 p0 = physics::aberrate_to_observer(glm::angleAxis(rho, axis) * centre, beta);
+  const glm::dvec3 p1 = physics::aberrate_to_observer(glm::angleAxis(-rho, axis) * centre, beta);
+  SkyCircle out;
+  out.centre = glm::normalize(p0 + p1);
+  out.rho = 0.5 * physics::angle_between(p0, p1);
+  return out;
 }
 
 glm::dvec2 uv_of_rgb(const float* rgb) {

@@ -36,6 +36,11 @@ SkyCircle fit_sky_circle(const std::vector<glm::dvec3>& points);
 glm::dvec2 coverage_centroid(const physics::PerspectiveView& view, const glm::dvec2& around,
                              int radius, const std::function<bool(const glm::dvec3&)>& covered);
 
+// The circle a rest-frame circle (unit centre, angular radius rho) becomes for an observer moving
+// with beta: aberration maps circles to circles, so it is the circle through the images of the
+// diameter in the plane of the motion (centre and rho of the result; rms and worst 0).
+SkyCircle aberrated_circle(const glm::dvec3& centre, double rho, const glm::dvec3& beta);
+
 // CIE 1960 (u, v) of a linear sRGB pixel, and of a blackbody at t kelvin (the renderer's own
 // colour matching functions: where its Doppler colour model puts the Planckian locus).
 glm::dvec2 uv_of_rgb(const float* rgb);
